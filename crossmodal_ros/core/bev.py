@@ -1,0 +1,169 @@
+"""Top-down (bird's-eye-view) static raster S from a LiDAR sweep (paper supplementary B).
+
+Grid (``BevConfig``): ``size_px`` x ``size_px`` cells of ``resolution_m`` in the *window frame*
+(ego frame at the first observed step, REP 103). Row 0 is the far front (x = ``x_max_m``),
+column 0 the left edge (y = +``y_extent_m``). Cell (row, col) covers
+x in [x_max - (row + 1) res, x_max - row res) and y in (y_max - (col + 1) res, y_max - col res].
+
+Pixel coordinates used for drawing (``bev_px_from_xy``) follow OpenCV: the centre of cell
+(row, col) is at (u, v) = (col, row); u grows to the right (-y), v downwards (-x).
+
+Channels of S (``bev_channel_names``):
+- ``occupancy``: 1 where at least one point (any height below ``max_height_m``) fell in the cell;
+- ``max_height``: max point height above the window-frame ground plane (z = 0), divided by
+  ``max_height_m``, clipped to [0, 1] and quantised to 1/255 (so uint8 storage is lossless);
+- ``ground``: 1 where a point lies within ``ground_z_tolerance_m`` of z = 0;
+- one channel per ``STATIC_LABELS`` entry when ``semantic_channels`` is set: 1 where a point
+  carrying that Cityscapes label (from the camera label image) fell in the cell; all zeros
+  when no label source exists (the channel count never changes).
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from crossmodal_ros.core.geometry import transform_points
+from crossmodal_ros.core.model_inputs import BevConfig
+from crossmodal_ros.core.types import CITYSCAPES_TRAIN_IDS, STATIC_LABELS, UNLABELLED_ID
+
+LOG = logging.getLogger(__name__)
+
+BASE_CHANNELS: tuple[str, ...] = ("occupancy", "max_height", "ground")
+#: Lookup table Cityscapes train id -> semantic channel index (-1 = not a static label).
+_TRAIN_ID_TO_STATIC = np.full(256, -1, np.int64)
+for _i, _name in enumerate(STATIC_LABELS):
+    _TRAIN_ID_TO_STATIC[CITYSCAPES_TRAIN_IDS[_name]] = _i
+
+
+def bev_channel_names(config: BevConfig) -> tuple[str, ...]:
+    """Names of the channels of S, in order."""
+    if config.semantic_channels:
+        return BASE_CHANNELS + tuple(f"label_{n}" for n in STATIC_LABELS)
+    return BASE_CHANNELS
+
+
+def bev_num_channels(config: BevConfig) -> int:
+    return len(bev_channel_names(config))
+
+
+def bev_extent(config: BevConfig) -> tuple[float, float, float]:
+    """(x_min_m, x_max_m, y_max_m) of the raster in the window frame; y spans [-y_max, y_max]."""
+    span = config.size_px * config.resolution_m
+    return config.x_min_m, config.x_min_m + span, span / 2.0
+
+
+def bev_px_from_xy(xy_m: np.ndarray, config: BevConfig) -> np.ndarray:
+    """Window-frame metres (..., 2) -> continuous OpenCV pixel coords (..., 2) as (u=col, v=row)."""
+    _, x_max, y_max = bev_extent(config)
+    xy = np.asarray(xy_m, dtype=np.float64)
+    u = (y_max - xy[..., 1]) / config.resolution_m - 0.5
+    v = (x_max - xy[..., 0]) / config.resolution_m - 0.5
+    return np.stack([u, v], axis=-1)
+
+
+def bev_xy_from_px(uv_px: np.ndarray, config: BevConfig) -> np.ndarray:
+    """Inverse of ``bev_px_from_xy``: OpenCV pixel coords (..., 2) -> window-frame metres."""
+    _, x_max, y_max = bev_extent(config)
+    uv = np.asarray(uv_px, dtype=np.float64)
+    y = y_max - (uv[..., 0] + 0.5) * config.resolution_m
+    x = x_max - (uv[..., 1] + 0.5) * config.resolution_m
+    return np.stack([x, y], axis=-1)
+
+
+def bev_cell_index(points_xy_m: np.ndarray, config: BevConfig):
+    """Cell of each (N, >=2) window-frame point. Returns ``row`` (N,), ``col`` (N,) int64 and
+    ``inside`` (N,) bool (False for points outside the raster or non-finite)."""
+    _, x_max, y_max = bev_extent(config)
+    pts = np.asarray(points_xy_m)
+    inv = 1.0 / config.resolution_m
+    with np.errstate(invalid="ignore"):
+        row_f = np.floor((x_max - pts[:, 0]) * inv)
+        col_f = np.floor((y_max - pts[:, 1]) * inv)
+        inside = (row_f >= 0) & (row_f < config.size_px) & (col_f >= 0) & (col_f < config.size_px)
+    row = np.where(inside, row_f, 0).astype(np.int64)
+    col = np.where(inside, col_f, 0).astype(np.int64)
+    return row, col, inside
+
+
+def T_window_from_ego_step(ego_xyyaw_in_window: np.ndarray) -> np.ndarray:
+    """4x4 pose of the ego frame at one step in the window frame (planar: z = 0)."""
+    x, y, yaw = (float(v) for v in ego_xyyaw_in_window)
+    c, s = np.cos(yaw), np.sin(yaw)
+    T = np.eye(4)
+    T[:2, :2] = [[c, -s], [s, c]]
+    T[0, 3], T[1, 3] = x, y
+    return T
+
+
+def lidar_points_in_window(points_in_lidar: np.ndarray, T_ego_from_lidar: np.ndarray,
+                           ego_xyyaw_in_window: np.ndarray) -> np.ndarray:
+    """(N, 3) LiDAR-frame points -> (N, 3) float32 window-frame points, given the ego pose of the
+    sweep's step in the window frame (``Window.ego_xyyaw_in_window[t]``)."""
+    T = T_window_from_ego_step(ego_xyyaw_in_window) @ np.asarray(T_ego_from_lidar, dtype=np.float64)
+    return transform_points(T, np.asarray(points_in_lidar, dtype=np.float32))
+
+
+def point_labels_from_camera(points_in_ego: np.ndarray, camera, label_image: np.ndarray) -> np.ndarray:
+    """Cityscapes train id (N,) uint8 of each ego-frame point seen by ``camera`` in
+    ``label_image`` (H, W) mono8; ``UNLABELLED_ID`` (255) for points outside the image or behind.
+
+    ``camera`` is a ``PinholeCamera`` whose extrinsics are for the same ego frame as the points;
+    it is rescaled when the label image size differs from the camera's.
+    """
+    labels = np.asarray(label_image)
+    h, w = labels.shape[:2]
+    if camera.width != w or camera.height != h:
+        camera = camera.scaled(w, h)
+    T = camera.T_camera_from_ego.astype(np.float32)
+    K = np.asarray(camera.K, dtype=np.float32)
+    pts = np.asarray(points_in_ego, dtype=np.float32)
+    pc = pts @ T[:3, :3].T + T[:3, 3]
+    depth = pc[:, 2]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        front = depth > 0.1
+        inv = np.where(front, 1.0 / np.where(front, depth, 1.0), 0.0).astype(np.float32)
+        u = (K[0, 0] * pc[:, 0] + K[0, 1] * pc[:, 1]) * inv + K[0, 2]
+        v = (K[1, 1] * pc[:, 1]) * inv + K[1, 2]
+        ok = front & (u >= 0) & (u < w) & (v >= 0) & (v < h)
+    out = np.full(pts.shape[0], UNLABELLED_ID, np.uint8)
+    ui = u[ok].astype(np.int64)
+    vi = v[ok].astype(np.int64)
+    out[ok] = labels[vi, ui]
+    return out
+
+
+def render_bev_static(points_in_window: np.ndarray, config: BevConfig,
+                      point_labels: np.ndarray | None = None) -> np.ndarray:
+    """Static raster S (C, H, W) float32 from (N, 3) window-frame points (metres).
+
+    ``point_labels`` (N,) uint8 Cityscapes train ids (255 = unlabelled) or ``None``.
+    Points above ``max_height_m`` (overhangs, tree crowns) are ignored for occupancy;
+    NaN points are dropped.
+    """
+    n_cells = config.size_px * config.size_px
+    channels = bev_num_channels(config)
+    out = np.zeros((channels, n_cells), np.float32)
+    pts = np.asarray(points_in_window, dtype=np.float32)
+    if pts.shape[0] == 0:
+        return out.reshape(channels, config.size_px, config.size_px)
+    row, col, inside = bev_cell_index(pts, config)
+    z = pts[:, 2]
+    with np.errstate(invalid="ignore"):
+        keep = inside & (z < config.max_height_m)
+    flat = (row * config.size_px + col)[keep]
+    zk = z[keep]
+    out[0] = np.bincount(flat, minlength=n_cells) > 0
+    height = np.zeros(n_cells, np.float32)
+    np.maximum.at(height, flat, np.clip(zk / config.max_height_m, 0.0, 1.0))
+    out[1] = np.round(height * 255.0) / 255.0
+    ground = np.abs(zk) <= config.ground_z_tolerance_m
+    out[2] = np.bincount(flat[ground], minlength=n_cells) > 0
+    if config.semantic_channels and point_labels is not None:
+        ch = _TRAIN_ID_TO_STATIC[np.asarray(point_labels, dtype=np.uint8)[keep]]
+        sel = ch >= 0
+        n_lab = len(STATIC_LABELS)
+        counts = np.bincount(ch[sel] * n_cells + flat[sel], minlength=n_lab * n_cells)
+        out[len(BASE_CHANNELS):] = (counts > 0).reshape(n_lab, n_cells)
+    return out.reshape(channels, config.size_px, config.size_px)

@@ -1,0 +1,316 @@
+"""Message readers: ROS messages -> core types, by attribute access only.
+
+The same functions serve the live node (rclpy message objects) and the offline tools
+(objects deserialised by ``rosbags``), so preprocessing cannot drift between them. Nothing
+here imports a message package. Every reader raises ``MessageError`` with a short machine
+reason (``code``) and a human sentence; callers log it (throttled) and report it in
+``/diagnostics``. Readers never return NaN-laden data silently: clouds keep NaN rows so the
+health monitor can count them; tracks with non-finite poses are dropped and counted.
+"""
+
+from __future__ import annotations
+
+import hashlib
+
+import numpy as np
+
+from crossmodal_ros.core.geometry import yaw_from_quaternion
+from crossmodal_ros.core.types import (
+    CLASS_ID,
+    CameraImage,
+    CameraIntrinsics,
+    EgoPose,
+    PointCloud,
+    TrackedObjects,
+)
+
+#: sensor_msgs/PointField datatypes -> numpy base types.
+POINTFIELD_DTYPES = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 8: "f8"}
+#: Upper bound on points accepted in one cloud (a 128-beam sensor gives ~2.6 M).
+MAX_CLOUD_POINTS = 4_000_000
+#: Upper bound on image side length, px.
+MAX_IMAGE_SIDE_PX = 8192
+#: Upper bound on objects in one tracks message.
+MAX_TRACKED_OBJECTS = 2000
+
+IMAGE_CHANNELS = {"rgb8": 3, "bgr8": 3, "rgba8": 4, "bgra8": 4, "mono8": 1}
+
+#: Autoware ObjectClassification labels -> project classes.
+AUTOWARE_LABELS = {0: "unknown", 1: "car", 2: "truck", 3: "bus", 4: "truck", 5: "cyclist",
+                   6: "cyclist", 7: "pedestrian"}
+#: Class-name synonyms seen in MarkerArray namespaces and vision_msgs class ids.
+CLASS_SYNONYMS = {
+    "vehicle": "car", "regular_vehicle": "car", "van": "car", "trailer": "truck",
+    "person": "pedestrian", "walker": "pedestrian", "bicycle": "cyclist", "bike": "cyclist",
+    "motorcycle": "cyclist", "motorcyclist": "cyclist", "bicyclist": "cyclist", "rider": "cyclist",
+}
+
+
+class MessageError(ValueError):
+    """A message that cannot be used. ``code`` is a short stable reason for diagnostics."""
+
+    def __init__(self, code: str, message: str):
+        super().__init__(message)
+        self.code = code
+
+
+def stamp_to_ns(stamp) -> int:
+    """builtin_interfaces/Time -> integer nanoseconds."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def _as_bytes_array(data) -> np.ndarray:
+    """uint8 view of a message's ``data`` field (bytes, array.array, list or numpy)."""
+    if isinstance(data, np.ndarray):
+        return data.view(np.uint8).reshape(-1)
+    if isinstance(data, (bytes, bytearray, memoryview)):
+        return np.frombuffer(data, dtype=np.uint8)
+    try:  # array.array('B') from rclpy supports the buffer protocol
+        return np.frombuffer(memoryview(data), dtype=np.uint8)
+    except TypeError:
+        return np.asarray(data, dtype=np.uint8)
+
+
+def class_id_from_name(name: str) -> int:
+    """Project class id of a class name (case-insensitive, synonyms mapped; else ``unknown``)."""
+    key = str(name).strip().lower()
+    key = CLASS_SYNONYMS.get(key, key)
+    return CLASS_ID.get(key, CLASS_ID["unknown"])
+
+
+def stable_track_id(key: str | bytes) -> int:
+    """A non-negative 62-bit integer id for a string or UUID key, the same in every process."""
+    raw = key.encode() if isinstance(key, str) else bytes(key)
+    return int.from_bytes(hashlib.blake2b(raw, digest_size=8).digest(), "little") >> 2
+
+
+def read_pointcloud2(msg) -> PointCloud:
+    """sensor_msgs/PointCloud2 -> PointCloud (points in the message frame, metres).
+
+    Accepts any field order and padding, float32/float64 coordinates, organised clouds
+    (flattened) and big-endian data. Raises ``MessageError`` on missing x/y/z, inconsistent
+    ``point_step``/``row_step``/``data`` lengths, or more than ``MAX_CLOUD_POINTS`` points.
+    """
+    fields = {f.name: f for f in msg.fields}
+    for axis in ("x", "y", "z"):
+        if axis not in fields:
+            raise MessageError("cloud_missing_field", f"PointCloud2 has no '{axis}' field (fields: {sorted(fields)})")
+    width, height = int(msg.width), int(msg.height)
+    point_step, row_step = int(msg.point_step), int(msg.row_step)
+    n = width * height
+    if n > MAX_CLOUD_POINTS:
+        raise MessageError("cloud_too_large", f"PointCloud2 has {n} points (limit {MAX_CLOUD_POINTS})")
+    if point_step <= 0 and n > 0:
+        raise MessageError("cloud_bad_layout", f"PointCloud2 point_step is {point_step}")
+    if row_step < width * point_step:
+        raise MessageError("cloud_bad_layout", f"PointCloud2 row_step {row_step} < width {width} x point_step {point_step}")
+    data = _as_bytes_array(msg.data)
+    if data.size < row_step * height:
+        raise MessageError("cloud_bad_layout", f"PointCloud2 data has {data.size} bytes, expected {row_step * height}")
+    endian = ">" if msg.is_bigendian else "<"
+    names, formats, offsets = [], [], []
+    for name in ("x", "y", "z", "intensity", "ring"):
+        f = fields.get(name)
+        if f is None:
+            continue
+        base = POINTFIELD_DTYPES.get(int(f.datatype))
+        if base is None:
+            raise MessageError("cloud_bad_datatype", f"PointCloud2 field '{name}' has unknown datatype {f.datatype}")
+        if name in "xyz" and base not in ("f4", "f8"):
+            raise MessageError("cloud_bad_datatype", f"PointCloud2 field '{name}' is {base}, expected float32/float64")
+        if int(f.offset) + np.dtype(base).itemsize > point_step:
+            raise MessageError("cloud_bad_layout", f"PointCloud2 field '{name}' at offset {f.offset} exceeds point_step {point_step}")
+        names.append(name)
+        formats.append(endian + base)
+        offsets.append(int(f.offset))
+    dtype = np.dtype({"names": names, "formats": formats, "offsets": offsets, "itemsize": point_step})
+    if n == 0:
+        rows = np.zeros(0, dtype=dtype)
+    elif row_step == width * point_step:
+        rows = data[: n * point_step].view(dtype)
+    else:  # padded rows: drop the padding row by row
+        rows = np.concatenate([data[r * row_step: r * row_step + width * point_step].view(dtype) for r in range(height)])
+    xyz = np.empty((n, 3), dtype=np.float32)
+    xyz[:, 0], xyz[:, 1], xyz[:, 2] = rows["x"], rows["y"], rows["z"]
+    intensity = rows["intensity"].astype(np.float32) if "intensity" in names else np.zeros(0, np.float32)
+    ring = rows["ring"].astype(np.uint16) if "ring" in names else np.zeros(0, np.uint16)
+    return PointCloud(stamp_ns=stamp_to_ns(msg.header.stamp), frame_id=str(msg.header.frame_id),
+                      points_in_lidar=xyz, intensity=intensity, ring=ring)
+
+
+def read_image(msg, expect_mono: bool = False) -> CameraImage:
+    """sensor_msgs/Image -> CameraImage: RGB (H, W, 3) uint8, or (H, W) uint8 for labels.
+
+    Supported encodings: rgb8, bgr8, rgba8, bgra8, mono8 (mono8 only when ``expect_mono``, the
+    semantic label topic). Raises ``MessageError`` on other encodings, zero or huge sizes, or a
+    ``step``/``data`` mismatch.
+    """
+    encoding = str(msg.encoding).lower()
+    height, width, step = int(msg.height), int(msg.width), int(msg.step)
+    if encoding not in IMAGE_CHANNELS or (expect_mono != (encoding == "mono8")):
+        wanted = "mono8" if expect_mono else "rgb8/bgr8/rgba8/bgra8"
+        raise MessageError("image_bad_encoding", f"Image encoding '{msg.encoding}' not supported here (want {wanted})")
+    if height <= 0 or width <= 0:
+        raise MessageError("image_empty", f"Image is {width}x{height}")
+    if height > MAX_IMAGE_SIDE_PX or width > MAX_IMAGE_SIDE_PX:
+        raise MessageError("image_too_large", f"Image is {width}x{height} (limit {MAX_IMAGE_SIDE_PX} px a side)")
+    channels = IMAGE_CHANNELS[encoding]
+    if step < width * channels:
+        raise MessageError("image_bad_step", f"Image step {step} < width {width} x {channels} channels")
+    data = _as_bytes_array(msg.data)
+    if data.size < step * height:
+        raise MessageError("image_bad_step", f"Image data has {data.size} bytes, expected step x height = {step * height}")
+    rows = data[: step * height].reshape(height, step)[:, : width * channels]
+    pixels = rows.reshape(height, width, channels) if channels > 1 else rows.reshape(height, width)
+    if encoding in ("bgr8", "bgra8"):
+        pixels = pixels[:, :, 2::-1]
+    elif encoding == "rgba8":
+        pixels = pixels[:, :, :3]
+    return CameraImage(stamp_ns=stamp_to_ns(msg.header.stamp), frame_id=str(msg.header.frame_id),
+                       pixels=np.ascontiguousarray(pixels))
+
+
+def read_camera_info(msg) -> CameraIntrinsics:
+    """sensor_msgs/CameraInfo -> CameraIntrinsics. Raises on zero/NaN focal lengths or size."""
+    K = np.asarray(msg.k, dtype=np.float64).reshape(3, 3)
+    width, height = int(msg.width), int(msg.height)
+    if not np.all(np.isfinite(K)) or K[0, 0] <= 0 or K[1, 1] <= 0 or K[2, 2] != 1.0:
+        raise MessageError("camera_info_bad_intrinsics", f"CameraInfo K is not a valid pinhole matrix: {K.ravel().tolist()}")
+    if width <= 0 or height <= 0:
+        raise MessageError("camera_info_bad_size", f"CameraInfo size is {width}x{height}")
+    return CameraIntrinsics(width=width, height=height, K=K, frame_id=str(msg.header.frame_id))
+
+
+def _finalise_tracks(stamp_ns, frame_id, ids, classes, poses, extents, velocities) -> tuple[TrackedObjects, int]:
+    """Arrays from per-object lists; drops non-finite poses and duplicate ids (first kept).
+
+    Returns the tracks and how many objects were dropped.
+    """
+    if len(ids) > MAX_TRACKED_OBJECTS:
+        raise MessageError("tracks_too_many", f"{len(ids)} tracked objects in one message (limit {MAX_TRACKED_OBJECTS})")
+    if not ids:
+        return TrackedObjects.empty(stamp_ns, frame_id), 0
+    poses = np.asarray(poses, dtype=np.float64).reshape(-1, 4)  # x, y, z, yaw
+    extents = np.asarray(extents, dtype=np.float64).reshape(-1, 3)
+    velocities = np.asarray(velocities, dtype=np.float64).reshape(-1, 2)
+    ids = np.asarray(ids, dtype=np.int64)
+    keep = np.all(np.isfinite(poses), axis=1) & np.all(np.isfinite(extents), axis=1)
+    _, first = np.unique(ids, return_index=True)
+    unique_mask = np.zeros(len(ids), bool)
+    unique_mask[first] = True
+    keep &= unique_mask
+    dropped = int((~keep).sum())
+    return TrackedObjects(
+        stamp_ns=stamp_ns, frame_id=frame_id, track_ids=ids[keep],
+        class_ids=np.asarray(classes, dtype=np.int64)[keep],
+        xy_m=poses[keep, :2], z_m=poses[keep, 2], yaw_rad=poses[keep, 3],
+        extent_m=np.abs(extents[keep]), velocity_mps=velocities[keep],
+    ), dropped
+
+
+def _pose_xyzyaw(pose) -> list[float]:
+    p, q = pose.position, pose.orientation
+    return [float(p.x), float(p.y), float(p.z), yaw_from_quaternion(q.x, q.y, q.z, q.w)]
+
+
+MARKER_ADD = 0
+MARKER_DELETE = 2
+MARKER_DELETEALL = 3
+
+
+def read_tracks_marker_array(msg) -> tuple[TrackedObjects, int]:
+    """visualization_msgs/MarkerArray used as tracks (id = track id, ns = class, pose, scale = box).
+
+    All markers must share one stamp and frame (the first marker's are used; others with a
+    different frame are dropped and counted). DELETE/DELETEALL markers are ignored. An empty
+    array gives empty tracks with stamp 0. Returns (tracks, dropped_count).
+    """
+    markers = [m for m in msg.markers if int(m.action) not in (MARKER_DELETE, MARKER_DELETEALL)]
+    if not markers:
+        return TrackedObjects.empty(0, ""), 0
+    frame_id = str(markers[0].header.frame_id)
+    stamp_ns = stamp_to_ns(markers[0].header.stamp)
+    ids, classes, poses, extents, velocities = [], [], [], [], []
+    foreign = 0
+    for m in markers:
+        if str(m.header.frame_id) != frame_id:
+            foreign += 1
+            continue
+        ids.append(int(m.id))
+        classes.append(class_id_from_name(m.ns))
+        poses.append(_pose_xyzyaw(m.pose))
+        extents.append([float(m.scale.x), float(m.scale.y), float(m.scale.z)])
+        velocities.append([np.nan, np.nan])
+    tracks, dropped = _finalise_tracks(stamp_ns, frame_id, ids, classes, poses, extents, velocities)
+    return tracks, dropped + foreign
+
+
+def read_tracks_autoware(msg) -> tuple[TrackedObjects, int]:
+    """autoware_perception_msgs/TrackedObjects -> TrackedObjects (UUIDs hashed to stable ints)."""
+    ids, classes, poses, extents, velocities = [], [], [], [], []
+    for obj in msg.objects:
+        ids.append(stable_track_id(bytes(np.asarray(obj.object_id.uuid, dtype=np.uint8))))
+        best = max(obj.classification, key=lambda c: float(c.probability), default=None)
+        classes.append(class_id_from_name(AUTOWARE_LABELS.get(int(best.label), "unknown")) if best else CLASS_ID["unknown"])
+        kin = obj.kinematics
+        xyzyaw = _pose_xyzyaw(kin.pose_with_covariance.pose)
+        poses.append(xyzyaw)
+        d = obj.shape.dimensions
+        extents.append([float(d.x), float(d.y), float(d.z)])
+        tw = kin.twist_with_covariance.twist.linear  # in the object's frame
+        c, s = np.cos(xyzyaw[3]), np.sin(xyzyaw[3])
+        velocities.append([c * tw.x - s * tw.y, s * tw.x + c * tw.y])
+    return _finalise_tracks(stamp_to_ns(msg.header.stamp), str(msg.header.frame_id), ids, classes, poses, extents, velocities)
+
+
+def read_tracks_detection3d(msg) -> tuple[TrackedObjects, int]:
+    """vision_msgs/Detection3DArray -> TrackedObjects (``id`` string -> int; best hypothesis class)."""
+    ids, classes, poses, extents, velocities = [], [], [], [], []
+    for i, det in enumerate(msg.detections):
+        raw_id = str(det.id)
+        ids.append(int(raw_id) if raw_id.isdigit() else stable_track_id(raw_id or f"index-{i}"))
+        best = max(det.results, key=lambda r: float(r.hypothesis.score), default=None)
+        classes.append(class_id_from_name(best.hypothesis.class_id) if best else CLASS_ID["unknown"])
+        poses.append(_pose_xyzyaw(det.bbox.center))
+        s = det.bbox.size
+        extents.append([float(s.x), float(s.y), float(s.z)])
+        velocities.append([np.nan, np.nan])
+    return _finalise_tracks(stamp_to_ns(msg.header.stamp), str(msg.header.frame_id), ids, classes, poses, extents, velocities)
+
+
+#: Tracked-objects adapters by ROS type name.
+TRACK_READERS = {
+    "visualization_msgs/msg/MarkerArray": read_tracks_marker_array,
+    "autoware_perception_msgs/msg/TrackedObjects": read_tracks_autoware,
+    "vision_msgs/msg/Detection3DArray": read_tracks_detection3d,
+}
+
+
+def read_odometry(msg) -> EgoPose:
+    """nav_msgs/Odometry -> EgoPose. Raises on non-finite pose or a zero quaternion."""
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    yaw = yaw_from_quaternion(q.x, q.y, q.z, q.w)
+    xy = np.array([float(p.x), float(p.y)])
+    if not (np.all(np.isfinite(xy)) and np.isfinite(yaw) and np.isfinite(float(p.z))):
+        raise MessageError("odometry_not_finite", "Odometry pose has NaN/Inf or a zero quaternion")
+    tw = msg.twist.twist
+    speed = float(tw.linear.x) if np.isfinite(float(tw.linear.x)) else 0.0
+    yaw_rate = float(tw.angular.z) if np.isfinite(float(tw.angular.z)) else 0.0
+    return EgoPose(stamp_ns=stamp_to_ns(msg.header.stamp), frame_id=str(msg.header.frame_id),
+                   child_frame_id=str(msg.child_frame_id), xy_m=xy, z_m=float(p.z), yaw_rad=yaw,
+                   speed_mps=speed, yaw_rate_radps=yaw_rate)
+
+
+def read_tracks(msg) -> TrackedObjects:
+    """Any supported tracked-objects message -> TrackedObjects, chosen by its fields.
+
+    Objects with non-finite poses and duplicate ids are dropped; use the typed readers to
+    learn how many.
+    """
+    if hasattr(msg, "markers"):
+        return read_tracks_marker_array(msg)[0]
+    if hasattr(msg, "objects"):
+        return read_tracks_autoware(msg)[0]
+    if hasattr(msg, "detections"):
+        return read_tracks_detection3d(msg)[0]
+    raise MessageError("tracks_unknown_type", f"{type(msg).__name__} is not a supported tracked-objects message")
