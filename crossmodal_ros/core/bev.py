@@ -3,7 +3,7 @@
 Grid (``BevConfig``): ``size_px`` x ``size_px`` cells of ``resolution_m`` in the *window frame*
 (ego frame at the first observed step, REP 103). Row 0 is the far front (x = ``x_max_m``),
 column 0 the left edge (y = +``y_extent_m``). Cell (row, col) covers
-x in [x_max - (row + 1) res, x_max - row res) and y in (y_max - (col + 1) res, y_max - col res].
+x in (x_max - (row + 1) res, x_max - row res] and y in (y_max - (col + 1) res, y_max - col res].
 
 Pixel coordinates used for drawing (``bev_px_from_xy``) follow OpenCV: the centre of cell
 (row, col) is at (u, v) = (col, row); u grows to the right (-y), v downwards (-x).

@@ -64,7 +64,12 @@ def render_bev_boxes(past_xy_m: np.ndarray, past_yaw_rad: np.ndarray, past_valid
     if k == 0:
         return out
     ext = np.asarray(extent_m, dtype=np.float64)
-    corners = box_corners_xy(past_xy_m, past_yaw_rad, ext[:, None, 0], ext[:, None, 1])  # K,T,4,2
+    # fillPoly fills every pixel centre on or inside the polygon: inset by half a cell so a
+    # box covers the cells whose centres it contains (a 4 m x 2 m car = 8 x 4 cells when aligned).
+    inset = 2.0 * (0.5 - 1.0 / _SCALE) * config.resolution_m
+    length = np.maximum(ext[:, None, 0] - inset, 0.0)
+    width = np.maximum(ext[:, None, 1] - inset, 0.0)
+    corners = box_corners_xy(past_xy_m, past_yaw_rad, length, width)  # K,T,4,2
     px = np.round(bev_px_from_xy(corners, config) * _SCALE)
     # Keep far-away agents from overflowing int32 coordinates.
     px = np.clip(px, -1e6, 1e6).astype(np.int32)
