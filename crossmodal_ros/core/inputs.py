@@ -89,7 +89,8 @@ def build_model_inputs(window: Window, config: InputsConfig, modalities=MODALITI
         past_valid=past_valid,
         class_ids=np.asarray(a.class_ids, dtype=np.int64).reshape(k),
         track_ids=np.asarray(a.track_ids, dtype=np.int64).reshape(k),
-        neighbor_idx=np.asarray(a.neighbor_idx, dtype=np.int64).reshape(k, -1),
+        neighbor_idx=np.asarray(a.neighbor_idx, dtype=np.int64).reshape(k, -1) if k
+        else np.asarray(a.neighbor_idx, dtype=np.int64).reshape(0, config.num_neighbors),
     )
     past_xy = np.asarray(a.past_xy_m, dtype=np.float64).reshape(k, t_obs, 2)
     past_yaw = np.asarray(a.past_yaw_rad, dtype=np.float64).reshape(k, t_obs)
