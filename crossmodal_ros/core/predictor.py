@@ -35,6 +35,11 @@ def to_output_frame(trajectories_in_window: np.ndarray, window: Window) -> np.nd
     return transform_points_2d(window.T_odom_from_window, trajectories_in_window).astype(np.float32)
 
 
+def current_positions(window: Window) -> np.ndarray:
+    """(K, 2) last observed agent positions in the window's odometry frame."""
+    return transform_points_2d(window.T_odom_from_window, window.agents.past_xy_m[:, -1]).astype(np.float32)
+
+
 class ConstantVelocityPredictor:
     """Constant velocity from the last two valid observed positions, for every branch."""
 
@@ -53,5 +58,6 @@ class ConstantVelocityPredictor:
             stamp_ns=window.stamp_ns, frame_id=window.odom_frame_id, track_ids=a.track_ids,
             class_ids=a.class_ids, trajectories=out, scores=np.ones((a.num_agents, 1), np.float32),
             branch=branch, backend=CONSTANT_VELOCITY, dt_s=window.dt_s,
+            current_xy=current_positions(window),
             stage_ms={"network": (time.perf_counter() - t0) * 1e3},
         )

@@ -158,6 +158,7 @@ class Predictions:
     backend: str
     dt_s: float = 0.4
     frontal_px: np.ndarray | None = None
+    current_xy: np.ndarray | None = None  # (K, 2) last observed positions in frame_id
     stage_ms: dict[str, float] = field(default_factory=dict)
 
     @property

@@ -1,0 +1,42 @@
+# crossmodal_predictor parameters (ros__parameters). Every key is documented in README.md.
+/**:
+  ros__parameters:
+    use_sim_time: false
+    topics:
+      lidar_points: "/sensing/lidar/points"
+      camera_image: "/sensing/camera/front/image_raw"
+      camera_info: "/sensing/camera/front/camera_info"
+      camera_semantic: "/sensing/camera/front/semantic"
+      tracked_objects: "/perception/tracked_objects"
+      tracked_objects_type: "visualization_msgs/msg/MarkerArray"
+      odometry: "/localization/odometry"
+      markers: "~/markers"
+      active_branch: "~/active_branch"
+      overlay: ""
+    cycle:
+      trigger: "tracks"
+      timer_period_s: 0.1
+      torch_threads: 1
+    health:
+      lidar_timeout_s: 0.3
+      camera_timeout_s: 0.3
+      semantic_timeout_s: 0.5
+      tracks_timeout_s: 0.5
+      odometry_timeout_s: 0.5
+      min_points: 500
+      max_nonfinite_fraction: 0.5
+    branch:
+      hysteresis_s: 1.0
+    markers:
+      lifetime_s: 0.5
+      line_width_m: 0.2
+      height_m: 0.3
+      max_modes: 6
+    extrinsics:
+      lidar_xyz_m: [1.0, 0.0, 1.8]
+      lidar_rpy_rad: [0.0, 0.0, 0.0]
+      camera_xyz_m: [1.6, 0.0, 1.5]
+      camera_rpy_rad: [0.0, 0.0, 0.0]
+    model:
+      checkpoint: ""
+      num_samples: 20

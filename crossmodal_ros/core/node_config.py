@@ -1,0 +1,182 @@
+"""The node's configuration: frozen dataclasses, declared as ROS parameters by ``ros/params.py``.
+
+Parameter names are the dotted field paths (``topics.lidar_points``, ``health.lidar_timeout_s``).
+Every field has a description in ``PARAMETER_DESCRIPTIONS``; ``validate`` rejects bad values
+with a message naming the parameter.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+from crossmodal_ros.core.config_loading import ConfigError
+
+
+@dataclass(frozen=True)
+class TopicsConfig:
+    lidar_points: str = "/sensing/lidar/points"
+    camera_image: str = "/sensing/camera/front/image_raw"
+    camera_info: str = "/sensing/camera/front/camera_info"
+    camera_semantic: str = "/sensing/camera/front/semantic"
+    tracked_objects: str = "/perception/tracked_objects"
+    tracked_objects_type: str = "visualization_msgs/msg/MarkerArray"
+    odometry: str = "/localization/odometry"
+    markers: str = "~/markers"
+    active_branch: str = "~/active_branch"
+    overlay: str = ""
+
+
+@dataclass(frozen=True)
+class CycleConfig:
+    trigger: str = "tracks"
+    timer_period_s: float = 0.1
+    torch_threads: int = 1
+
+
+@dataclass(frozen=True)
+class HealthConfig:
+    lidar_timeout_s: float = 0.3
+    camera_timeout_s: float = 0.3
+    semantic_timeout_s: float = 0.5
+    tracks_timeout_s: float = 0.5
+    odometry_timeout_s: float = 0.5
+    min_points: int = 500
+    max_nonfinite_fraction: float = 0.5
+
+
+@dataclass(frozen=True)
+class BranchConfig:
+    hysteresis_s: float = 1.0
+
+
+@dataclass(frozen=True)
+class MarkersConfig:
+    lifetime_s: float = 0.5
+    line_width_m: float = 0.2
+    height_m: float = 0.3
+    max_modes: int = 6
+
+
+@dataclass(frozen=True)
+class ExtrinsicsConfig:
+    lidar_xyz_m: tuple[float, ...] = (1.0, 0.0, 1.8)
+    lidar_rpy_rad: tuple[float, ...] = (0.0, 0.0, 0.0)
+    camera_xyz_m: tuple[float, ...] = (1.6, 0.0, 1.5)
+    camera_rpy_rad: tuple[float, ...] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    checkpoint: str = ""
+    num_samples: int = 20
+
+
+@dataclass(frozen=True)
+class NodeConfig:
+    topics: TopicsConfig = field(default_factory=TopicsConfig)
+    cycle: CycleConfig = field(default_factory=CycleConfig)
+    health: HealthConfig = field(default_factory=HealthConfig)
+    branch: BranchConfig = field(default_factory=BranchConfig)
+    markers: MarkersConfig = field(default_factory=MarkersConfig)
+    extrinsics: ExtrinsicsConfig = field(default_factory=ExtrinsicsConfig)
+    model: ModelConfig = field(default_factory=ModelConfig)
+
+
+PARAMETER_DESCRIPTIONS: dict[str, str] = {
+    "topics.lidar_points": "LiDAR sensor_msgs/PointCloud2 input (sensor-data QoS).",
+    "topics.camera_image": "Front camera sensor_msgs/Image input, rgb8/bgr8 (sensor-data QoS).",
+    "topics.camera_info": "Front camera sensor_msgs/CameraInfo (reliable).",
+    "topics.camera_semantic": "Optional mono8 Cityscapes-train-id label image; empty disables.",
+    "topics.tracked_objects": "Tracked objects input (reliable).",
+    "topics.tracked_objects_type": "Type of the tracks topic: visualization_msgs/msg/MarkerArray, "
+                                   "autoware_perception_msgs/msg/TrackedObjects or vision_msgs/msg/Detection3DArray.",
+    "topics.odometry": "Ego nav_msgs/Odometry (reliable); predictions are published in its frame.",
+    "topics.markers": "Output visualization_msgs/MarkerArray of predicted trajectories.",
+    "topics.active_branch": "Output std_msgs/String: lidar, rgb or motion_only (transient local).",
+    "topics.overlay": "Optional output image with trajectories drawn on the camera image; empty disables.",
+    "cycle.trigger": "'tracks': one cycle per tracked-objects message; 'timer': a cycle every timer_period_s.",
+    "cycle.timer_period_s": "Cycle period in timer mode, seconds (> 0).",
+    "cycle.torch_threads": "torch intra-op threads inside the executor (>= 1).",
+    "health.lidar_timeout_s": "LiDAR is STALE when no cloud arrived within this many seconds.",
+    "health.camera_timeout_s": "Camera is STALE when no image arrived within this many seconds.",
+    "health.semantic_timeout_s": "Semantic labels are STALE after this many seconds.",
+    "health.tracks_timeout_s": "Tracks are STALE after this many seconds (timer mode).",
+    "health.odometry_timeout_s": "Odometry is STALE after this many seconds.",
+    "health.min_points": "A cloud with fewer finite points is INVALID.",
+    "health.max_nonfinite_fraction": "A cloud with a larger NaN/Inf share is INVALID (0..1).",
+    "branch.hysteresis_s": "Seconds a higher branch's inputs must stay healthy before switching back up.",
+    "markers.lifetime_s": "Marker lifetime, seconds (0 = forever).",
+    "markers.line_width_m": "LINE_STRIP width, metres.",
+    "markers.height_m": "Height of the drawn trajectories above the ground, metres.",
+    "markers.max_modes": "At most this many modes per agent are drawn (highest score first).",
+    "extrinsics.lidar_xyz_m": "LiDAR position in base_link [x, y, z], metres.",
+    "extrinsics.lidar_rpy_rad": "LiDAR orientation in base_link [roll, pitch, yaw], radians.",
+    "extrinsics.camera_xyz_m": "Camera body position in base_link [x, y, z], metres.",
+    "extrinsics.camera_rpy_rad": "Camera body orientation in base_link [roll, pitch, yaw], radians (body frame x forward).",
+    "model.checkpoint": "Model checkpoint (.pt); empty = the shipped default model; 'constant_velocity' = no model.",
+    "model.num_samples": "Trajectory samples per agent (1 = z=0 mode; 20 as the paper).",
+}
+
+TRACK_TYPES = (
+    "visualization_msgs/msg/MarkerArray",
+    "autoware_perception_msgs/msg/TrackedObjects",
+    "vision_msgs/msg/Detection3DArray",
+)
+
+
+def flatten(config, prefix: str = "") -> dict:
+    """{dotted name: value} of a nested dataclass config."""
+    out = {}
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        name = f"{prefix}{f.name}"
+        if dataclasses.is_dataclass(value):
+            out.update(flatten(value, name + "."))
+        else:
+            out[name] = value
+    return out
+
+
+def unflatten(values: dict) -> dict:
+    """Nested dict from {dotted name: value}."""
+    out: dict = {}
+    for key, value in values.items():
+        node = out
+        parts = key.split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        node[parts[-1]] = value
+    return out
+
+
+def validate(config: NodeConfig) -> NodeConfig:
+    """Raise ``ConfigError`` naming the first bad parameter; return the config unchanged."""
+    def need(ok: bool, name: str, why: str):
+        if not ok:
+            raise ConfigError(f"parameter '{name}' = {flatten(config)[name]!r}: {why}")
+
+    positive = ["cycle.timer_period_s", "health.lidar_timeout_s", "health.camera_timeout_s",
+                "health.semantic_timeout_s", "health.tracks_timeout_s", "health.odometry_timeout_s",
+                "markers.line_width_m"]
+    flat = flatten(config)
+    for name in positive:
+        v = flat[name]
+        need(isinstance(v, (int, float)) and math.isfinite(v) and v > 0, name, "must be a positive number")
+    need(config.cycle.trigger in ("tracks", "timer"), "cycle.trigger", "must be 'tracks' or 'timer'")
+    need(config.cycle.torch_threads >= 1, "cycle.torch_threads", "must be >= 1")
+    need(config.health.min_points >= 0, "health.min_points", "must be >= 0")
+    need(0.0 <= config.health.max_nonfinite_fraction <= 1.0, "health.max_nonfinite_fraction", "must be in [0, 1]")
+    need(config.branch.hysteresis_s >= 0, "branch.hysteresis_s", "must be >= 0")
+    need(config.markers.lifetime_s >= 0, "markers.lifetime_s", "must be >= 0")
+    need(config.markers.max_modes >= 1, "markers.max_modes", "must be >= 1")
+    need(config.model.num_samples >= 1, "model.num_samples", "must be >= 1")
+    need(config.topics.tracked_objects_type in TRACK_TYPES, "topics.tracked_objects_type", f"must be one of {TRACK_TYPES}")
+    for name in ("topics.lidar_points", "topics.camera_image", "topics.camera_info", "topics.tracked_objects",
+                 "topics.odometry", "topics.markers", "topics.active_branch"):
+        need(isinstance(flat[name], str) and flat[name] != "", name, "must be a non-empty topic name")
+    for name in ("extrinsics.lidar_xyz_m", "extrinsics.lidar_rpy_rad", "extrinsics.camera_xyz_m", "extrinsics.camera_rpy_rad"):
+        v = flat[name]
+        need(len(v) == 3 and all(math.isfinite(float(x)) for x in v), name, "must be three finite numbers")
+    return config

@@ -1,0 +1,54 @@
+"""Choose and load the predictor the node runs, from ``model.checkpoint``."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+from crossmodal_ros.core.model_inputs import InputsConfig
+from crossmodal_ros.core.node_config import ModelConfig
+from crossmodal_ros.core.predictor import CONSTANT_VELOCITY, ConstantVelocityPredictor, Predictor
+
+logger = logging.getLogger(__name__)
+
+#: Where shipped checkpoints live in a source checkout (an installed package uses its share dir).
+REPO_MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
+DEFAULT_CHECKPOINT_NAME = "crossmodal_compact.pt"
+
+
+class PredictorLoadError(RuntimeError):
+    """The configured checkpoint is missing, corrupt or incompatible (one-line message)."""
+
+
+def models_dir() -> Path:
+    """The shipped models folder: the package share dir when installed with ament, else the repo's."""
+    try:
+        from ament_index_python.packages import get_package_share_directory  # optional at run time
+
+        share = Path(get_package_share_directory("crossmodal_ros")) / "models"
+        if share.is_dir():
+            return share
+    except Exception:  # noqa: BLE001 - not installed with ament: use the source tree
+        pass
+    return REPO_MODELS_DIR
+
+
+def default_checkpoint() -> Path | None:
+    path = models_dir() / DEFAULT_CHECKPOINT_NAME
+    return path if path.is_file() else None
+
+
+def load_predictor(model: ModelConfig) -> tuple[Predictor, str, InputsConfig]:
+    """(predictor, model name for diagnostics, the inputs config it needs)."""
+    spec = model.checkpoint.strip()
+    if spec == CONSTANT_VELOCITY:
+        return ConstantVelocityPredictor(), CONSTANT_VELOCITY, InputsConfig()
+    path = Path(spec) if spec else default_checkpoint()
+    if path is None:
+        logger.warning("no shipped checkpoint in %s: every branch is served by constant velocity", models_dir())
+        return ConstantVelocityPredictor(), CONSTANT_VELOCITY, InputsConfig()
+    if not path.is_file():
+        raise PredictorLoadError(f"model.checkpoint '{path}' does not exist")
+    from crossmodal_ros.core.learned_predictor import load_learned_predictor
+
+    return load_learned_predictor(path, num_samples=model.num_samples)

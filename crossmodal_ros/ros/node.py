@@ -1,0 +1,142 @@
+"""The ``crossmodal_predictor`` node: a thin rclpy shell around ``core.engine.PredictionEngine``.
+
+Run: ``crossmodal_predictor --ros-args --params-file config/crossmodal_predictor.yaml`` or
+``python -m crossmodal_ros.ros.node --ros-args ...``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import CameraInfo, Image, PointCloud2
+from std_msgs.msg import String
+from visualization_msgs.msg import MarkerArray
+
+from crossmodal_ros.core.config_loading import ConfigError
+from crossmodal_ros.core.diagnostics import cycle_statuses
+from crossmodal_ros.core.engine import CycleResult, PredictionEngine
+from crossmodal_ros.core.markers import line_strips
+from crossmodal_ros.core.predictor_loading import PredictorLoadError, load_predictor
+from crossmodal_ros.ros.conversions import diagnostic_array, marker_array
+from crossmodal_ros.ros.params import declare_node_parameters
+
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: Diagnostics are published at most this often (and at once on every branch change).
+DIAGNOSTICS_PERIOD_S = 0.5
+
+
+def _track_message_type(type_name: str):
+    """The message class of the tracks topic; raises ConfigError when its package is absent."""
+    package, _, name = type_name.split("/")
+    try:
+        return getattr(importlib.import_module(f"{package}.msg"), name)
+    except (ImportError, AttributeError) as err:
+        raise ConfigError(f"parameter 'topics.tracked_objects_type' = {type_name!r}: package '{package}' is not "
+                          f"installed ({err}); use visualization_msgs/msg/MarkerArray") from None
+
+
+class PredictorNode(Node):
+    """Subscribes to the sensor, tracks and odometry topics and publishes predictions."""
+
+    def __init__(self, **kwargs):
+        super().__init__("crossmodal_predictor", **kwargs)
+        self.config = declare_node_parameters(self)
+        predictor, self.model_name, inputs = load_predictor(self.config.model)
+        self.engine = PredictionEngine(self.config, predictor, inputs)
+        self._seen_problems: dict[str, int] = {}
+        self._last_branch: str | None = None
+        self._last_diag_ns: int | None = None
+        t = self.config.topics
+        track_type = _track_message_type(t.tracked_objects_type)
+        self.create_subscription(PointCloud2, t.lidar_points, self.engine.on_cloud, qos_profile_sensor_data)
+        self.create_subscription(Image, t.camera_image, self.engine.on_image, qos_profile_sensor_data)
+        self.create_subscription(CameraInfo, t.camera_info, self.engine.on_camera_info, RELIABLE)
+        if t.camera_semantic:
+            self.create_subscription(Image, t.camera_semantic, self.engine.on_semantic, qos_profile_sensor_data)
+        self.create_subscription(track_type, t.tracked_objects, self._on_tracks, RELIABLE)
+        self.create_subscription(Odometry, t.odometry, self.engine.on_odometry, RELIABLE)
+        self.markers_pub = self.create_publisher(MarkerArray, t.markers, RELIABLE)
+        self.branch_pub = self.create_publisher(String, t.active_branch, LATCHED)
+        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", RELIABLE)
+        if self.config.cycle.trigger == "timer":
+            self.create_timer(self.config.cycle.timer_period_s, self._on_timer)
+        self.get_logger().info(
+            f"predicting with {self.model_name}; tracks from {t.tracked_objects} ({t.tracked_objects_type}), "
+            f"LiDAR {t.lidar_points}, camera {t.camera_image}; cycle trigger: {self.config.cycle.trigger}")
+
+    # ---------------------------------------------------------------- cycles
+    def _on_tracks(self, msg) -> None:
+        result = self.engine.on_tracks(msg)
+        self._log_new_problems()
+        if result is not None:
+            self._publish(result)
+
+    def _on_timer(self) -> None:
+        now_ns = self.get_clock().now().nanoseconds
+        self._publish(self.engine.cycle(now_ns))
+        self._log_new_problems()
+
+    def _publish(self, result: CycleResult) -> None:
+        cfg = self.config.markers
+        pred = result.predictions
+        if pred is not None:
+            strips = line_strips(pred, cfg.max_modes, cfg.height_m)
+            self.markers_pub.publish(marker_array(strips, pred.stamp_ns, pred.frame_id, cfg.lifetime_s, cfg.line_width_m))
+        branch = result.decision.branch
+        if branch != self._last_branch:
+            self.branch_pub.publish(String(data=branch))
+            level = self.get_logger().info if self._last_branch is None else self.get_logger().warning
+            level(f"branch {self._last_branch or '-'} -> {branch}: {result.decision.reason}")
+            self._last_branch = branch
+            self._last_diag_ns = None  # report the transition at once
+        if self._last_diag_ns is None or result.stamp_ns - self._last_diag_ns >= DIAGNOSTICS_PERIOD_S * 1e9 \
+                or result.stamp_ns < self._last_diag_ns:
+            statuses = cycle_statuses(result, self.engine.problems, self.engine.cycles, self.engine.overruns, self.model_name)
+            self.diag_pub.publish(diagnostic_array(statuses, result.stamp_ns, self.get_name()))
+            self._last_diag_ns = result.stamp_ns
+
+    def _log_new_problems(self) -> None:
+        """One log line per new kind of problem, then throttled repeats with the count."""
+        for code, p in self.engine.problems.items():
+            seen = self._seen_problems.get(code, 0)
+            if p.count == seen:
+                continue
+            if seen == 0:
+                self.get_logger().warning(p.text)
+            else:
+                self.get_logger().warning(f"{p.text} ({p.count} so far)", throttle_duration_sec=5.0)
+            self._seen_problems[code] = p.count
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = PredictorNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except (ConfigError, PredictorLoadError) as err:
+        rclpy.logging.get_logger("crossmodal_predictor").fatal(f"error: {err}")
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
