@@ -1,0 +1,111 @@
+"""The summary of a prediction run (predict-bag offline, or the demo over DDS).
+
+Keys: ``cycles``, ``silent_cycles`` (tracks arrived but nothing was published),
+``branch_timeline`` ([t_s, branch] at each change, t_s from bag start), ``failover_delay_s``
+(last LiDAR message before a mute -> first non-lidar cycle), ``latency_ms`` (p50, p99, max),
+``backends`` (cycles per backend) and ``metrics`` per branch (minADE_4s, minFDE_4s, count)
+against ground truth when the recording has one.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from crossmodal_ros.core.muting import MuteWindow
+
+NS = 1_000_000_000
+#: (track_id, stamp_ns) -> true future (T_pred, 2) in the predictions' frame, or None.
+TruthLookup = Callable[[int, int], "np.ndarray | None"]
+
+
+@dataclass
+class CycleRecord:
+    """One cycle as observed: ``trajectories`` (K, N, T, 2) in the output frame (may be None)."""
+
+    stamp_ns: int
+    branch: str
+    backend: str
+    latency_ms: float | None
+    track_ids: np.ndarray | None = None
+    trajectories: np.ndarray | None = None
+
+
+def percentile_ms(values: list[float]) -> dict[str, float | None]:
+    if not values:
+        return {"p50": None, "p99": None, "max": None}
+    arr = np.asarray(values, dtype=np.float64)
+    return {"p50": round(float(np.percentile(arr, 50)), 3), "p99": round(float(np.percentile(arr, 99)), 3),
+            "max": round(float(arr.max()), 3)}
+
+
+def branch_timeline(cycles: list[CycleRecord], start_ns: int) -> list[list]:
+    timeline, last = [], None
+    for c in cycles:
+        if c.branch != last:
+            timeline.append([round((c.stamp_ns - start_ns) / NS, 3), c.branch])
+            last = c.branch
+    return timeline
+
+
+def failover_delays(cycles: list[CycleRecord], lidar_stamps_ns: list[int], mutes: list[MuteWindow],
+                    lidar_topic: str, start_ns: int) -> list[float]:
+    """For each mute of the LiDAR topic: seconds from the last LiDAR message before the mute to
+    the first cycle not on the lidar branch."""
+    delays = []
+    lidar = np.sort(np.asarray(lidar_stamps_ns, dtype=np.int64))
+    for m in mutes:
+        if m.topic != lidar_topic:
+            continue
+        mute_start_ns = start_ns + int(m.start_s * NS)
+        before = lidar[lidar < mute_start_ns]
+        if before.size == 0:
+            continue
+        last_lidar = int(before[-1])
+        after = [c for c in cycles if c.stamp_ns > last_lidar and c.branch != "lidar"]
+        if after:
+            delays.append(round((after[0].stamp_ns - last_lidar) / NS, 3))
+    return delays
+
+
+def displacement_metrics(cycles: list[CycleRecord], truth: TruthLookup) -> dict[str, dict]:
+    """minADE/minFDE over the full horizon per branch (best mode by ADE, as the paper)."""
+    per_branch: dict[str, list[tuple[float, float]]] = {}
+    for c in cycles:
+        if c.trajectories is None or c.track_ids is None:
+            continue
+        for k, tid in enumerate(c.track_ids):
+            gt = truth(int(tid), c.stamp_ns)
+            if gt is None:
+                continue
+            modes = c.trajectories[k]
+            err = np.linalg.norm(modes - gt[None], axis=-1)  # (N, T)
+            ade = err.mean(axis=1)
+            best = int(np.argmin(ade))
+            per_branch.setdefault(c.branch, []).append((float(ade[best]), float(err[best, -1])))
+    return {b: {"minADE_4s": round(float(np.mean([a for a, _ in v])), 3),
+                "minFDE_4s": round(float(np.mean([f for _, f in v])), 3), "count": len(v)}
+            for b, v in sorted(per_branch.items())}
+
+
+def summarize_run(cycles: list[CycleRecord], tracks_stamps_ns: list[int], lidar_stamps_ns: list[int],
+                  mutes: list[MuteWindow], lidar_topic: str, start_ns: int, truth: TruthLookup | None = None,
+                  ) -> dict:
+    """The run summary (see the module docstring). ``tracks_stamps_ns``: stamps of non-empty tracks
+    messages that were delivered; a stamp with no cycle record is a silent cycle."""
+    published = {c.stamp_ns for c in cycles}
+    silent = sum(1 for t in tracks_stamps_ns if t not in published)
+    delays = failover_delays(cycles, lidar_stamps_ns, mutes, lidar_topic, start_ns)
+    return {
+        "cycles": len(cycles),
+        "silent_cycles": silent,
+        "branch_timeline": branch_timeline(cycles, start_ns),
+        "failover_delay_s": delays[0] if delays else None,
+        "failover_delays_s": delays,
+        "latency_ms": percentile_ms([c.latency_ms for c in cycles if c.latency_ms is not None]),
+        "backends": dict(Counter(c.backend for c in cycles)),
+        "metrics": displacement_metrics(cycles, truth) if truth is not None else {},
+    }

@@ -1,0 +1,75 @@
+"""Write the node's outputs (markers, branch, diagnostics) to a rosbag2 with ``rosbags``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from rosbags.rosbag2 import StoragePlugin, Writer
+
+from crossmodal_ros.core.diagnostics import Status
+from crossmodal_ros.core.markers import LineStrip
+from crossmodal_ros.core.node_config import MarkersConfig
+from crossmodal_ros.data.rosbags_messages import default_message, jazzy_typestore
+
+MARKERS_TOPIC = "/crossmodal_predictor/markers"
+BRANCH_TOPIC = "/crossmodal_predictor/active_branch"
+DIAGNOSTICS_TOPIC = "/diagnostics"
+LINE_STRIP, ADD, DELETEALL = 4, 0, 3
+
+
+def _time(ts, stamp_ns: int):
+    return default_message(ts, "builtin_interfaces/msg/Time", sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000)
+
+
+class PredictionBagWriter:
+    """One MCAP bag with ``/crossmodal_predictor/markers``, ``.../active_branch``, ``/diagnostics``."""
+
+    def __init__(self, path: Path):
+        self.ts = jazzy_typestore()
+        self.writer = Writer(Path(path), version=9, storage_plugin=StoragePlugin.MCAP)
+        self.writer.open()
+        self.conns = {
+            "markers": self.writer.add_connection(MARKERS_TOPIC, "visualization_msgs/msg/MarkerArray", typestore=self.ts),
+            "branch": self.writer.add_connection(BRANCH_TOPIC, "std_msgs/msg/String", typestore=self.ts),
+            "diag": self.writer.add_connection(DIAGNOSTICS_TOPIC, "diagnostic_msgs/msg/DiagnosticArray", typestore=self.ts),
+        }
+        self._last_branch: str | None = None
+
+    def _write(self, key: str, stamp_ns: int, msg) -> None:
+        conn = self.conns[key]
+        self.writer.write(conn, stamp_ns, self.ts.serialize_cdr(msg, conn.msgtype))
+
+    def write_cycle(self, stamp_ns: int, frame_id: str, strips: list[LineStrip], cfg: MarkersConfig, branch: str,
+                    statuses: list[Status]) -> None:
+        ts = self.ts
+        header = default_message(ts, "std_msgs/msg/Header", stamp=_time(ts, stamp_ns), frame_id=frame_id)
+        life_ns = int(round(cfg.lifetime_s * 1e9))
+        lifetime = default_message(ts, "builtin_interfaces/msg/Duration", sec=life_ns // 1_000_000_000,
+                                   nanosec=life_ns % 1_000_000_000)
+        markers = [default_message(ts, "visualization_msgs/msg/Marker", header=header, action=DELETEALL)]
+        for s in strips:
+            pose = default_message(ts, "geometry_msgs/msg/Pose")
+            pose.orientation.w = 1.0
+            markers.append(default_message(
+                ts, "visualization_msgs/msg/Marker", header=header, ns=s.ns, id=s.marker_id, type=LINE_STRIP,
+                action=ADD, pose=pose,
+                scale=default_message(ts, "geometry_msgs/msg/Vector3", x=float(cfg.line_width_m)),
+                color=default_message(ts, "std_msgs/msg/ColorRGBA", r=s.rgba[0], g=s.rgba[1], b=s.rgba[2], a=s.rgba[3]),
+                lifetime=lifetime,
+                points=[default_message(ts, "geometry_msgs/msg/Point", x=float(p[0]), y=float(p[1]), z=float(p[2]))
+                        for p in s.points_xyz_m],
+            ))
+        self._write("markers", stamp_ns, default_message(ts, "visualization_msgs/msg/MarkerArray", markers=markers))
+        if branch != self._last_branch:
+            self._write("branch", stamp_ns, default_message(ts, "std_msgs/msg/String", data=branch))
+            self._last_branch = branch
+        self._write("diag", stamp_ns, default_message(
+            ts, "diagnostic_msgs/msg/DiagnosticArray", header=header,
+            status=[default_message(ts, "diagnostic_msgs/msg/DiagnosticStatus", level=s.level, name=s.name,
+                                    message=s.message, hardware_id="crossmodal_predictor",
+                                    values=[default_message(ts, "diagnostic_msgs/msg/KeyValue", key=k, value=v)
+                                            for k, v in s.values.items()])
+                    for s in statuses]))
+
+    def close(self) -> None:
+        self.writer.close()

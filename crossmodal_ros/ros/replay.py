@@ -1,0 +1,138 @@
+"""``crossmodal-replay BAG``: publish a rosbag2 recording over DDS with its original timing.
+
+Publishes every topic's serialised CDR bytes as recorded (no re-serialisation), ``/clock``
+for ``use_sim_time``, waits for subscribers first, loops, and mutes topics in time windows
+(``--mute /sensing/lidar/points@8-14``) for failover tests.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosbags.highlevel import AnyReader
+from rosgraph_msgs.msg import Clock
+
+from crossmodal_ros.core.muting import is_muted, parse_mute
+from crossmodal_ros.ros.conversions import time_msg
+
+NS = 1_000_000_000
+PUB_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+logger = logging.getLogger("crossmodal-replay")
+
+
+def message_class(type_name: str):
+    """rclpy message class for ``pkg/msg/Name``."""
+    package, _, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.msg"), name)
+
+
+def wait_for_subscribers(node: Node, publishers: dict, timeout_s: float) -> list[str]:
+    """Spin until every publisher has a subscriber or ``timeout_s`` passes; returns the topics
+    still without one."""
+    deadline = time.monotonic() + timeout_s
+    missing = list(publishers)
+    while time.monotonic() < deadline:
+        missing = [t for t, p in publishers.items() if p.get_subscription_count() == 0]
+        if not missing:
+            break
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return missing
+
+
+def replay(bag: Path, rate: float = 1.0, loop: bool = False, mutes: list[str] | None = None,
+           wait_s: float = 10.0, clock: bool = True, topics: list[str] | None = None,
+           node: Node | None = None, max_loops: int | None = None) -> dict:
+    """Replay ``bag``; returns counts {published, muted, loops}. Uses ``node`` or creates one."""
+    windows = [parse_mute(m) for m in (mutes or [])]
+    own_node = node is None
+    node = node or Node("crossmodal_replay")
+    counts = {"published": 0, "muted": 0, "loops": 0}
+    with AnyReader([Path(bag)]) as reader:
+        connections = [c for c in reader.connections if topics is None or c.topic in topics]
+        publishers = {}
+        for c in connections:
+            if c.topic not in publishers:
+                publishers[c.topic] = node.create_publisher(message_class(c.msgtype), c.topic, PUB_QOS)
+        clock_pub = node.create_publisher(Clock, "/clock", PUB_QOS) if clock else None
+        missing = wait_for_subscribers(node, publishers, wait_s)
+        if missing:
+            logger.warning("no subscriber after %.1f s on: %s (publishing anyway)", wait_s, ", ".join(missing))
+        t0_bag = reader.start_time
+        duration_s = (reader.end_time - reader.start_time) / NS
+        logger.info("replaying %s: %.1f s, %d topics, rate %.2f%s", bag, duration_s, len(publishers), rate,
+                    ", looping" if loop else "")
+        while True:
+            wall0 = time.monotonic()
+            for conn, t_ns, raw in reader.messages(connections=connections):
+                t_rel_s = (t_ns - t0_bag) / NS
+                delay = wall0 + t_rel_s / rate - time.monotonic()
+                if delay > 0:
+                    time.sleep(delay)
+                if clock_pub is not None:
+                    clock_pub.publish(Clock(clock=time_msg(t_ns)))
+                if is_muted(windows, conn.topic, t_rel_s):
+                    counts["muted"] += 1
+                    continue
+                publishers[conn.topic].publish(bytes(raw))
+                counts["published"] += 1
+            counts["loops"] += 1
+            if not loop or (max_loops is not None and counts["loops"] >= max_loops):
+                break
+    if own_node:
+        node.destroy_node()
+    return counts
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="crossmodal-replay", description=__doc__.splitlines()[0])
+    p.add_argument("bag", type=Path, help="rosbag2 folder (sqlite3 or MCAP)")
+    p.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1.0)")
+    p.add_argument("--loop", action="store_true", help="start again at the end (stamps jump back)")
+    p.add_argument("--mute", action="append", default=[], metavar="TOPIC[@START-END]",
+                   help="drop TOPIC between START and END seconds from bag start (END may be empty); repeatable")
+    p.add_argument("--wait-subscribers-s", type=float, default=10.0,
+                   help="wait this long for subscribers on every topic before starting (default 10)")
+    p.add_argument("--no-clock", action="store_true", help="do not publish /clock")
+    p.add_argument("--topics", nargs="+", help="replay only these topics")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="[crossmodal-replay] %(message)s")
+    if args.rate <= 0:
+        logger.error("--rate must be > 0")
+        return 2
+    if args.wait_subscribers_s < 0:
+        logger.error("--wait-subscribers-s must be >= 0")
+        return 2
+    try:
+        for m in args.mute:
+            parse_mute(m)
+    except ValueError as err:
+        logger.error("%s", err)
+        return 2
+    if not args.bag.exists():
+        logger.error("bag %s does not exist", args.bag)
+        return 2
+    rclpy.init(args=None)
+    try:
+        counts = replay(args.bag, args.rate, args.loop, args.mute, args.wait_subscribers_s, not args.no_clock, args.topics)
+        logger.info("done: %d published, %d muted, %d loop(s)", counts["published"], counts["muted"], counts["loops"])
+    except KeyboardInterrupt:
+        pass
+    finally:
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
