@@ -22,9 +22,9 @@ from __future__ import annotations
 
 import logging
 
+import cv2
 import numpy as np
 
-from crossmodal_ros.core.geometry import transform_points
 from crossmodal_ros.core.model_inputs import BevConfig
 from crossmodal_ros.core.types import CITYSCAPES_TRAIN_IDS, STATIC_LABELS, UNLABELLED_ID
 
@@ -102,7 +102,17 @@ def lidar_points_in_window(points_in_lidar: np.ndarray, T_ego_from_lidar: np.nda
     """(N, 3) LiDAR-frame points -> (N, 3) float32 window-frame points, given the ego pose of the
     sweep's step in the window frame (``Window.ego_xyyaw_in_window[t]``)."""
     T = T_window_from_ego_step(ego_xyyaw_in_window) @ np.asarray(T_ego_from_lidar, dtype=np.float64)
-    return transform_points(T, np.asarray(points_in_lidar, dtype=np.float32))
+    pts = np.ascontiguousarray(points_in_lidar, dtype=np.float32)
+    if pts.shape[0] == 0:
+        return np.zeros((0, 3), np.float32)
+    return cv2.transform(pts.reshape(-1, 1, 3), T[:3].astype(np.float32)).reshape(-1, 3)
+
+
+def _affine_rows(points: np.ndarray, M: np.ndarray) -> list[np.ndarray]:
+    """Each row of the (R, 4) affine ``M`` applied to (N, 3) float32 points -> R contiguous (N,)
+    float32 arrays (cv2.transform is several times faster than numpy for N x 3 @ 3 x 3)."""
+    p = np.ascontiguousarray(points, dtype=np.float32).reshape(-1, 1, 3)
+    return [cv2.transform(p, M[i:i + 1].astype(np.float32)).reshape(-1) for i in range(M.shape[0])]
 
 
 def point_labels_from_camera(points_in_ego: np.ndarray, camera, label_image: np.ndarray) -> np.ndarray:
@@ -114,24 +124,23 @@ def point_labels_from_camera(points_in_ego: np.ndarray, camera, label_image: np.
     """
     labels = np.asarray(label_image)
     h, w = labels.shape[:2]
+    n = np.asarray(points_in_ego).shape[0]
+    if n == 0:
+        return np.zeros(0, np.uint8)
     if camera.width != w or camera.height != h:
         camera = camera.scaled(w, h)
-    T = camera.T_camera_from_ego.astype(np.float32)
-    K = np.asarray(camera.K, dtype=np.float32)
-    pts = np.asarray(points_in_ego, dtype=np.float32)
-    pc = pts @ T[:3, :3].T + T[:3, 3]
-    depth = pc[:, 2]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        front = depth > 0.1
-        inv = np.where(front, 1.0 / np.where(front, depth, 1.0), 0.0).astype(np.float32)
-        u = (K[0, 0] * pc[:, 0] + K[0, 1] * pc[:, 1]) * inv + K[0, 2]
-        v = (K[1, 1] * pc[:, 1]) * inv + K[1, 2]
-        ok = front & (u >= 0) & (u < w) & (v >= 0) & (v < h)
-    out = np.full(pts.shape[0], UNLABELLED_ID, np.uint8)
-    ui = u[ok].astype(np.int64)
-    vi = v[ok].astype(np.int64)
-    out[ok] = labels[vi, ui]
-    return out
+    P = np.asarray(camera.K, dtype=np.float64) @ camera.T_camera_from_ego[:3]
+    ud, vd, d = _affine_rows(points_in_ego, P)
+    with np.errstate(invalid="ignore"):
+        # inside the image <=> 0 <= u*d < w*d and 0 <= v*d < h*d for d > 0 (no division needed)
+        ok = (d > 0.1) & (ud >= 0) & (ud < w * d) & (vd >= 0) & (vd < h * d)
+    u = np.divide(ud, d, out=np.zeros_like(ud), where=ok)
+    v = np.divide(vd, d, out=np.zeros_like(vd), where=ok)
+    ui = np.minimum(u.astype(np.intp), w - 1)  # float rounding at the right/bottom edge
+    vi = np.minimum(v.astype(np.intp), h - 1)
+    idx = np.where(ok, vi * w + ui, h * w)
+    table = np.append(labels.reshape(-1), np.uint8(UNLABELLED_ID))
+    return table[idx]
 
 
 def render_bev_static(points_in_window: np.ndarray, config: BevConfig,
@@ -139,31 +148,39 @@ def render_bev_static(points_in_window: np.ndarray, config: BevConfig,
     """Static raster S (C, H, W) float32 from (N, 3) window-frame points (metres).
 
     ``point_labels`` (N,) uint8 Cityscapes train ids (255 = unlabelled) or ``None``.
-    Points above ``max_height_m`` (overhangs, tree crowns) are ignored for occupancy;
-    NaN points are dropped.
+    Points at or above ``max_height_m`` (overhangs, tree crowns) and NaN points are ignored.
+    Vectorised without compaction: points outside the raster go to a dummy cell.
     """
-    n_cells = config.size_px * config.size_px
+    size = config.size_px
+    n_cells = size * size
     channels = bev_num_channels(config)
-    out = np.zeros((channels, n_cells), np.float32)
     pts = np.asarray(points_in_window, dtype=np.float32)
     if pts.shape[0] == 0:
-        return out.reshape(channels, config.size_px, config.size_px)
-    row, col, inside = bev_cell_index(pts, config)
-    z = pts[:, 2]
+        return np.zeros((channels, size, size), np.float32)
+    _, x_max, y_max = bev_extent(config)
+    inv = 1.0 / config.resolution_m
+    M = np.array([[-inv, 0.0, 0.0, x_max * inv], [0.0, -inv, 0.0, y_max * inv], [0.0, 0.0, 1.0, 0.0]])
+    row_f, col_f, z = _affine_rows(pts, M)
     with np.errstate(invalid="ignore"):
-        keep = inside & (z < config.max_height_m)
-    flat = (row * config.size_px + col)[keep]
-    zk = z[keep]
-    out[0] = np.bincount(flat, minlength=n_cells) > 0
-    height = np.zeros(n_cells, np.float32)
-    np.maximum.at(height, flat, np.clip(zk / config.max_height_m, 0.0, 1.0))
-    out[1] = np.round(height * 255.0) / 255.0
-    ground = np.abs(zk) <= config.ground_z_tolerance_m
-    out[2] = np.bincount(flat[ground], minlength=n_cells) > 0
+        ok = (row_f >= 0) & (row_f < size) & (col_f >= 0) & (col_f < size) & (z < config.max_height_m)
+        ground = ok & (np.abs(z) <= config.ground_z_tolerance_m)
+    # cast only finite in-range values (casting NaN/inf raises slow FP warnings)
+    row_i = np.minimum(np.where(ok, row_f, 0).astype(np.intp), size - 1)
+    col_i = np.minimum(np.where(ok, col_f, 0).astype(np.intp), size - 1)
+    flat_all = row_i * size + col_i
+    flat = np.where(ok, flat_all, n_cells)  # dummy cell n_cells for rejected points
+    out = np.zeros((channels, n_cells + 1), np.float32)
+    height = np.full(n_cells + 1, -1.0, np.float32)
+    z_ok = np.where(ok, z, np.float32(0.0))
+    np.maximum.at(height, flat, np.clip(z_ok * np.float32(1.0 / config.max_height_m), 0.0, 1.0))
+    out[0] = height >= 0.0
+    out[1] = np.round(np.maximum(height, 0.0) * 255.0) / 255.0
+    out[2, np.where(ground, flat, n_cells)] = 1.0
     if config.semantic_channels and point_labels is not None:
-        ch = _TRAIN_ID_TO_STATIC[np.asarray(point_labels, dtype=np.uint8)[keep]]
-        sel = ch >= 0
-        n_lab = len(STATIC_LABELS)
-        counts = np.bincount(ch[sel] * n_cells + flat[sel], minlength=n_lab * n_cells)
-        out[len(BASE_CHANNELS):] = (counts > 0).reshape(n_lab, n_cells)
-    return out.reshape(channels, config.size_px, config.size_px)
+        ch = _TRAIN_ID_TO_STATIC[np.asarray(point_labels, dtype=np.uint8)]
+        sem = out[len(BASE_CHANNELS):].reshape(-1)
+        key = np.where(ok & (ch >= 0), ch * (n_cells + 1) + flat, n_cells)
+        sem[key] = 1.0
+    out = out[:, :n_cells].reshape(channels, size, size)
+    # the dummy cell of the first semantic plane doubles as the dummy for all planes
+    return np.ascontiguousarray(out)
