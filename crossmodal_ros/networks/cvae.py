@@ -1,0 +1,81 @@
+"""Per-modality CVAE encoder q_m(z | y_m, c_m) and decoder p_m(y_m | z, c_m) (paper §3.2,
+supp. "Cross-Modal Embedding").
+
+Conditioning: every hidden layer sees ``c_m`` by **concatenation**,
+``h_(l+1) = act(W_l [h_l, c_m] + b_l)``, implemented as ``W_h h_l + W_c c_m`` so the ``c``
+projection is computed once per target and broadcast over the N latent samples. The output
+layer is a plain linear layer. The encoder uses leaky ReLU and the decoder ReLU, as the
+supplementary. The encoder returns the mean and the **log-variance** of a diagonal Gaussian
+(the paper says "standard deviation"; log-variance is the numerically stable equivalent).
+
+Trajectories enter and leave as normalised offsets from the last observed position,
+flattened to (..., T_pred * 2). The encoder also receives the future-valid mask so that
+missing target steps (zero-filled) are distinguishable from a zero offset.
+
+All modalities share one latent space: the same ``latent_dim`` and prior N(0, I); the
+cross-modal loss terms (training/losses.py) tie the posteriors of the views together.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+LOGVAR_MIN, LOGVAR_MAX = -12.0, 6.0
+
+
+class ConditionedMLP(nn.Module):
+    """``in_dim -> hidden... -> out_dim``; each hidden layer conditioned on c by concatenation."""
+
+    def __init__(self, in_dim: int, cond_dim: int, hidden: tuple[int, ...], out_dim: int,
+                 activation: type[nn.Module] = nn.ReLU):
+        super().__init__()
+        sizes = [in_dim] + list(hidden)
+        self.h_layers = nn.ModuleList(nn.Linear(sizes[i], sizes[i + 1]) for i in range(len(hidden)))
+        self.c_layers = nn.ModuleList(nn.Linear(cond_dim, sizes[i + 1], bias=False) for i in range(len(hidden)))
+        self.out = nn.Linear(sizes[-1], out_dim)
+        self.act = activation()
+
+    def forward(self, x: torch.Tensor, c: torch.Tensor) -> torch.Tensor:
+        """``x`` (..., [N,] in_dim) and ``c`` (..., cond_dim); when ``x`` has one more leading
+        dimension than ``c`` (the samples), ``c`` is broadcast over it."""
+        extra = x.dim() - c.dim()
+        h = x
+        for lin_h, lin_c in zip(self.h_layers, self.c_layers):
+            cc = lin_c(c)
+            for _ in range(extra):
+                cc = cc.unsqueeze(-2)
+            h = self.act(lin_h(h) + cc)
+        return self.out(h)
+
+
+class PosteriorEncoder(nn.Module):
+    """q_m(z | y_m, c_m): (B, K, T, 2) normalised future offsets + (B, K, T) valid + c
+    -> (mu, logvar) each (B, K, latent_dim)."""
+
+    def __init__(self, pred_steps: int, cond_dim: int, hidden: tuple[int, ...], latent_dim: int):
+        super().__init__()
+        self.net = ConditionedMLP(pred_steps * 3, cond_dim, hidden, 2 * latent_dim, nn.LeakyReLU)
+        self.latent_dim = latent_dim
+
+    def forward(self, future_n: torch.Tensor, future_valid: torch.Tensor, c: torch.Tensor
+                ) -> tuple[torch.Tensor, torch.Tensor]:
+        v = future_valid.to(future_n.dtype)
+        x = torch.cat([(future_n * v.unsqueeze(-1)).flatten(-2), v], dim=-1)
+        out = self.net(x, c)
+        mu, logvar = out[..., : self.latent_dim], out[..., self.latent_dim:]
+        return mu, logvar.clamp(LOGVAR_MIN, LOGVAR_MAX)
+
+
+class TrajectoryDecoder(nn.Module):
+    """p_m(y_m | z, c_m): z (B, K, N, latent) + c (B, K, cond) -> (B, K, N, T, 2) normalised
+    offsets from the last observed position."""
+
+    def __init__(self, pred_steps: int, cond_dim: int, hidden: tuple[int, ...], latent_dim: int):
+        super().__init__()
+        self.pred_steps = pred_steps
+        self.net = ConditionedMLP(latent_dim, cond_dim, hidden, pred_steps * 2, nn.ReLU)
+
+    def forward(self, z: torch.Tensor, c: torch.Tensor) -> torch.Tensor:
+        out = self.net(z, c)
+        return out.reshape(*out.shape[:-1], self.pred_steps, 2)

@@ -1,0 +1,266 @@
+"""The shared cross-modal trajectory predictor (paper §3) and its trajectory-only variant.
+
+``SharedCrossModalModel`` holds one branch per modality ("bev": LiDAR top-down view in
+metres, "frontal": camera view in pixels). A branch turns a batch of windows into the
+social-behaviour condition ``c_m`` (external CNNs + node encoders + GNN) and owns the
+modality's CVAE encoder ``q_m`` and decoder ``p_m``; all branches share one latent space.
+
+Batches are dicts of tensors keyed by the :class:`~crossmodal_ros.core.model_inputs.ModelInputs`
+field names with a leading batch dimension B and K padded across the batch (optional
+``agent_mask`` (B, K) bool marks real agents; otherwise an agent is real when any past step
+is valid). Every agent with a valid past is a target; all targets of all windows go
+through one batched pass.
+
+Output parameterisation: the decoder predicts, per future step, the offset from the
+target's last observed (valid) position, divided by the modality scale
+(``bev_scale_m`` metres, ``frontal_scale_px`` pixels). :meth:`SharedCrossModalModel.predict`
+returns absolute positions in the modality's frame and units.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import torch
+from torch import nn
+
+from crossmodal_ros.core.model_inputs import InputsConfig, ModelInputs
+from crossmodal_ros.networks.cvae import PosteriorEncoder, TrajectoryDecoder
+from crossmodal_ros.networks.encoders import ExternalEncoder, bev_metres_to_raster_px, frontal_px_to_raster_px
+from crossmodal_ros.networks.gnn import GraphTargetGNN
+from crossmodal_ros.networks.node_encoders import (
+    NeighbourNodeEncoder,
+    TargetNodeEncoder,
+    relative_step_features,
+    target_step_features,
+)
+from crossmodal_ros.networks.variants import VariantSpec
+from crossmodal_ros.training.config import ModelConfig
+
+LOG = logging.getLogger(__name__)
+
+#: Batch keys per modality: past positions, static map, flow, future positions.
+MODALITY_KEYS: dict[str, tuple[str, str, str, str]] = {
+    "bev": ("bev_past_m", "bev_static", "bev_flow", "bev_future_m"),
+    "frontal": ("frontal_past_px", "frontal_static", "frontal_flow", "frontal_future_px"),
+}
+
+
+def fill_invalid_steps(past: torch.Tensor, valid: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Replace invalid past steps by the previous valid one (leading invalid steps by the first
+    valid one). ``past`` (B, K, T, 2), ``valid`` (B, K, T) -> (filled past, last valid position
+    (B, K, 2)). Agents with no valid step keep their (meaningless) values."""
+    t = past.shape[-2]
+    steps = torch.arange(t, device=past.device).expand_as(valid)
+    forward_idx = torch.cummax(torch.where(valid, steps, torch.full_like(steps, -1)), dim=-1).values
+    first_idx = torch.argmax(valid.to(torch.int8), dim=-1, keepdim=True).expand_as(steps)
+    idx = torch.where(forward_idx >= 0, forward_idx, first_idx)
+    filled = torch.gather(past, -2, idx.unsqueeze(-1).expand_as(past))
+    return filled, filled[..., -1, :]
+
+
+class ModalityBranch(nn.Module):
+    """Condition ``c_m`` and CVAE of one modality."""
+
+    def __init__(self, modality: str, cfg: ModelConfig, inputs_cfg: InputsConfig, spec: VariantSpec,
+                 static_channels: int):
+        super().__init__()
+        if modality not in MODALITY_KEYS:
+            raise ValueError(f"unknown modality {modality!r}; known: {sorted(MODALITY_KEYS)}")
+        self.modality = modality
+        self.use_env = spec.use_env
+        self.use_soc = spec.use_soc
+        self.inputs_cfg = inputs_cfg
+        self.scale = float(cfg.bev_scale_m if modality == "bev" else cfg.frontal_scale_px)
+        if modality == "bev":
+            self.raster_hw = (inputs_cfg.bev.size_px, inputs_cfg.bev.size_px)
+        else:
+            self.raster_hw = (inputs_cfg.frontal.height_px, inputs_cfg.frontal.width_px)
+        d = cfg.node_dim
+        if self.use_env:
+            if cfg.cnn_channels[-1] != d:
+                raise ValueError(f"cnn_channels[-1] (d_E={cfg.cnn_channels[-1]}) must equal node_dim ({d}): the GNN adds h + f")
+            self.external = ExternalEncoder(static_channels, inputs_cfg.observed_steps - 1, tuple(cfg.cnn_channels),
+                                            tuple(cfg.cnn_strides), cfg.cnn_kernel, cfg.flow_scale_px)
+            omega_channels = cfg.cnn_channels[2]
+        else:
+            self.external = None
+            omega_channels = 0
+        self.target_encoder = TargetNodeEncoder(d, cfg.node_mlp_layers, omega_channels)
+        self.neighbour_encoder = NeighbourNodeEncoder(d, cfg.node_mlp_layers) if self.use_soc else None
+        self.gnn = GraphTargetGNN(d, cfg.gnn_dim, cfg.gnn_mlp_layers, cfg.gnn_rounds, cfg.cond_dim)
+        steps = inputs_cfg.predicted_steps
+        self.encoder = PosteriorEncoder(steps, cfg.cond_dim, tuple(cfg.encoder_hidden), cfg.latent_dim)
+        self.decoder = TrajectoryDecoder(steps, cfg.cond_dim, tuple(cfg.decoder_hidden), cfg.latent_dim)
+
+    # -- geometry ---------------------------------------------------------------------------
+    def raster_px(self, pos: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Positions in the modality's units -> raster (row, col) pixels."""
+        if self.modality == "bev":
+            return bev_metres_to_raster_px(pos, self.inputs_cfg.bev)
+        return frontal_px_to_raster_px(pos)
+
+    def agent_mask(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
+        """(B, K) agents usable as targets/nodes in this modality."""
+        mask = batch["past_valid"].any(-1)
+        if "agent_mask" in batch:
+            mask = mask & batch["agent_mask"]
+        if self.modality == "frontal" and "frontal_valid" in batch:
+            mask = mask & batch["frontal_valid"]
+        return mask
+
+    # -- condition --------------------------------------------------------------------------
+    def condition(self, batch: dict[str, torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """-> ``c`` (B, K, cond_dim), last observed position (B, K, 2) in the modality's
+        units, agent mask (B, K)."""
+        past_key, static_key, flow_key, _ = MODALITY_KEYS[self.modality]
+        valid = batch["past_valid"]
+        past, last = fill_invalid_steps(batch[past_key], valid)
+        mask = self.agent_mask(batch)
+        row, col = self.raster_px(past)
+        abs_n = torch.stack([row / self.raster_hw[0] * 2 - 1, col / self.raster_hw[1] * 2 - 1], dim=-1)
+        past_n = past / self.scale
+        last_n = last / self.scale
+        if self.external is not None:
+            f, omega = self.external(batch[static_key], batch[flow_key], row[..., -1], col[..., -1])
+        else:
+            f, omega = torch.zeros(*mask.shape, self.gnn.readout.in_features, device=past.device), None
+        h_k = self.target_encoder(target_step_features(past_n, last_n, abs_n, valid), omega)
+        neighbor_idx = batch["neighbor_idx"]
+        if self.neighbour_encoder is not None and neighbor_idx.shape[-1] > 0:
+            b, k, m = neighbor_idx.shape
+            idx = neighbor_idx.clamp(min=0)
+            nb_mask = (neighbor_idx >= 0) & torch.gather(mask.unsqueeze(1).expand(b, k, k), 2, idx) & mask.unsqueeze(-1)
+            h_j = self.neighbour_encoder(relative_step_features(past_n, valid, neighbor_idx))
+            f_j = torch.gather(f.unsqueeze(1).expand(b, k, k, f.shape[-1]), 2,
+                               idx.unsqueeze(-1).expand(b, k, m, f.shape[-1]))
+        else:
+            b, k = mask.shape
+            nb_mask = torch.zeros(b, k, 0, dtype=torch.bool, device=past.device)
+            h_j = f_j = h_k.new_zeros(b, k, 0, h_k.shape[-1])
+        c = self.gnn(h_k, f, h_j, f_j, nb_mask)
+        return c, last, mask
+
+    def target(self, batch: dict[str, torch.Tensor], last: torch.Tensor) -> torch.Tensor:
+        """Normalised future offsets (B, K, T_pred, 2)."""
+        future = batch[MODALITY_KEYS[self.modality][3]]
+        return (future - last.unsqueeze(-2)) / self.scale
+
+
+class SharedCrossModalModel(nn.Module):
+    """Paper §3: per-modality branches sharing one latent space N(0, I)."""
+
+    def __init__(self, cfg: ModelConfig, inputs_cfg: InputsConfig, spec: VariantSpec,
+                 static_channels: dict[str, int]):
+        super().__init__()
+        self.cfg = cfg
+        self.inputs_cfg = inputs_cfg
+        self.spec = spec
+        self.modalities = tuple(cfg.modalities)
+        self.branches = nn.ModuleDict({m: ModalityBranch(m, cfg, inputs_cfg, spec, static_channels.get(m, 0))
+                                       for m in self.modalities})
+        if spec.fusion:
+            if len(self.modalities) < 2:
+                raise ValueError("the fusion variant needs two modalities")
+            self.fuse = nn.Linear(cfg.cond_dim * len(self.modalities), cfg.cond_dim)
+        else:
+            self.fuse = None
+
+    @property
+    def latent_dim(self) -> int:
+        return self.cfg.latent_dim
+
+    # -- conditions -------------------------------------------------------------------------
+    def conditions(self, batch: dict[str, torch.Tensor], modalities: tuple[str, ...]
+                   ) -> dict[str, tuple[torch.Tensor, torch.Tensor, torch.Tensor]]:
+        """``{m: (c_m, last_m, mask_m)}`` for the requested output modalities. With fusion, every
+        c_m is the fusion of all branches' conditions (a modality's part is zero for agents
+        it does not see) and every modality's inputs are required."""
+        if self.fuse is None:
+            return {m: self.branches[m].condition(batch) for m in modalities}
+        raw = {m: self.branches[m].condition(batch) for m in self.modalities}
+        parts = [raw[m][0] * raw[m][2].unsqueeze(-1).to(raw[m][0].dtype) for m in self.modalities]
+        fused = self.fuse(torch.cat(parts, dim=-1))
+        return {m: (fused, raw[m][1], raw[m][2]) for m in modalities}
+
+    # -- training ---------------------------------------------------------------------------
+    def forward(self, batch: dict[str, torch.Tensor], num_samples: int = 1, cross_terms: bool | None = None,
+                generator: torch.Generator | None = None) -> dict:
+        """Training pass. Returns ``{"views": {m: view}, "cross": {"<dec>|<enc>": view}}`` where a
+        view has ``pred`` (B, K, N, T, 2) normalised offsets decoded from N posterior samples,
+        ``target`` (B, K, T, 2), ``step_mask`` (B, K, T) bool, ``agent_mask`` (B, K) bool, and for
+        "views" also ``mu``/``logvar`` (B, K, latent). Cross entries decode modality ``dec``'s
+        future from z ~ q_enc (only agents seen in both)."""
+        if cross_terms is None:
+            cross_terms = self.spec.cross_terms
+        conds = self.conditions(batch, self.modalities)
+        future_valid = batch["future_valid"]
+        views, posteriors = {}, {}
+        for m in self.modalities:
+            branch = self.branches[m]
+            c, last, mask = conds[m]
+            target = branch.target(batch, last)
+            step_mask = future_valid & mask.unsqueeze(-1)
+            mu, logvar = branch.encoder(target, step_mask, c)
+            eps = torch.randn(*mu.shape[:-1], num_samples, mu.shape[-1], generator=generator, device=mu.device)
+            z = mu.unsqueeze(-2) + torch.exp(0.5 * logvar).unsqueeze(-2) * eps
+            posteriors[m] = z
+            views[m] = {"pred": branch.decoder(z, c), "target": target, "step_mask": step_mask,
+                        "agent_mask": mask & step_mask.any(-1), "mu": mu, "logvar": logvar}
+        cross = {}
+        if cross_terms:
+            for m in self.modalities:
+                for other in self.modalities:
+                    if other == m:
+                        continue
+                    c = conds[m][0]
+                    both = views[m]["agent_mask"] & views[other]["agent_mask"]
+                    cross[f"{m}|{other}"] = {"pred": self.branches[m].decoder(posteriors[other], c),
+                                             "target": views[m]["target"],
+                                             "step_mask": views[m]["step_mask"] & both.unsqueeze(-1),
+                                             "agent_mask": both}
+        return {"views": views, "cross": cross}
+
+    # -- inference --------------------------------------------------------------------------
+    @torch.no_grad()
+    def predict(self, inputs: dict[str, torch.Tensor], modality: str, num_samples: int = 1,
+                generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """Test time, one modality: ``c_m`` from that modality's inputs only (fusion: both), z = 0
+        for ``num_samples == 1``, z ~ N(0, I) otherwise, decoder ``p_m``.
+
+        ``inputs``: batched dict (see module docstring). Returns ``(positions, agent_mask)``:
+        positions (B, K, N, T_pred, 2) absolute, in metres in the window frame for "bev" and
+        pixels in the first step's image for "frontal"; agent_mask (B, K) bool (rows of other
+        agents are meaningless)."""
+        if modality not in self.branches:
+            raise ValueError(f"model has no {modality!r} branch; it has {list(self.branches)}")
+        c, last, mask = self.conditions(inputs, (modality,))[modality]
+        b, k, _ = c.shape
+        if num_samples == 1:
+            z = c.new_zeros(b, k, 1, self.latent_dim)
+        else:
+            z = torch.randn(b, k, num_samples, self.latent_dim, generator=generator, device=c.device)
+        branch = self.branches[modality]
+        offsets = branch.decoder(z, c) * branch.scale
+        return offsets + last.reshape(b, k, 1, 1, 2), mask
+
+    def predict_window(self, inputs: ModelInputs, modality: str, num_samples: int = 1,
+                       generator: torch.Generator | None = None) -> np.ndarray:
+        """One unbatched window -> (K, N, T_pred, 2) float32 numpy, units as :meth:`predict`."""
+        batch = {k: torch.from_numpy(np.ascontiguousarray(v)).unsqueeze(0) for k, v in inputs.as_dict().items()}
+        positions, _ = self.predict(batch, modality, num_samples, generator)
+        return positions[0].numpy().astype(np.float32)
+
+
+class TrajectoryOnlyModel(SharedCrossModalModel):
+    """No Env: past tracks only, top-down ("bev") positions in metres. For the node's
+    ``motion_only`` branch and for pedestrian datasets (ETH/UCY) without rasters."""
+
+    def __init__(self, cfg: ModelConfig, inputs_cfg: InputsConfig, spec: VariantSpec,
+                 static_channels: dict[str, int] | None = None):
+        if spec.use_env or spec.fusion:
+            raise ValueError("the trajectory-only model has no Env and no fusion")
+        if tuple(cfg.modalities) != ("bev",):
+            raise ValueError(f"the trajectory-only model has the 'bev' modality only, got {cfg.modalities}")
+        super().__init__(cfg, inputs_cfg, spec, {})

@@ -1,0 +1,131 @@
+"""Plain-dict checkpoints, loadable with ``torch.load(path, weights_only=True)``.
+
+Keys:
+- ``version`` (int, :data:`CHECKPOINT_VERSION`), ``variant`` (str)
+- ``state_dict`` (model parameters)
+- ``model_config`` (resolved :class:`ModelConfig` as a plain dict)
+- ``inputs_config`` (:class:`InputsConfig` via ``config_to_dict``): the preprocessing the
+  model was trained with; ``flow_method`` repeats its optical-flow method
+- ``metrics`` (dict of floats), ``train_config`` (dict), ``step``/``epoch`` (ints)
+- optional ``optimizer`` (state dict) and ``torch_rng_state`` (uint8 tensor) for resuming
+
+:func:`check_preprocessing` compares a checkpoint's inputs configuration with the node's
+and raises :class:`PreprocessingMismatchError` naming every differing key.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from crossmodal_ros.core.config_loading import config_from_dict, config_to_dict
+from crossmodal_ros.core.model_inputs import InputsConfig
+from crossmodal_ros.training.config import ModelConfig, model_config_from_dict
+
+LOG = logging.getLogger(__name__)
+
+CHECKPOINT_VERSION = 1
+#: InputsConfig keys that do not change what one agent's inputs look like (runtime caps).
+PREPROCESSING_IGNORED_KEYS: frozenset[str] = frozenset({"max_agents"})
+
+
+class PreprocessingMismatchError(ValueError):
+    """The node's preprocessing differs from the one the checkpoint was trained with."""
+
+
+def make_checkpoint(model: torch.nn.Module, model_cfg: ModelConfig, inputs_cfg: InputsConfig,
+                    metrics: dict[str, float] | None = None, train_cfg: Any | None = None, step: int = 0,
+                    epoch: int = 0, optimizer: torch.optim.Optimizer | None = None) -> dict[str, Any]:
+    """The checkpoint dict (see module docstring)."""
+    ckpt: dict[str, Any] = {
+        "version": CHECKPOINT_VERSION,
+        "variant": model_cfg.variant,
+        "state_dict": {k: v.detach().cpu() for k, v in model.state_dict().items()},
+        "model_config": config_to_dict(model_cfg),
+        "inputs_config": config_to_dict(inputs_cfg),
+        "flow_method": inputs_cfg.flow_method,
+        "metrics": {k: float(v) for k, v in (metrics or {}).items()},
+        "train_config": config_to_dict(train_cfg) if train_cfg is not None else {},
+        "step": int(step),
+        "epoch": int(epoch),
+    }
+    if optimizer is not None:
+        ckpt["optimizer"] = optimizer.state_dict()
+        ckpt["torch_rng_state"] = torch.get_rng_state()
+    return ckpt
+
+
+def save_checkpoint(path: str | Path, ckpt: dict[str, Any]) -> Path:
+    """Write atomically (temp file + rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    torch.save(ckpt, tmp)
+    tmp.replace(path)
+    return path
+
+
+def load_checkpoint(path: str | Path) -> dict[str, Any]:
+    """``torch.load(weights_only=True)`` and a version check."""
+    ckpt = torch.load(Path(path), map_location="cpu", weights_only=True)
+    version = ckpt.get("version")
+    if version != CHECKPOINT_VERSION:
+        raise ValueError(f"checkpoint {path} has version {version!r}; this code reads version {CHECKPOINT_VERSION}")
+    return ckpt
+
+
+def inputs_config_of(ckpt: dict[str, Any]) -> InputsConfig:
+    """The :class:`InputsConfig` a checkpoint was trained with."""
+    return config_from_dict(InputsConfig, ckpt["inputs_config"], where="checkpoint.inputs_config")
+
+
+def model_from_checkpoint(ckpt_or_path: dict[str, Any] | str | Path, node_inputs_cfg: InputsConfig | None = None
+                          ) -> torch.nn.Module:
+    """Rebuild the model in eval mode. With ``node_inputs_cfg``, first check that the node's
+    preprocessing matches the checkpoint's (:func:`check_preprocessing`)."""
+    from crossmodal_ros.networks.registry import build_model  # networks import training.config
+
+    ckpt = ckpt_or_path if isinstance(ckpt_or_path, dict) else load_checkpoint(ckpt_or_path)
+    inputs_cfg = inputs_config_of(ckpt)
+    if node_inputs_cfg is not None:
+        check_preprocessing(inputs_cfg, node_inputs_cfg)
+    model = build_model(model_config_from_dict(ckpt["model_config"]), inputs_cfg)
+    model.load_state_dict(ckpt["state_dict"])
+    return model.eval()
+
+
+def _flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def check_preprocessing(checkpoint_inputs_cfg: InputsConfig | dict[str, Any],
+                        node_inputs_cfg: InputsConfig | dict[str, Any]) -> None:
+    """Raise :class:`PreprocessingMismatchError` when the two inputs configurations differ in
+    anything that changes the model's inputs (all keys but :data:`PREPROCESSING_IGNORED_KEYS`)."""
+    a = _flatten(checkpoint_inputs_cfg if isinstance(checkpoint_inputs_cfg, dict) else config_to_dict(checkpoint_inputs_cfg))
+    b = _flatten(node_inputs_cfg if isinstance(node_inputs_cfg, dict) else config_to_dict(node_inputs_cfg))
+    diffs = []
+    for key in sorted(set(a) | set(b)):
+        if key.split(".")[-1] in PREPROCESSING_IGNORED_KEYS and "." not in key:
+            continue
+        va, vb = a.get(key, "<missing>"), b.get(key, "<missing>")
+        if isinstance(va, (int, float)) and isinstance(vb, (int, float)) and not isinstance(va, bool):
+            same = abs(float(va) - float(vb)) <= 1e-9 * max(1.0, abs(float(va)))
+        else:
+            same = va == vb
+        if not same:
+            diffs.append(f"{key}: checkpoint={va!r} node={vb!r}")
+    if diffs:
+        raise PreprocessingMismatchError(
+            "the model checkpoint was trained with different preprocessing than the node is configured for; "
+            "fix the node's inputs parameters or use a matching checkpoint. Differences: " + "; ".join(diffs))

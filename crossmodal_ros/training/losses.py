@@ -1,0 +1,109 @@
+"""Training objective (paper Eqs. 12 and 14):
+
+    L_total = sum_m [ KL(q_m(z | y_m, c_m) || N(0, I)) + min_n ||y_m - y_hat_m,n||^2 ]
+              + lambda * sum_m K_max,m  +  cross-modal terms
+
+- KL of a diagonal Gaussian against N(0, I), summed over latent dimensions.
+- Reconstruction: the negative log-likelihood of a unit-variance Gaussian decoder up to a
+  constant, i.e. the squared L2 error summed over the valid future steps (normalised units),
+  taken for the best of the N posterior samples (the paper: "we find y_hat_n of the mode n
+  that best reconstructs the ground truth").
+- Diversity regulariser: K_ij = exp(-D(y_hat_i, y_hat_j) / (2 sigma_G^2)) with D the mean
+  over valid steps of the squared L2 distance between samples i != j; K_max is the largest
+  over pairs, per target; lambda = 10.
+- Cross terms (shared embedding): decoder m reconstructs y_m from z ~ q_m' (best of N).
+
+Every term is averaged over the targets that have a valid future in that view.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+
+from crossmodal_ros.training.config import TrainConfig
+
+
+def kl_standard_normal(mu: torch.Tensor, logvar: torch.Tensor) -> torch.Tensor:
+    """KL(N(mu, diag(exp(logvar))) || N(0, I)) summed over the last dimension."""
+    return 0.5 * (torch.exp(logvar) + mu.square() - 1.0 - logvar).sum(-1)
+
+
+def sample_errors(pred: torch.Tensor, target: torch.Tensor, step_mask: torch.Tensor) -> torch.Tensor:
+    """Squared L2 error summed over valid steps: pred (..., N, T, 2), target (..., T, 2),
+    step_mask (..., T) -> (..., N)."""
+    sq = (pred - target.unsqueeze(-3)).square().sum(-1)  # (..., N, T)
+    return (sq * step_mask.unsqueeze(-2).to(sq.dtype)).sum(-1)
+
+
+def best_of_n(errors: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """(..., N) errors -> (smallest error (...), index of the best sample (...))."""
+    best, idx = errors.min(dim=-1)
+    return best, idx
+
+
+def max_pairwise_similarity(pred: torch.Tensor, step_mask: torch.Tensor, sigma_g: float) -> torch.Tensor:
+    """K_max over sample pairs i != j: pred (..., N, T, 2), step_mask (..., T) -> (...).
+    Zero for N < 2."""
+    n = pred.shape[-3]
+    if n < 2:
+        return pred.new_zeros(pred.shape[:-3])
+    diff = pred.unsqueeze(-3) - pred.unsqueeze(-4)  # (..., N, N, T, 2)
+    sq = diff.square().sum(-1)  # (..., N, N, T)
+    w = step_mask.to(sq.dtype).unsqueeze(-2).unsqueeze(-2)
+    dist = (sq * w).sum(-1) / w.sum(-1).clamp(min=1.0)  # (..., N, N)
+    sim = torch.exp(-dist / (2.0 * sigma_g**2))
+    eye = torch.eye(n, dtype=torch.bool, device=pred.device)
+    sim = sim.masked_fill(eye, float("-inf"))
+    return sim.flatten(-2).max(dim=-1).values
+
+
+def _masked_mean(values: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    m = mask.to(values.dtype)
+    return (values * m).sum() / m.sum().clamp(min=1.0)
+
+
+@dataclass(frozen=True)
+class LossWeights:
+    """Resolved loss weights of one training run."""
+
+    kl: float = 1.0
+    recon: float = 1.0
+    diversity: float = 10.0
+    sigma_g: float = 0.1
+    cross: float = 1.0
+    modality: tuple[float, ...] = (1.0, 1.0)
+
+    @staticmethod
+    def from_config(train_cfg: TrainConfig, diversity_on: bool = True) -> "LossWeights":
+        return LossWeights(kl=train_cfg.kl_weight, recon=train_cfg.recon_weight,
+                           diversity=train_cfg.diversity_weight if diversity_on else 0.0,
+                           sigma_g=train_cfg.sigma_g, cross=train_cfg.cross_weight,
+                           modality=tuple(train_cfg.modality_weights))
+
+
+def total_loss(outputs: dict, weights: LossWeights, modalities: tuple[str, ...]) -> tuple[torch.Tensor, dict[str, float]]:
+    """The scalar objective of :meth:`SharedCrossModalModel.forward`'s outputs and a dict of
+    its parts (floats, for logging)."""
+    total = None
+    parts: dict[str, float] = {}
+    for i, m in enumerate(modalities):
+        v = outputs["views"][m]
+        w_m = weights.modality[i] if i < len(weights.modality) else 1.0
+        mask = v["agent_mask"]
+        kl = _masked_mean(kl_standard_normal(v["mu"], v["logvar"]), mask)
+        recon = _masked_mean(best_of_n(sample_errors(v["pred"], v["target"], v["step_mask"]))[0], mask)
+        term = weights.kl * kl + weights.recon * recon
+        parts[f"{m}/kl"], parts[f"{m}/recon"] = float(kl.detach()), float(recon.detach())
+        if weights.diversity > 0:
+            kmax = _masked_mean(max_pairwise_similarity(v["pred"], v["step_mask"], weights.sigma_g), mask)
+            term = term + weights.diversity * kmax
+            parts[f"{m}/kmax"] = float(kmax.detach())
+        total = w_m * term if total is None else total + w_m * term
+    for name, v in outputs.get("cross", {}).items():
+        recon = _masked_mean(best_of_n(sample_errors(v["pred"], v["target"], v["step_mask"]))[0], v["agent_mask"])
+        total = total + weights.cross * weights.recon * recon
+        parts[f"cross/{name}"] = float(recon.detach())
+    parts["total"] = float(total.detach())
+    return total, parts

@@ -1,0 +1,43 @@
+"""A tiny model overfits one small batch: the loss falls a lot."""
+
+import torch
+
+from crossmodal_ros.core.model_inputs import BevConfig, FrontalConfig, InputsConfig
+from crossmodal_ros.networks.registry import build_model
+from crossmodal_ros.training.config import ModelConfig, TrainConfig
+from crossmodal_ros.training.losses import LossWeights, total_loss
+from crossmodal_ros.training.synthetic_batch import synthetic_batch
+
+# small rasters keep the test fast; the networks take their sizes from the config
+INPUTS = InputsConfig(bev=BevConfig(size_px=48, x_min_m=-12.0), frontal=FrontalConfig(width_px=96, height_px=32))
+TINY = dict(cnn_channels=(4, 8, 8, 32), node_dim=32, gnn_dim=32, cond_dim=32, latent_dim=4,
+            encoder_hidden=(64,), decoder_hidden=(64, 64))
+
+
+def overfit(variant: str, steps: int = 300) -> tuple[dict, dict]:
+    torch.manual_seed(0)
+    model = build_model(ModelConfig(variant=variant, **TINY), INPUTS)
+    batch = synthetic_batch(INPUTS, batch_size=2, num_agents=4, modalities=model.modalities,
+                            with_rasters=model.spec.use_env)
+    weights = LossWeights.from_config(TrainConfig(), diversity_on=model.spec.diversity)
+    opt = torch.optim.Adam(model.parameters(), lr=3e-3)
+    first = None
+    for _ in range(steps):
+        loss, parts = total_loss(model(batch, num_samples=4), weights, model.modalities)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        first = first or parts
+    return first, parts
+
+
+def test_full_model_overfits_one_batch():
+    first, last = overfit("full")
+    assert last["total"] < 0.3 * first["total"], (first, last)
+    assert last["bev/recon"] < 0.15 * first["bev/recon"], (first, last)
+    assert last["frontal/recon"] < 0.15 * first["frontal/recon"], (first, last)
+
+
+def test_trajectory_only_overfits_one_batch():
+    first, last = overfit("trajectory_only")
+    assert last["bev/recon"] < 0.15 * first["bev/recon"], (first, last)
