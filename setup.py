@@ -28,7 +28,7 @@ setup(
         "console_scripts": [
             "crossmodal_predictor = crossmodal_ros.ros.node:main",
             "crossmodal-replay = crossmodal_ros.ros.replay:main",
-            "crossmodal-demo = crossmodal_ros.tools.demo:main",
+            "crossmodal-demo = crossmodal_ros.ros.demo:main",
             "crossmodal-predict-bag = crossmodal_ros.tools.predict_bag:main",
             "crossmodal-sim = crossmodal_ros.tools.sim:main",
             "crossmodal-dataset = crossmodal_ros.tools.dataset:main",

@@ -17,6 +17,7 @@
       trigger: "tracks"
       timer_period_s: 0.1
       torch_threads: 1
+      diagnostics_period_s: 0.5
     health:
       lidar_timeout_s: 0.3
       camera_timeout_s: 0.3

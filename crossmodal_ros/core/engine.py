@@ -88,14 +88,15 @@ class PredictionEngine:
         self.overruns = 0
 
     # -------------------------------------------------------------- problems
-    def _problem(self, code: str, text: str, stamp_ns: int | None = None) -> None:
+    def record_problem(self, code: str, text: str, stamp_ns: int | None = None) -> None:
+        """Count a problem of kind ``code`` (the node logs new kinds once, repeats throttled)."""
         p = self.problems.setdefault(code, Problem(code, text))
         p.text, p.count, p.last_stamp_ns = text, p.count + 1, stamp_ns
 
     def _reject(self, name: str, err: Exception, stamp_ns: int | None) -> None:
         code = getattr(err, "code", f"{name}_unexpected_error")
         text = f"{name}: {err}" if isinstance(err, MessageError) else f"{name}: unexpected {type(err).__name__}: {err}"
-        self._problem(code, text, stamp_ns)
+        self.record_problem(code, text, stamp_ns)
         self.health.message_invalid(name, stamp_ns, str(err))
 
     @staticmethod
@@ -179,7 +180,7 @@ class PredictionEngine:
         if tracks.stamp_ns == 0 and tracks.num_objects == 0:
             return None  # an empty MarkerArray carries no stamp; nothing to predict
         if dropped:
-            self._problem("tracks_dropped_objects", f"tracks: dropped {dropped} object(s) with non-finite pose, "
+            self.record_problem("tracks_dropped_objects", f"tracks: dropped {dropped} object(s) with non-finite pose, "
                           "duplicate id or foreign frame", tracks.stamp_ns)
         if self.pipeline.add_tracks(tracks):
             self._after_clock_jump(tracks.stamp_ns)
@@ -190,7 +191,7 @@ class PredictionEngine:
 
     def _after_clock_jump(self, now_ns: int) -> None:
         """Time went backwards (bag loop): buffers were cleared; restart health and branch clocks."""
-        self._problem("clock_jump_back", "input stamps went backwards: buffers reset", now_ns)
+        self.record_problem("clock_jump_back", "input stamps went backwards: buffers reset", now_ns)
         self.health.reset()
         self.selector = BranchSelector(self.config.branch.hysteresis_s)
 
@@ -219,7 +220,7 @@ class PredictionEngine:
         try:
             predictions = self.predictor.step(window, decision.branch)
         except Exception as err:  # noqa: BLE001 - a failing model must not silence the node
-            self._problem("predictor_error", f"predictor failed on branch {decision.branch}: "
+            self.record_problem("predictor_error", f"predictor failed on branch {decision.branch}: "
                           f"{type(err).__name__}: {err}; served by constant velocity", now_ns)
             predictions = self.fallback.step(window, decision.branch)
             predictions.backend = f"{CONSTANT_VELOCITY} (fallback after error)"

@@ -33,6 +33,7 @@ class CycleConfig:
     trigger: str = "tracks"
     timer_period_s: float = 0.1
     torch_threads: int = 1
+    diagnostics_period_s: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -99,6 +100,8 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
     "cycle.trigger": "'tracks': one cycle per tracked-objects message; 'timer': a cycle every timer_period_s.",
     "cycle.timer_period_s": "Cycle period in timer mode, seconds (> 0).",
     "cycle.torch_threads": "torch intra-op threads inside the executor (>= 1).",
+    "cycle.diagnostics_period_s": "Publish /diagnostics at most this often, seconds (0 = every cycle); "
+                                  "always at once on a branch change.",
     "health.lidar_timeout_s": "LiDAR is STALE when no cloud arrived within this many seconds.",
     "health.camera_timeout_s": "Camera is STALE when no image arrived within this many seconds.",
     "health.semantic_timeout_s": "Semantic labels are STALE after this many seconds.",
@@ -166,6 +169,7 @@ def validate(config: NodeConfig) -> NodeConfig:
         need(isinstance(v, (int, float)) and math.isfinite(v) and v > 0, name, "must be a positive number")
     need(config.cycle.trigger in ("tracks", "timer"), "cycle.trigger", "must be 'tracks' or 'timer'")
     need(config.cycle.torch_threads >= 1, "cycle.torch_threads", "must be >= 1")
+    need(config.cycle.diagnostics_period_s >= 0, "cycle.diagnostics_period_s", "must be >= 0")
     need(config.health.min_points >= 0, "health.min_points", "must be >= 0")
     need(0.0 <= config.health.max_nonfinite_fraction <= 1.0, "health.max_nonfinite_fraction", "must be in [0, 1]")
     need(config.branch.hysteresis_s >= 0, "branch.hysteresis_s", "must be >= 0")

@@ -29,8 +29,6 @@ from crossmodal_ros.ros.params import declare_node_parameters
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-#: Diagnostics are published at most this often (and at once on every branch change).
-DIAGNOSTICS_PERIOD_S = 0.5
 
 
 def _track_message_type(type_name: str):
@@ -74,14 +72,19 @@ class PredictorNode(Node):
 
     # ---------------------------------------------------------------- cycles
     def _on_tracks(self, msg) -> None:
-        result = self.engine.on_tracks(msg)
+        try:
+            result = self.engine.on_tracks(msg)
+            if result is not None:
+                self._publish(result)
+        except Exception as err:  # noqa: BLE001 - the node must outlive any bug in a cycle
+            self.engine.record_problem("cycle_error", f"cycle failed: {type(err).__name__}: {err}")
         self._log_new_problems()
-        if result is not None:
-            self._publish(result)
 
     def _on_timer(self) -> None:
-        now_ns = self.get_clock().now().nanoseconds
-        self._publish(self.engine.cycle(now_ns))
+        try:
+            self._publish(self.engine.cycle(self.get_clock().now().nanoseconds))
+        except Exception as err:  # noqa: BLE001
+            self.engine.record_problem("cycle_error", f"cycle failed: {type(err).__name__}: {err}")
         self._log_new_problems()
 
     def _publish(self, result: CycleResult) -> None:
@@ -93,11 +96,14 @@ class PredictorNode(Node):
         branch = result.decision.branch
         if branch != self._last_branch:
             self.branch_pub.publish(String(data=branch))
-            level = self.get_logger().info if self._last_branch is None else self.get_logger().warning
-            level(f"branch {self._last_branch or '-'} -> {branch}: {result.decision.reason}")
+            text = f"branch {self._last_branch or '-'} -> {branch}: {result.decision.reason}"
+            if self._last_branch is None:
+                self.get_logger().info(text)
+            else:
+                self.get_logger().warning(text)
             self._last_branch = branch
             self._last_diag_ns = None  # report the transition at once
-        if self._last_diag_ns is None or result.stamp_ns - self._last_diag_ns >= DIAGNOSTICS_PERIOD_S * 1e9 \
+        if self._last_diag_ns is None or result.stamp_ns - self._last_diag_ns >= self.config.cycle.diagnostics_period_s * 1e9 \
                 or result.stamp_ns < self._last_diag_ns:
             statuses = cycle_statuses(result, self.engine.problems, self.engine.cycles, self.engine.overruns, self.model_name)
             self.diag_pub.publish(diagnostic_array(statuses, result.stamp_ns, self.get_name()))
@@ -112,8 +118,12 @@ class PredictorNode(Node):
             if seen == 0:
                 self.get_logger().warning(p.text)
             else:
-                self.get_logger().warning(f"{p.text} ({p.count} so far)", throttle_duration_sec=5.0)
+                self._log_repeat(f"{p.text} ({p.count} so far)")
             self._seen_problems[code] = p.count
+
+
+    def _log_repeat(self, text: str) -> None:
+        self.get_logger().warning(text, throttle_duration_sec=5.0)
 
 
 def main(args=None) -> int:

@@ -43,7 +43,7 @@ def wait_for_subscribers(node: Node, publishers: dict, timeout_s: float) -> list
         missing = [t for t, p in publishers.items() if p.get_subscription_count() == 0]
         if not missing:
             break
-        rclpy.spin_once(node, timeout_sec=0.05)
+        time.sleep(0.05)  # matching happens in the middleware; no spinning needed
     return missing
 
 

@@ -1,0 +1,288 @@
+"""``crossmodal-demo``: the node in its own process, a synthetic recording replayed over DDS with
+the LiDAR muted for a stretch in the middle, a probe recording what the node publishes, then a
+printed summary, a summary JSON, a bird's-eye PNG and a branch/latency timeline PNG.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import rclpy
+import yaml
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rosbags.highlevel import AnyReader
+
+from crossmodal_ros.core.geometry import se2_matrix, transform_points, transform_points_2d, se3_from_xyz_rpy
+from crossmodal_ros.core.muting import MuteWindow
+from crossmodal_ros.core.readers import read_odometry, read_pointcloud2, read_tracks_marker_array, stamp_to_ns
+from crossmodal_ros.core.run_summary import CycleRecord, summarize_run
+from crossmodal_ros.data.truth_lookup import TruthLookup
+from crossmodal_ros.ros.recorder import PredictorProbe
+from crossmodal_ros.ros.replay import replay
+from crossmodal_ros.viz.birdseye import plot_birdseye
+from crossmodal_ros.viz.timeline import plot_timeline
+
+logger = logging.getLogger("crossmodal-demo")
+NS = 1_000_000_000
+REPO = Path(__file__).resolve().parents[2]
+LIDAR_TOPIC = "/sensing/lidar/points"
+TRACKS_TOPIC = "/perception/tracked_objects"
+ODOM_TOPIC = "/localization/odometry"
+MARKERS_TOPIC = "/crossmodal_predictor/markers"
+
+
+def ensure_recording(cache_dir: Path, seed: int, duration_s: float):
+    """A synthetic recording for the demo, generated once and reused from ``cache_dir``."""
+    from crossmodal_ros.sim import generate_recording
+
+    out = cache_dir / f"demo_seed{seed}_{duration_s:g}s"
+    done = out / "scenario.json"
+    if done.is_file():
+        logger.info("reusing the recording in %s", out)
+    else:
+        logger.info("generating a %.0f s synthetic recording (seed %d) in %s", duration_s, seed, out)
+        if out.exists():
+            import shutil
+
+            shutil.rmtree(out)
+        generate_recording(out, seed=seed, duration_s=duration_s)
+    bag = next(p.parent for p in out.rglob("metadata.yaml"))
+    return out, bag
+
+
+def node_command(params_file: Path, extrinsics: dict, checkpoint: str | None) -> list[str]:
+    cmd = [sys.executable, "-m", "crossmodal_ros.ros.node", "--ros-args", "--params-file", str(params_file),
+           "-p", "cycle.diagnostics_period_s:=0.0"]
+    lidar, cam = extrinsics.get("lidar", {}), extrinsics.get("camera_front", {})
+    for name, value in (("extrinsics.lidar_xyz_m", lidar.get("xyz_m")), ("extrinsics.lidar_rpy_rad", lidar.get("rpy_rad")),
+                        ("extrinsics.camera_xyz_m", cam.get("body_xyz_m")), ("extrinsics.camera_rpy_rad", cam.get("body_rpy_rad"))):
+        if value is not None:
+            cmd += ["-p", f"{name}:=[{', '.join(f'{float(v):.6f}' for v in value)}]"]
+    if checkpoint:
+        cmd += ["-p", f"model.checkpoint:={checkpoint}"]
+    return cmd
+
+
+def cycles_from_outputs(probe: PredictorProbe) -> list[CycleRecord]:
+    """Cycle records from the received markers (branch from the namespace) and diagnostics."""
+    latency, backend, branch_at = {}, {}, {}
+    for arr in probe.recording.decoded("/diagnostics"):
+        for s in arr.status:
+            if s.name.endswith(": branch"):
+                values = {kv.key: kv.value for kv in s.values}
+                t = stamp_to_ns(arr.header.stamp)
+                latency[t] = float(values.get("cycle_latency_ms", "nan"))
+                backend[t] = values.get("backend", "?")
+                branch_at[t] = values.get("branch", "?")
+    cycles = []
+    for arr in probe.recording.decoded(MARKERS_TOPIC):
+        if not arr.markers:
+            continue
+        t = stamp_to_ns(arr.markers[0].header.stamp)
+        modes: dict[int, dict[int, np.ndarray]] = {}
+        branch = branch_at.get(t)
+        for m in arr.markers[1:]:
+            b, _, mode = m.ns.partition("/mode_")
+            branch = branch or b
+            modes.setdefault(int(m.id), {})[int(mode)] = np.array([[p.x, p.y] for p in m.points[1:]])
+        ids = np.array(sorted(modes), dtype=np.int64)
+        traj = np.stack([np.stack([modes[i][r] for r in sorted(modes[i])]) for i in ids]) if len(ids) else None
+        cycles.append(CycleRecord(t, branch or "?", backend.get(t, "?"), latency.get(t), ids, traj))
+    return cycles
+
+
+def model_name_from_log(node_log: Path) -> str:
+    """The model the node announced at start-up ("predicting with <name>; ...")."""
+    for line in node_log.read_text(errors="replace").splitlines():
+        if "predicting with " in line:
+            return line.split("predicting with ", 1)[1].split(";", 1)[0]
+    return "?"
+
+
+def read_inputs(bag: Path, mute: MuteWindow):
+    """Delivered tracks stamps, LiDAR stamps, ego poses and tracks from the bag (muting applied)."""
+    tracks_stamps, lidar_stamps, tracks, ego = [], [], {}, {}
+    with AnyReader([bag]) as reader:
+        start = reader.start_time
+        conns = [c for c in reader.connections if c.topic in (LIDAR_TOPIC, TRACKS_TOPIC, ODOM_TOPIC)]
+        for conn, t_ns, raw in reader.messages(connections=conns):
+            if conn.topic == LIDAR_TOPIC:
+                if not mute.covers(LIDAR_TOPIC, (t_ns - start) / NS):
+                    lidar_stamps.append(t_ns)
+                continue
+            msg = reader.deserialize(raw, conn.msgtype)
+            if conn.topic == TRACKS_TOPIC:
+                tr, _ = read_tracks_marker_array(msg)
+                if tr.num_objects:
+                    tracks_stamps.append(tr.stamp_ns)
+                    tracks[tr.stamp_ns] = tr
+            else:
+                pose = read_odometry(msg)
+                ego[pose.stamp_ns] = pose
+    return start, tracks_stamps, lidar_stamps, tracks, ego
+
+
+def cloud_in_odom(bag: Path, stamp_ns: int, ego_pose, T_ego_from_lidar: np.ndarray) -> np.ndarray:
+    with AnyReader([bag]) as reader:
+        conns = [c for c in reader.connections if c.topic == LIDAR_TOPIC]
+        for conn, t_ns, raw in reader.messages(connections=conns, start=stamp_ns - NS // 20, stop=stamp_ns + NS // 20):
+            cloud = read_pointcloud2(reader.deserialize(raw, conn.msgtype))
+            pts = transform_points(T_ego_from_lidar, cloud.points_in_lidar.astype(np.float64))
+            pts = pts[np.isfinite(pts).all(axis=1) & (pts[:, 2] > 0.3)]
+            return transform_points_2d(se2_matrix(*ego_pose.xy_m, ego_pose.yaw_rad), pts[:, :2])
+    return np.zeros((0, 2))
+
+
+def birdseye_panel(title, cycle, tracks, ego, truth, bag, T_ego_from_lidar):
+    stamps = np.array(sorted(tracks))
+    ego_stamps = np.array(sorted(ego))
+    pose = ego[int(ego_stamps[np.argmin(np.abs(ego_stamps - cycle.stamp_ns))])]
+    past_stamps = stamps[(stamps <= cycle.stamp_ns) & (stamps > cycle.stamp_ns - 2 * NS)]
+    past, predicted, true = {}, {}, {}
+    for k, tid in enumerate(cycle.track_ids):
+        pts = []
+        for t in past_stamps:
+            tr = tracks[int(t)]
+            hit = np.flatnonzero(tr.track_ids == tid)
+            if hit.size:
+                pts.append(tr.xy_m[hit[0]])
+        if pts:
+            past[int(tid)] = np.array(pts)
+        predicted[int(tid)] = cycle.trajectories[k]
+        gt = truth(int(tid), cycle.stamp_ns) if truth else None
+        if gt is not None:
+            true[int(tid)] = gt
+    return {"title": title, "ego_xy": pose.xy_m, "points_xy": cloud_in_odom(bag, cycle.stamp_ns, pose, T_ego_from_lidar),
+            "past": past, "predicted": predicted, "truth": true}
+
+
+def print_summary(summary: dict, paths: dict) -> None:
+    lat = summary["latency_ms"]
+    lines = [
+        "", "crossmodal_ros demo summary", "=" * 27,
+        f"model:            {summary.get('model', '?')}  (backends: {summary['backends']})",
+        f"cycles:           {summary['cycles']}  (silent: {summary['silent_cycles']})",
+        "branch timeline:  " + ", ".join(f"{t:.1f}s {b}" for t, b in summary["branch_timeline"]),
+        f"failover delay:   {summary['failover_delay_s']} s (last LiDAR message -> first non-lidar cycle)",
+        f"cycle latency:    p50 {lat['p50']} ms, p99 {lat['p99']} ms, max {lat['max']} ms",
+    ]
+    for branch, m in summary["metrics"].items():
+        lines.append(f"{branch:>8} branch:  minADE@4s {m['minADE_4s']:.2f} m, minFDE@4s {m['minFDE_4s']:.2f} m "
+                     f"over {m['count']} predictions")
+    lines += [f"{k}: {v}" for k, v in paths.items()]
+    print("\n".join(lines))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="crossmodal-demo", description=__doc__.splitlines()[0])
+    p.add_argument("--seed", type=int, default=7)
+    p.add_argument("--duration-s", type=float, default=30.0)
+    p.add_argument("--mute-start-s", type=float, default=12.0, help="LiDAR muted from here (s from start)")
+    p.add_argument("--mute-end-s", type=float, default=20.0, help="... to here")
+    p.add_argument("--out", type=Path, default=REPO / "out" / "demo")
+    p.add_argument("--cache", type=Path, default=REPO / ".cache")
+    p.add_argument("--domain-id", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "61") or 61))
+    p.add_argument("--bag", type=Path, help="replay this recording instead of the synthetic one "
+                   "(ground_truth.npz and extrinsics.yaml are looked for beside it)")
+    p.add_argument("--checkpoint", help="model.checkpoint for the node (default: the shipped model)")
+    p.add_argument("--params-file", type=Path, default=REPO / "config" / "crossmodal_predictor.yaml")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="[crossmodal-demo] %(message)s")
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
+    profile = REPO / "config" / "fastdds_large_messages.xml"
+    if profile.is_file():
+        os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(profile))
+    args.out.mkdir(parents=True, exist_ok=True)
+    if args.bag is not None:
+        rec_dir, bag = args.bag.parent, args.bag
+    else:
+        rec_dir, bag = ensure_recording(args.cache, args.seed, args.duration_s)
+    extrinsics_path = next(rec_dir.rglob("extrinsics.yaml"), None)
+    extrinsics = yaml.safe_load(extrinsics_path.read_text()) if extrinsics_path else {}
+    truth_path = next(rec_dir.rglob("ground_truth.npz"), None)
+    mute = MuteWindow(LIDAR_TOPIC, args.mute_start_s, args.mute_end_s)
+
+    node_log = args.out / "node.log"
+    logger.info("starting the node (log: %s)", node_log)
+    with open(node_log, "w") as log:
+        node_proc = subprocess.Popen(node_command(args.params_file, extrinsics, args.checkpoint), stdout=log,
+                                     stderr=subprocess.STDOUT, env=os.environ.copy())
+    rclpy.init(domain_id=args.domain_id)
+    probe = PredictorProbe()
+    executor = SingleThreadedExecutor()
+    executor.add_node(probe)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    try:
+        if not probe.wait_for_predictor(60.0):
+            logger.error("the node did not come up within 60 s; see %s", node_log)
+            return 1
+        replay_node = Node("crossmodal_demo_replay")
+        logger.info("replaying %s with %s muted from %.0f s to %.0f s", bag, LIDAR_TOPIC, mute.start_s, mute.end_s)
+        replay(bag, mutes=[f"{LIDAR_TOPIC}@{mute.start_s}-{mute.end_s}"], wait_s=15.0, node=replay_node)
+        time.sleep(1.5)  # let the last cycles arrive
+        if node_proc.poll() is not None:
+            logger.error("the node exited with code %s during the replay; see %s", node_proc.returncode, node_log)
+    finally:
+        node_proc.send_signal(signal.SIGINT)
+        try:
+            node_proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            node_proc.kill()
+        executor.shutdown()
+        rclpy.try_shutdown()
+
+    start_ns, tracks_stamps, lidar_stamps, tracks, ego = read_inputs(bag, mute)
+    truth = TruthLookup(truth_path) if truth_path else None
+    cycles = cycles_from_outputs(probe)
+    summary = summarize_run(cycles, tracks_stamps, lidar_stamps, [mute], LIDAR_TOPIC, start_ns, truth)
+    summary["model"] = model_name_from_log(node_log)
+    summary["recording"] = str(bag)
+    summary_path = args.out / "summary.json"
+    summary_path.write_text(json.dumps(summary, indent=2))
+    outputs_bag = args.out / "predictions_bag"
+    if outputs_bag.exists():
+        import shutil
+
+        shutil.rmtree(outputs_bag)
+    probe.write_bag(outputs_bag)
+
+    t_s = np.array([(c.stamp_ns - start_ns) / NS for c in cycles])
+    timeline_png = plot_timeline(args.out / "timeline.png", t_s, [c.branch for c in cycles],
+                                 np.array([c.latency_ms if c.latency_ms is not None else np.nan for c in cycles]),
+                                 [(mute.start_s, mute.end_s)], "active branch and cycle latency (LiDAR muted in orange)")
+    T_ego_from_lidar = se3_from_xyz_rpy(extrinsics.get("lidar", {}).get("xyz_m", (1.0, 0.0, 1.8)),
+                                        extrinsics.get("lidar", {}).get("rpy_rad", (0.0, 0.0, 0.0)))
+    panels = []
+    for branch, t_pick in (("lidar", mute.start_s - 2.0), ("rgb", (mute.start_s + mute.end_s) / 2)):
+        candidates = [c for c in cycles if c.branch == branch and c.track_ids is not None and len(c.track_ids)]
+        if candidates:
+            c = min(candidates, key=lambda c: abs((c.stamp_ns - start_ns) / NS - t_pick))
+            panels.append(birdseye_panel(f"{branch} branch at t = {(c.stamp_ns - start_ns) / NS:.1f} s ({c.backend})",
+                                         c, tracks, ego, truth, bag, T_ego_from_lidar))
+    paths = {"summary JSON": summary_path, "timeline PNG": timeline_png, "outputs bag": outputs_bag, "node log": node_log}
+    if panels:
+        paths["bird's-eye PNG"] = plot_birdseye(args.out / "birdseye.png", panels)
+    print_summary(summary, paths)
+    ok = summary["cycles"] > 0 and summary["silent_cycles"] == 0 and summary["failover_delay_s"] is not None
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
