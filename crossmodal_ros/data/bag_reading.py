@@ -1,0 +1,112 @@
+"""Read a rosbag2 (sqlite3 or MCAP) into core objects with ``rosbags`` (no ROS install needed).
+
+Messages are deserialised with the ROS 2 Jazzy typestore and converted by ``core.readers`` —
+the same attribute-access readers the live node uses — and yielded in the bag's log-time
+order (the order a replay publishes them in, which is what the node sees). Messages that fail
+to convert are counted and skipped, as the node would.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterator
+
+from crossmodal_ros.core import readers
+from crossmodal_ros.core.muting import MuteWindow, is_muted
+
+LOG = logging.getLogger(__name__)
+
+NS = 1_000_000_000
+
+#: Kinds of core objects yielded, with the InputPipeline method that takes each.
+KINDS: dict[str, str] = {
+    "cloud": "add_cloud", "image": "add_image", "labels": "add_labels",
+    "camera_info": "add_camera_info", "tracks": "add_tracks", "odometry": "add_odometry",
+}
+
+
+@dataclass(frozen=True)
+class BagTopics:
+    """Topic of each input kind (empty string: not read)."""
+
+    cloud: str = "/sensing/lidar/points"
+    image: str = "/sensing/camera/front/image_raw"
+    labels: str = "/sensing/camera/front/semantic"
+    camera_info: str = "/sensing/camera/front/camera_info"
+    tracks: str = "/perception/tracked_objects"
+    odometry: str = "/localization/odometry"
+
+    def by_topic(self) -> dict[str, str]:
+        return {getattr(self, k): k for k in KINDS if getattr(self, k)}
+
+
+@dataclass
+class ReadStats:
+    """Counts per kind of messages yielded and messages dropped (conversion errors, muted)."""
+
+    yielded: Counter = field(default_factory=Counter)
+    errors: Counter = field(default_factory=Counter)
+    muted: Counter = field(default_factory=Counter)
+
+
+def _convert(kind: str, msg):
+    if kind == "cloud":
+        return readers.read_pointcloud2(msg)
+    if kind == "image":
+        return readers.read_image(msg)
+    if kind == "labels":
+        return readers.read_image(msg, expect_mono=True)
+    if kind == "camera_info":
+        return readers.read_camera_info(msg)
+    if kind == "tracks":
+        return readers.read_tracks(msg)
+    if kind == "odometry":
+        return readers.read_odometry(msg)
+    raise ValueError(kind)
+
+
+def read_bag(bag_path: str | Path, topics: BagTopics | None = None, mute: tuple[MuteWindow, ...] = (),
+             kinds: tuple[str, ...] | None = None, stats: ReadStats | None = None) -> Iterator[tuple[str, object]]:
+    """Yield ``(kind, core_object)`` for the bag's input messages in log-time order.
+
+    ``kinds`` restricts what is deserialised (e.g. skip images to save time); ``stats``, when
+    given, is filled with counts; ``mute`` (``core.muting.MuteWindow``s, seconds from the bag's first message) drops
+    topics over time windows (failover tests).
+    """
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    topics = topics or BagTopics()
+    by_topic = topics.by_topic()
+    if kinds is not None:
+        by_topic = {t: k for t, k in by_topic.items() if k in kinds}
+    stats = stats if stats is not None else ReadStats()
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    with AnyReader([Path(bag_path)], default_typestore=typestore) as reader:
+        conns = [c for c in reader.connections if c.topic in by_topic]
+        missing = sorted(set(by_topic) - {c.topic for c in conns})
+        if missing:
+            LOG.info("bag %s lacks topics %s", bag_path, missing)
+        start_ns = reader.start_time
+        for conn, log_ns, raw in reader.messages(connections=conns):
+            kind = by_topic[conn.topic]
+            rel_s = (log_ns - start_ns) / NS
+            if mute and is_muted(list(mute), conn.topic, rel_s):
+                stats.muted[kind] += 1
+                continue
+            try:
+                obj = _convert(kind, reader.deserialize(raw, conn.msgtype))
+            except (readers.MessageError, ValueError) as exc:
+                stats.errors[kind] += 1
+                LOG.debug("skipping %s message on %s: %s", kind, conn.topic, exc)
+                continue
+            stats.yielded[kind] += 1
+            yield kind, obj
+
+
+def feed(pipeline, kind: str, obj) -> None:
+    """Hand one ``read_bag`` item to an ``InputPipeline``."""
+    getattr(pipeline, KINDS[kind])(obj)

@@ -1,0 +1,93 @@
+"""``crossmodal-dataset``: extract training datasets from recordings.
+
+    crossmodal-dataset build BAG... --out DIR [--stride-s 0.4] [--config inputs.yaml]
+                       [--set key=value ...] [--modalities bev,frontal] [--workers N]
+    crossmodal-dataset info DIR
+
+Each BAG is a rosbag2 directory (or .mcap/.db3 file) with ``ground_truth.npz`` and
+``extrinsics.yaml`` inside or beside it (what ``crossmodal-sim`` writes). One process per bag.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+
+from crossmodal_ros.core.config_loading import ConfigError, config_from_dict, load_yaml_config
+from crossmodal_ros.core.model_inputs import InputsConfig
+
+LOG = logging.getLogger("crossmodal_ros.tools.dataset")
+
+
+def _config(args) -> InputsConfig:
+    if args.config:
+        return load_yaml_config(InputsConfig, args.config, args.set)
+    if args.set:
+        import yaml
+        data: dict = {}
+        for item in args.set:
+            key, _, raw = item.partition("=")
+            node = data
+            parts = key.split(".")
+            for part in parts[:-1]:
+                node = node.setdefault(part, {})
+            node[parts[-1]] = yaml.safe_load(raw)
+        return config_from_dict(InputsConfig, data)
+    return InputsConfig()
+
+
+def _summary(desc: dict) -> str:
+    t = desc["totals"]
+    lines = [
+        f"samples: {t['samples']} from {t['bags']} bag(s), {t['windows_considered']} windows considered",
+        f"skipped windows: {t['skipped'] or 'none'}",
+        f"agents: {t['agents']} ({t['agents_incomplete_future']} with an incomplete future, kept as context)",
+        f"size: {t['bytes'] / 1e6:.1f} MB ({t['bytes_per_sample'] / 1e3:.1f} kB/sample)",
+        f"flow: {desc['flow_method']}, modalities: {','.join(desc['modalities'])}",
+    ]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="crossmodal-dataset", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    b = sub.add_parser("build", help="extract samples from bags into shards")
+    b.add_argument("bags", nargs="+", help="rosbag2 directories or files")
+    b.add_argument("--out", required=True, help="dataset directory (created)")
+    b.add_argument("--stride-s", type=float, default=0.4, help="time between extracted windows (s)")
+    b.add_argument("--config", help="YAML InputsConfig")
+    b.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key")
+    b.add_argument("--modalities", default="bev,frontal")
+    b.add_argument("--workers", type=int, default=None, help="processes (default: CPU count)")
+    b.add_argument("--shard-size", type=int, default=256)
+    b.add_argument("--no-progress", action="store_true")
+    i = sub.add_parser("info", help="print a dataset's summary")
+    i.add_argument("dir")
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+
+    if args.command == "info":
+        with open(f"{args.dir}/dataset.json") as fh:
+            desc = json.load(fh)
+        print(_summary(desc))
+        return 0
+
+    from crossmodal_ros.core.flow import FlowMethodUnavailable
+    from crossmodal_ros.data.dataset import build_dataset
+
+    try:
+        config = _config(args)
+        modalities = tuple(m for m in args.modalities.split(",") if m)
+        desc = build_dataset(args.bags, args.out, config, stride_s=args.stride_s, modalities=modalities,
+                             shard_size=args.shard_size, workers=args.workers, progress=not args.no_progress)
+    except (ConfigError, FlowMethodUnavailable, FileNotFoundError, ValueError) as err:
+        print(f"crossmodal-dataset: {err}", file=sys.stderr)
+        return 2
+    print(_summary(desc))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
