@@ -10,7 +10,9 @@ Methods (``InputsConfig.flow_method``):
 - ``"auto"``: ``tvl1`` when available, else ``dis``.
 
 Flow is forward flow from image t to image t+1, in pixels of the image: channel 0 is the
-displacement along u (columns, to the right), channel 1 along v (rows, down). Pairs of
+displacement along u (columns, to the right), channel 1 along v (rows, down). Flow is kept only
+where a box is drawn in either image of the pair and set to 0 elsewhere (DIS propagates flow
+into the textureless background; the paper's flow images are of boxes only). Pairs of
 all-zero images (no agent drawn) give exact zeros without running the solver.
 """
 
@@ -75,9 +77,12 @@ class FlowEstimator:
 
     def pair(self, prev_u8: np.ndarray, next_u8: np.ndarray) -> np.ndarray:
         """Flow (H, W, 2) float32 px from ``prev_u8`` to ``next_u8`` (both (H, W) uint8)."""
-        if not prev_u8.any() and not next_u8.any():
+        support = (prev_u8 > 0) | (next_u8 > 0)
+        if not support.any():
             return np.zeros(prev_u8.shape + (2,), np.float32)
-        return self._impl.calc(np.ascontiguousarray(prev_u8), np.ascontiguousarray(next_u8), None)
+        flow = self._impl.calc(np.ascontiguousarray(prev_u8), np.ascontiguousarray(next_u8), None)
+        flow[~support] = 0.0  # the solvers smear flow into the textureless background
+        return flow
 
     def sequence(self, images_u8: np.ndarray) -> np.ndarray:
         """Flow between consecutive images of a (T, H, W) uint8 stack -> (T-1, 2, H, W) float32."""

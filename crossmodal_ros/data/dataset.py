@@ -118,7 +118,10 @@ class ShardWriter:
         key = f"{self._count_in_shard:05d}"
         for name, value in arrays.items():
             buf = io.BytesIO()
-            np.lib.format.write_array(buf, np.ascontiguousarray(value), allow_pickle=False)
+            value = np.asarray(value)
+            if not value.flags.c_contiguous:
+                value = np.ascontiguousarray(value)
+            np.lib.format.write_array(buf, value, allow_pickle=False)
             self._zip.writestr(f"{key}/{name}.npy", buf.getvalue())
         self._count_in_shard += 1
         return self.shard_name, key
