@@ -1,0 +1,60 @@
+import numpy as np
+import pytest
+
+from crossmodal_ros.core.health import INVALID, OK, STALE, HealthMonitor, check_cloud, check_image
+from crossmodal_ros.core.types import CameraImage, CameraIntrinsics, PointCloud
+
+NS = 1_000_000_000
+
+
+def cloud(points):
+    pts = np.asarray(points, np.float32).reshape(-1, 3)
+    return PointCloud(0, "lidar", pts, np.zeros(0, np.float32), np.zeros(0, np.uint16))
+
+
+@pytest.mark.parametrize("points, reason_part", [
+    (np.zeros((0, 3)), "no points"),
+    (np.ones((5, 3)), "only 5 finite points"),
+    (np.vstack([np.ones((40, 3)), np.full((60, 3), np.nan)]), "60% of points are NaN/Inf"),
+    (np.vstack([np.ones((90, 3)), np.full((10, 3), np.inf)]), None),
+])
+def test_cloud_checks(points, reason_part):
+    reason = check_cloud(cloud(points), min_points=10, max_nonfinite_fraction=0.5)
+    if reason_part is None:
+        assert reason is None
+    else:
+        assert reason_part in reason
+
+
+def test_image_size_must_match_camera_info():
+    img = CameraImage(0, "cam", np.zeros((20, 64, 3), np.uint8))
+    assert check_image(img, CameraIntrinsics(64, 20, np.eye(3))) is None
+    assert "64x20 but CameraInfo says 32x20" in check_image(img, CameraIntrinsics(32, 20, np.eye(3)))
+
+
+def test_stale_after_timeout_and_ok_again():
+    h = HealthMonitor({"lidar": 0.3})
+    assert h.evaluate(0)["lidar"].state == STALE
+    h.message_ok("lidar", 1 * NS)
+    assert h.evaluate(int(1.2 * NS))["lidar"].state == OK
+    s = h.evaluate(int(1.35 * NS))["lidar"]
+    assert s.state == STALE and "no message for 0.35 s (timeout 0.30 s)" in s.reason
+    h.message_ok("lidar", int(1.4 * NS))
+    assert h.evaluate(int(1.4 * NS))["lidar"].state == OK
+
+
+def test_invalid_until_a_good_message():
+    h = HealthMonitor({"lidar": 0.3})
+    h.message_invalid("lidar", 1 * NS, "cloud has no points")
+    s = h.evaluate(1 * NS)["lidar"]
+    assert (s.state, s.reason) == (INVALID, "cloud has no points")
+    h.message_ok("lidar", int(1.1 * NS))
+    assert h.evaluate(int(1.1 * NS))["lidar"].state == OK
+
+
+def test_stamps_going_backwards_are_invalid():
+    h = HealthMonitor({"lidar": 1.0})
+    h.message_ok("lidar", 2 * NS)
+    h.message_ok("lidar", int(1.9 * NS))
+    s = h.evaluate(2 * NS)["lidar"]
+    assert s.state == INVALID and "backwards by 100.0 ms" in s.reason

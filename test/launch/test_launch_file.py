@@ -1,0 +1,38 @@
+"""The launch file parses, names a real executable and a shipped params file; runs when launch_ros exists."""
+
+import ast
+import configparser
+import importlib.util
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+LAUNCH = ROOT / "launch" / "crossmodal_predictor.launch.py"
+
+
+def constants():
+    tree = ast.parse(LAUNCH.read_text())
+    return {t.id: n.value.value for n in tree.body if isinstance(n, ast.Assign)
+            for t in n.targets if isinstance(t, ast.Name) and isinstance(n.value, ast.Constant)}
+
+
+def test_launch_file_names_real_executable_and_files():
+    c = constants()
+    setup = (ROOT / "setup.py").read_text()
+    assert re.search(rf'"{c["EXECUTABLE"]} = crossmodal_ros\.ros\.node:main"', setup)
+    assert (ROOT / "config" / c["PARAMS_FILE"]).is_file()
+    assert (ROOT / "config" / c["FASTDDS_PROFILE"]).is_file()
+    assert c["PACKAGE"] == "crossmodal_ros"
+    cfg = configparser.ConfigParser()
+    cfg.read(ROOT / "setup.cfg")
+    assert "lib/crossmodal_ros" in cfg["install"]["install_scripts"]  # where ros2 run/launch look
+
+
+@pytest.mark.skipif(importlib.util.find_spec("launch_ros") is None, reason="launch_ros is not installable from the package index")
+def test_launch_description_builds():
+    spec = importlib.util.spec_from_file_location("launch_file", LAUNCH)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.generate_launch_description().entities
