@@ -59,38 +59,41 @@ class BoxSet:
 
 
 def intersect_box(origin_m: np.ndarray, dirs: np.ndarray, centre_m: np.ndarray, yaw_rad: float,
-                  half_extent_m: np.ndarray):
-    """Intersect rays ``origin_m + t * dirs`` (dirs (..., 3)) with one box.
-
-    Returns ``t`` (...) ray parameter of the entry point (inf on a miss or when the origin is
-    inside) and ``normal`` (..., 3) the outward face normal in odom at the hit.
-    """
-    c, s = np.cos(yaw_rad), np.sin(yaw_rad)
-    rel = origin_m - centre_m
-    o = np.array([c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1], rel[2]])
+                  half_extent_m: np.ndarray) -> np.ndarray:
+    """Ray parameter ``t`` (...) where rays ``origin_m + t * dirs`` (dirs (..., 3)) enter one box
+    (inf on a miss or when the origin is inside). Keeps the dtype of ``dirs``."""
+    c, s = float(np.cos(yaw_rad)), float(np.sin(yaw_rad))
+    rel = np.asarray(origin_m, dtype=np.float64) - np.asarray(centre_m, dtype=np.float64)
+    o = (c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1], float(rel[2]))
     dx = c * dirs[..., 0] + s * dirs[..., 1]
     dy = -s * dirs[..., 0] + c * dirs[..., 1]
     dz = dirs[..., 2]
-    tn = np.full(dx.shape, -np.inf)
-    tf = np.full(dx.shape, np.inf)
-    axis = np.zeros(dx.shape, np.int8)
-    sign = np.zeros(dx.shape)
-    for k, d in enumerate((dx, dy, dz)):
-        with np.errstate(divide="ignore", invalid="ignore"):
-            inv = 1.0 / np.where(np.abs(d) < 1e-12, 1e-12, d)
-        t1 = (-half_extent_m[k] - o[k]) * inv
-        t2 = (half_extent_m[k] - o[k]) * inv
-        lo = np.minimum(t1, t2)
-        hi = np.maximum(t1, t2)
-        better = lo > tn
-        axis = np.where(better, k, axis)
-        sign = np.where(better, -np.sign(d), sign)
-        tn = np.maximum(tn, lo)
-        tf = np.minimum(tf, hi)
-    hit = (tf >= tn) & (tn > 1e-6)
-    t = np.where(hit, tn, np.inf)
-    nl = np.zeros(dx.shape + (3,))
-    for k in range(3):
-        nl[..., k] = np.where(axis == k, sign, 0.0)
-    normal = np.stack([c * nl[..., 0] - s * nl[..., 1], s * nl[..., 0] + c * nl[..., 1], nl[..., 2]], axis=-1)
-    return t, normal
+    tn = None
+    tf = None
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for k, d in enumerate((dx, dy, dz)):
+            h = float(half_extent_m[k])
+            inv = 1.0 / d
+            t1 = (-h - o[k]) * inv
+            t2 = (h - o[k]) * inv
+            lo = np.minimum(t1, t2)
+            hi = np.maximum(t1, t2)
+            if tn is None:
+                tn, tf = lo, hi
+            else:
+                np.maximum(tn, lo, out=tn)
+                np.minimum(tf, hi, out=tf)
+        hit = (tf >= tn) & (tn > 1e-6)
+    return np.where(hit, tn, np.inf)
+
+
+def box_normals(points_m: np.ndarray, centre_m: np.ndarray, yaw_rad: float, half_extent_m: np.ndarray) -> np.ndarray:
+    """Outward face normals (N, 3) in odom of points (N, 3) lying on one box's surface."""
+    c, s = float(np.cos(yaw_rad)), float(np.sin(yaw_rad))
+    rel = np.asarray(points_m, dtype=np.float64) - centre_m
+    local = np.stack([c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1], rel[:, 2]], axis=1)
+    ratio = np.abs(local) / np.maximum(half_extent_m, 1e-6)
+    axis = np.argmax(ratio, axis=1)
+    nl = np.zeros_like(local)
+    nl[np.arange(len(local)), axis] = np.sign(local[np.arange(len(local)), axis])
+    return np.stack([c * nl[:, 0] - s * nl[:, 1], s * nl[:, 0] + c * nl[:, 1], nl[:, 2]], axis=1)

@@ -33,7 +33,7 @@ class CameraRenderer:
         self.dirs_cam = pix @ Kinv.T  # (H, W, 3) optical frame, z = 1 (t is depth)
         rows = np.linspace(0.0, 1.0, H)[:, None, None]
         self.sky_rgb = np.broadcast_to((1 - rows) * np.array([110.0, 150.0, 215.0]) + rows * np.array([200.0, 215.0, 230.0]),
-                                       (H, W, 3)).copy()
+                                       (H, W, 3)).astype(np.float32)
 
     def render(self, T_odom_from_camera: np.ndarray, boxes: BoxSet, raster: GroundRaster,
                rng: np.random.Generator, brightness: float = 1.0):
@@ -41,7 +41,7 @@ class CameraRenderer:
         cam = self.camera
         R = T_odom_from_camera[:3, :3]
         origin = T_odom_from_camera[:3, 3]
-        dirs = self.dirs_cam @ R.T
+        dirs = (self.dirs_cam @ R.T).astype(np.float32)
         hits = cast_ground(origin, dirs, MAX_GROUND_M)
         if boxes.count:
             corners = boxes.corners()
@@ -73,7 +73,7 @@ class CameraRenderer:
             pts = origin[None, :2] + dirs[g][:, :2] * hits.t[g][:, None]
             r, c, inside = raster.cells(pts)
             label[g] = np.where(inside, raster.label[r, c], CITYSCAPES_TRAIN_IDS["terrain"])
-            rgb[g] = np.where(inside[:, None], raster.colour[r, c], (86, 118, 64)).astype(np.float64)
+            rgb[g] = np.where(inside[:, None], raster.colour[r, c], np.array((86, 118, 64), np.uint8))
         bh = hits.box >= 0
         if np.any(bh):
             bi = hits.box[bh]
@@ -86,8 +86,9 @@ class CameraRenderer:
             band = (np.floor(hit_pts[:, 2] / 1.5) % 2 == 1) & (np.floor((hit_pts[:, 0] + hit_pts[:, 1]) / 1.2) % 2 == 0)
             rgb[bh] = np.where((bld & band)[:, None], rgb[bh] * 0.6, rgb[bh])
         hit = np.isfinite(hits.t)
-        haze = 1.0 - np.exp(-np.where(hit, hits.t, 0.0) / 350.0)
-        rgb = rgb * (1 - haze[..., None]) + np.array([190.0, 200.0, 215.0]) * haze[..., None]
-        rgb = rgb * brightness + rng.normal(0.0, 2.5, size=rgb.shape)
+        haze = (1.0 - np.exp(-np.where(hit, hits.t, 0.0) / 350.0)).astype(np.float32)
+        rgb += (np.array([190.0, 200.0, 215.0], np.float32) - rgb) * haze[..., None]
+        rgb *= np.float32(brightness)
+        rgb += rng.standard_normal(size=rgb.shape, dtype=np.float32) * np.float32(2.5)
         depth = np.where(hit, hits.t, np.inf)
         return np.clip(rgb, 0, 255).astype(np.uint8), label, depth

@@ -34,7 +34,7 @@ class Lidar:
         rig = self.rig
         R = T_odom_from_lidar[:3, :3]
         origin = T_odom_from_lidar[:3, 3]
-        dirs = self.dirs_lidar @ R.T
+        dirs = (self.dirs_lidar @ R.T).astype(np.float32)
         hits = cast_ground(origin, dirs, rig.lidar_max_range_m)
         T_lidar_from_odom = invert_se3(T_odom_from_lidar)
         if boxes.count:

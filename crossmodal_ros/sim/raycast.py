@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from crossmodal_ros.sim.boxes import BoxSet, intersect_box
+from crossmodal_ros.sim.boxes import BoxSet, box_normals, intersect_box
 
 
 @dataclass
@@ -39,23 +39,19 @@ def cast_box_into(hits: RayHits, origin_m: np.ndarray, dirs: np.ndarray, boxes: 
 
     ``rows`` is a slice, ``cols`` a slice or an index array.
     """
-    sub = dirs[rows][:, cols]
-    t, normal = intersect_box(origin_m, sub, boxes.centre_m[b], float(boxes.yaw_rad[b]), boxes.half_extent_m[b])
-    cur_t = hits.t[rows][:, cols]
+    sub = dirs[rows, cols] if isinstance(cols, slice) else dirs[rows][:, cols]
+    t = intersect_box(origin_m, sub, boxes.centre_m[b], float(boxes.yaw_rad[b]), boxes.half_extent_m[b])
+    cur_t = hits.t[rows, cols] if isinstance(cols, slice) else hits.t[rows][:, cols]
     nearer = t < cur_t
     if not np.any(nearer):
         return
-    if isinstance(cols, slice):
-        view_t = hits.t[rows, cols]
-        view_t[nearer] = t[nearer]
-        hits.box[rows, cols][nearer] = b
-        hits.ground[rows, cols][nearer] = False
-        hits.normal[rows, cols][nearer] = normal[nearer]
-    else:
-        r_idx = np.arange(hits.t.shape[0])[rows]
-        rr, cc = np.nonzero(nearer)
-        R, C = r_idx[rr], np.asarray(cols)[cc]
-        hits.t[R, C] = t[rr, cc]
-        hits.box[R, C] = b
-        hits.ground[R, C] = False
-        hits.normal[R, C] = normal[rr, cc]
+    rr, cc = np.nonzero(nearer)
+    r_idx = np.arange(hits.t.shape[0])[rows]
+    c_idx = np.arange(hits.t.shape[1])[cols]
+    R, C = r_idx[rr], c_idx[cc]
+    tv = t[rr, cc]
+    hits.t[R, C] = tv
+    hits.box[R, C] = b
+    hits.ground[R, C] = False
+    pts = origin_m[None, :] + dirs[R, C].astype(np.float64) * tv[:, None]
+    hits.normal[R, C] = box_normals(pts, boxes.centre_m[b], float(boxes.yaw_rad[b]), boxes.half_extent_m[b])
