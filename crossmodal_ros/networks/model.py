@@ -8,7 +8,8 @@ modality's CVAE encoder ``q_m`` and decoder ``p_m``; all branches share one late
 Batches are dicts of tensors keyed by the :class:`~crossmodal_ros.core.model_inputs.ModelInputs`
 field names with a leading batch dimension B and K padded across the batch (optional
 ``agent_mask`` (B, K) bool marks real agents; otherwise an agent is real when any past step
-is valid). Every agent with a valid past is a target; all targets of all windows go
+is valid). The dataset extra ``frontal_future_in_front`` (B, K, T_pred), when present, masks
+frontal target steps whose pixel position is meaningless. Every agent with a valid past is a target; all targets of all windows go
 through one batched pass.
 
 Output parameterisation: the decoder predicts, per future step, the offset from the
@@ -202,6 +203,8 @@ class SharedCrossModalModel(nn.Module):
             c, last, mask = conds[m]
             target = branch.target(batch, last)
             step_mask = future_valid & mask.unsqueeze(-1)
+            if m == "frontal" and "frontal_future_in_front" in batch:
+                step_mask = step_mask & batch["frontal_future_in_front"]  # pixel target meaningful
             mu, logvar = branch.encoder(target, step_mask, c)
             eps = torch.randn(*mu.shape[:-1], num_samples, mu.shape[-1], generator=generator, device=mu.device)
             z = mu.unsqueeze(-2) + torch.exp(0.5 * logvar).unsqueeze(-2) * eps
@@ -235,6 +238,10 @@ class SharedCrossModalModel(nn.Module):
         agents are meaningless)."""
         if modality not in self.branches:
             raise ValueError(f"model has no {modality!r} branch; it has {list(self.branches)}")
+        if inputs["past_valid"].shape[1] == 0:  # a window without agents
+            b = inputs["past_valid"].shape[0]
+            return (torch.zeros(b, 0, num_samples, self.inputs_cfg.predicted_steps, 2),
+                    torch.zeros(b, 0, dtype=torch.bool))
         c, last, mask = self.conditions(inputs, (modality,))[modality]
         b, k, _ = c.shape
         if num_samples == 1:

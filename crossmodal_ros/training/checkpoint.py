@@ -38,15 +38,17 @@ class PreprocessingMismatchError(ValueError):
 
 def make_checkpoint(model: torch.nn.Module, model_cfg: ModelConfig, inputs_cfg: InputsConfig,
                     metrics: dict[str, float] | None = None, train_cfg: Any | None = None, step: int = 0,
-                    epoch: int = 0, optimizer: torch.optim.Optimizer | None = None) -> dict[str, Any]:
-    """The checkpoint dict (see module docstring)."""
+                    epoch: int = 0, optimizer: torch.optim.Optimizer | None = None,
+                    flow_method: str | None = None) -> dict[str, Any]:
+    """The checkpoint dict (see module docstring). ``flow_method``: the label the dataset
+    recorded (e.g. ``"dis:ultrafast"``); default the inputs config's ``flow_method``."""
     ckpt: dict[str, Any] = {
         "version": CHECKPOINT_VERSION,
         "variant": model_cfg.variant,
         "state_dict": {k: v.detach().cpu() for k, v in model.state_dict().items()},
         "model_config": config_to_dict(model_cfg),
         "inputs_config": config_to_dict(inputs_cfg),
-        "flow_method": inputs_cfg.flow_method,
+        "flow_method": flow_method or inputs_cfg.flow_method,
         "metrics": {k: float(v) for k, v in (metrics or {}).items()},
         "train_config": config_to_dict(train_cfg) if train_cfg is not None else {},
         "step": int(step),

@@ -67,6 +67,8 @@ class TrainConfig:
     grad_clip: float = 5.0
     num_workers: int = 0
     val_every_steps: int = 500
+    val_max_batches: int = 0  # 0 = the whole validation set
+    resume: bool = True  # continue from <out_dir>/last.pt when it exists
     log_every_steps: int = 50
     max_minutes: float = 0.0  # 0 = no wall-clock limit
     # Loss.

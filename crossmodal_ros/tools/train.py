@@ -1,0 +1,75 @@
+"""Train a trajectory-prediction model: ``crossmodal-train --config config/train/<name>.yaml [key=value ...]``.
+
+Overrides use dotted keys of the YAML (``train.epochs=3 model.latent_dim=8``). The training
+and validation datasets (``train.train_data``, ``train.val_data``; directories written by
+``crossmodal-dataset``) decide the preprocessing; the checkpoints in ``train.out_dir``
+(``best.pt``, ``last.pt``) record it. Multi-process: ``torchrun --nproc_per_node=2 -m
+crossmodal_ros.tools.train --config ...`` (gloo, CPU).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+from pathlib import Path
+
+import yaml
+
+from crossmodal_ros.core.config_loading import config_to_dict
+from crossmodal_ros.networks.variants import variant_spec
+from crossmodal_ros.training.checkpoint import check_preprocessing
+from crossmodal_ros.training.config import ExperimentConfig, load_experiment_config
+
+LOG = logging.getLogger("crossmodal_ros.tools.train")
+
+
+def dataset_fields(cfg: ExperimentConfig) -> tuple[str, ...] | None:
+    """The dataset fields the model needs (rasters skipped without Env, other views skipped)."""
+    from crossmodal_ros.data.dataset import FIELD_ENCODING
+
+    spec = variant_spec(cfg.model.variant)
+    mods = ("bev",) if spec.trajectory_only else tuple(cfg.model.modalities)
+    keep = []
+    for name in FIELD_ENCODING:
+        view = "bev" if name.startswith("bev_") else "frontal" if name.startswith("frontal_") else None
+        if view is not None and view not in mods:
+            continue
+        if not spec.use_env and (name.endswith("_static") or name.endswith("_flow")):
+            continue
+        keep.append(name)
+    return tuple(keep)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="crossmodal-train", description=__doc__.splitlines()[0])
+    parser.add_argument("--config", required=True, help="config/train/<name>.yaml")
+    parser.add_argument("overrides", nargs="*", help="section.key=value overrides")
+    parser.add_argument("--log-level", default="INFO")
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=args.log_level, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+
+    from crossmodal_ros.data.dataset import TrajectoryDataset, collate_samples
+    from crossmodal_ros.training.loop import train
+
+    cfg = load_experiment_config(args.config, args.overrides)
+    fields = dataset_fields(cfg)
+    train_set = TrajectoryDataset(cfg.train.train_data, fields=fields)
+    val_set = TrajectoryDataset(cfg.train.val_data, fields=fields) if cfg.train.val_data else None
+    if val_set is not None:
+        check_preprocessing(train_set.inputs_config, val_set.inputs_config)
+    out_dir = Path(cfg.train.out_dir)
+    if int(os.environ.get("RANK", "0")) == 0:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        with open(out_dir / "config.yaml", "w") as fh:
+            yaml.safe_dump({**config_to_dict(cfg), "overrides": list(args.overrides), "source": str(args.config)}, fh)
+    LOG.info("training %s on %d windows (val %s) -> %s", cfg.model.variant, len(train_set),
+             len(val_set) if val_set is not None else "none", out_dir)
+    result = train(cfg, train_set.inputs_config, train_set, val_set, collate_samples, flow_method=train_set.flow_method)
+    LOG.info("best score %.4f after %d steps in %.1f min; checkpoints in %s", result.best_score, result.steps,
+             result.seconds / 60, out_dir)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

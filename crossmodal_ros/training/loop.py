@@ -1,0 +1,188 @@
+"""Plain PyTorch training loop: seeded, tqdm progress, periodic validation, best and last
+checkpoints, resumable from ``<out_dir>/last.pt``; data-parallel over processes with
+``torchrun`` (gloo backend, CPU) when ``WORLD_SIZE`` > 1.
+
+Validation score: minADE@4s (N = ``val_samples``) of the "bev" view when the model has one
+(else its first view); lower is better; ``best.pt`` holds the best so far.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import random
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import torch
+from torch.utils.data import DataLoader, Dataset
+from tqdm import tqdm
+
+from crossmodal_ros.core.model_inputs import InputsConfig
+from crossmodal_ros.metrics.evaluation import evaluate, results_from_errors
+from crossmodal_ros.networks.registry import build_model, resolve_model_config
+from crossmodal_ros.training.checkpoint import load_checkpoint, make_checkpoint, save_checkpoint
+from crossmodal_ros.training.config import ExperimentConfig
+from crossmodal_ros.training.losses import LossWeights, total_loss
+
+LOG = logging.getLogger(__name__)
+
+
+@dataclass
+class TrainResult:
+    """What a run ended with."""
+
+    best_score: float
+    best_metrics: dict[str, float]
+    steps: int
+    epochs: int
+    seconds: float
+    out_dir: Path
+
+
+def seed_everything(seed: int) -> None:
+    """Python, numpy and torch RNGs."""
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+def _distributed() -> tuple[int, int]:
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    if world > 1 and not torch.distributed.is_initialized():
+        torch.distributed.init_process_group(backend="gloo")
+    rank = torch.distributed.get_rank() if world > 1 else 0
+    return rank, world
+
+
+def validation_metrics(model: torch.nn.Module, loader: DataLoader, cfg: ExperimentConfig, dt_s: float,
+                       max_batches: int = 0) -> tuple[float, dict[str, float]]:
+    """(score, flat metrics) on the validation loader."""
+    model.eval()
+
+    def batches():
+        for i, b in enumerate(loader):
+            if max_batches and i >= max_batches:
+                return
+            yield b
+
+    n = cfg.train.val_samples
+    views = tuple(model.modalities)
+    errors = evaluate(model, batches(), views, (1, n) if n > 1 else (1,), dt_s, cfg.model.variant,
+                      seed=cfg.train.seed, with_constant_velocity=False)
+    results = results_from_errors(errors, per_class=False).get(cfg.model.variant, {})
+    flat: dict[str, float] = {}
+    for n_key, by_view in results.items():
+        for view, cell in by_view.items():
+            for h, v in cell["minADE"].items():
+                if v is not None:
+                    flat[f"val/{view}/{n_key}/minADE@{h}"] = v
+            for h, v in cell["minFDE"].items():
+                if v is not None:
+                    flat[f"val/{view}/{n_key}/minFDE@{h}"] = v
+    main_view = "bev" if "bev" in views else views[0]
+    score = flat.get(f"val/{main_view}/N={n}/minADE@4s", float("inf"))
+    model.train()
+    return score, flat
+
+
+def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, val_set: Dataset | None,
+          collate_fn: Callable, flow_method: str | None = None) -> TrainResult:
+    """Train ``cfg.model`` on ``train_set``; checkpoints in ``cfg.train.out_dir``."""
+    tc = cfg.train
+    rank, world = _distributed()
+    seed_everything(tc.seed + rank)
+    out_dir = Path(tc.out_dir)
+    model_cfg = resolve_model_config(cfg.model, inputs_cfg)
+    model = build_model(model_cfg, inputs_cfg)
+    opt = torch.optim.Adam(model.parameters(), lr=tc.lr, weight_decay=tc.weight_decay)
+    step, epoch, best_score, best_metrics = 0, 0, float("inf"), {}
+    last_path = out_dir / "last.pt"
+    if tc.resume and last_path.is_file():
+        ckpt = load_checkpoint(last_path)
+        model.load_state_dict(ckpt["state_dict"])
+        if "optimizer" in ckpt:
+            opt.load_state_dict(ckpt["optimizer"])
+        if "torch_rng_state" in ckpt:
+            torch.set_rng_state(ckpt["torch_rng_state"])
+        step, epoch = int(ckpt["step"]), int(ckpt["epoch"])
+        best_score = float(ckpt["metrics"].get("best_score", float("inf")))
+        best_metrics = dict(ckpt["metrics"])
+        if rank == 0:
+            LOG.info("resumed from %s at epoch %d step %d (best %.4f)", last_path, epoch, step, best_score)
+    net: torch.nn.Module = model
+    if world > 1:
+        net = torch.nn.parallel.DistributedDataParallel(model, find_unused_parameters=True)
+    sampler = torch.utils.data.distributed.DistributedSampler(train_set, seed=tc.seed) if world > 1 else None
+    g = torch.Generator().manual_seed(tc.seed + rank)
+    loader = DataLoader(train_set, batch_size=tc.batch_size, shuffle=sampler is None, sampler=sampler,
+                        collate_fn=collate_fn, num_workers=tc.num_workers, generator=g, drop_last=False)
+    val_loader = (DataLoader(val_set, batch_size=tc.batch_size, shuffle=False, collate_fn=collate_fn,
+                             num_workers=tc.num_workers) if val_set is not None and rank == 0 else None)
+    weights = LossWeights.from_config(tc, diversity_on=model.spec.diversity)
+    started = time.monotonic()
+    train_cfg_for_ckpt = tc
+
+    def checkpoint(path: Path, metrics: dict[str, float], with_optimizer: bool) -> None:
+        save_checkpoint(path, make_checkpoint(model, model_cfg, inputs_cfg, metrics=metrics, train_cfg=train_cfg_for_ckpt,
+                                              step=step, epoch=epoch, optimizer=opt if with_optimizer else None,
+                                              flow_method=flow_method))
+
+    def validate() -> None:
+        nonlocal best_score, best_metrics
+        if val_loader is None:
+            return
+        score, metrics = validation_metrics(model, val_loader, cfg, inputs_cfg.dt_s, tc.val_max_batches)
+        LOG.info("step %d validation score %.4f %s", step, score,
+                 {k: round(v, 3) for k, v in metrics.items() if k.endswith("@4s")})
+        if score < best_score:
+            best_score, best_metrics = score, {**metrics, "best_score": score, "best_step": float(step)}
+            checkpoint(out_dir / "best.pt", best_metrics, with_optimizer=False)
+
+    def out_of_budget() -> bool:
+        return (tc.max_steps and step >= tc.max_steps) or (tc.max_minutes and (time.monotonic() - started) / 60 >= tc.max_minutes)
+
+    model.train()
+    done = bool(out_of_budget())
+    while epoch < tc.epochs and not done:
+        if sampler is not None:
+            sampler.set_epoch(epoch)
+        bar = tqdm(loader, desc=f"epoch {epoch + 1}/{tc.epochs}", disable=rank != 0, leave=False)
+        for batch in bar:
+            batch = {k: v for k, v in batch.items() if isinstance(v, torch.Tensor)}
+            if batch["past_valid"].shape[1] == 0 or not bool(batch["future_valid"].any()):
+                continue  # no agent with a target in this batch
+            outputs = net(batch, num_samples=tc.train_samples)
+            loss, parts = total_loss(outputs, weights, model.modalities)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            if tc.grad_clip > 0:
+                torch.nn.utils.clip_grad_norm_(model.parameters(), tc.grad_clip)
+            opt.step()
+            step += 1
+            if rank == 0:
+                bar.set_postfix(loss=f"{parts['total']:.3f}")
+                if tc.log_every_steps and step % tc.log_every_steps == 0:
+                    LOG.info("step %d %s", step, {k: round(v, 4) for k, v in parts.items()})
+                if tc.val_every_steps and step % tc.val_every_steps == 0:
+                    validate()
+                    checkpoint(last_path, {**best_metrics, "best_score": best_score}, with_optimizer=True)
+            if out_of_budget():
+                done = True
+                break
+        if not done:
+            epoch += 1
+        if rank == 0:
+            validate()
+            checkpoint(last_path, {**best_metrics, "best_score": best_score}, with_optimizer=True)
+    if rank == 0 and not (out_dir / "best.pt").is_file():
+        checkpoint(out_dir / "best.pt", {**best_metrics, "best_score": best_score}, with_optimizer=False)
+    seconds = time.monotonic() - started
+    if rank == 0:
+        LOG.info("training done: %d steps, %d epochs, %.1f s, best score %.4f", step, epoch, seconds, best_score)
+    if world > 1:
+        torch.distributed.barrier()
+    return TrainResult(best_score, best_metrics, step, epoch, seconds, out_dir)
