@@ -237,3 +237,36 @@ def test_online_window_equals_dataset_sample(bag, tmp_path):
             assert np.allclose(sample[name], value, atol=2e-2, rtol=1e-3), name
         else:
             assert np.array_equal(sample[name], value), name
+
+
+def test_simulator_recording_parity(tmp_path):
+    """Same parity on a simulator recording (noisy tracker, ray-cast LiDAR, rendered labels)."""
+    sim = pytest.importorskip("crossmodal_ros.sim.recorder")
+    rec = sim.generate_recording(tmp_path / "rec", seed=3, duration_s=6.6)
+    config = InputsConfig()
+    stats = extract_bag(rec.bag_path, tmp_path / "ds", config, stride_s=0.4)
+    assert stats.samples_written >= 2, stats
+    from crossmodal_ros.data.dataset import write_dataset_json
+    write_dataset_json(tmp_path / "ds", config, "dis:ultrafast", ("bev", "frontal"), 0.4)
+    ds = TrajectoryDataset(tmp_path / "ds")
+    want = {e["stamp_ns"]: i for i, e in enumerate(ds.samples)}
+    T_lidar, T_cam = load_extrinsics(rec.extrinsics_path)
+    pipe = InputPipeline(config, T_lidar, T_cam)
+    gt = GroundTruth.load(rec.ground_truth_path)
+    checked = 0
+    for kind, obj in read_bag(rec.bag_path):
+        feed(pipe, kind, obj)
+        if kind == "tracks" and obj.stamp_ns in want:
+            w = pipe.window(obj.stamp_ns)
+            online = build_model_inputs(w, config)
+            fut, valid, _ = future_targets(gt, w, config.predicted_steps)
+            online = fill_targets(online, w, fut, valid, config).as_dict()
+            sample = ds[want[obj.stamp_ns]]
+            for name, value in online.items():
+                if name.endswith("_flow"):
+                    assert np.allclose(sample[name], value, atol=2e-2, rtol=1e-3), name
+                else:
+                    assert np.array_equal(sample[name], value), name
+            assert sample["bev_static"][0].any() and sample["frontal_static"].any()
+            checked += 1
+    assert checked == stats.samples_written
