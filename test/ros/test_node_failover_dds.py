@@ -1,0 +1,101 @@
+"""The real node in a subprocess, a tiny bag replayed over loopback DDS with the LiDAR muted."""
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+from bagbuilders import NS, START_NS, write_tiny_bag
+from crossmodal_ros.core.readers import stamp_to_ns
+from crossmodal_ros.ros.recorder import PredictorProbe
+from crossmodal_ros.ros.replay import replay
+
+pytestmark = pytest.mark.dds
+LIDAR_TIMEOUT_S, HYSTERESIS_S, PERIOD_S = 0.3, 1.0, 0.1
+MUTE = (3.0, 5.0)
+
+
+@pytest.fixture
+def ros_context(domain_id):
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
+    yield ctx
+    ctx.try_shutdown()
+
+
+def start_node(domain_id, *params):
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    cmd = [sys.executable, "-m", "crossmodal_ros.ros.node", "--ros-args", "--params-file", "config/crossmodal_predictor.yaml",
+           "-p", "cycle.diagnostics_period_s:=0.0", "-p", f"health.lidar_timeout_s:={LIDAR_TIMEOUT_S}",
+           "-p", f"branch.hysteresis_s:={HYSTERESIS_S}", "-p", "model.checkpoint:=constant_velocity"]
+    for p in params:
+        cmd += ["-p", p]
+    return subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def branch_statuses(probe):
+    out = []
+    for arr in probe.recording.decoded("/diagnostics"):
+        for s in arr.status:
+            if s.name.endswith(": branch"):
+                out.append((stamp_to_ns(arr.header.stamp), {kv.key: kv.value for kv in s.values}))
+    return out
+
+
+def test_failover_to_rgb_and_back_over_dds(tmp_path, ros_context, domain_id):
+    bag = write_tiny_bag(tmp_path / "bag", duration_s=8.0)
+    node = start_node(domain_id)
+    probe = PredictorProbe(context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(probe)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    try:
+        assert probe.wait_for_predictor(60.0), "node did not come up"
+        replay(bag, mutes=[f"/sensing/lidar/points@{MUTE[0]}-{MUTE[1]}"], wait_s=15.0,
+               node=Node("test_replay", context=ros_context))
+        deadline = time.monotonic() + 5
+        while time.monotonic() < deadline and len(probe.recording.of("/crossmodal_predictor/markers")) < 80:
+            time.sleep(0.1)
+    finally:
+        node.send_signal(signal.SIGINT)
+        out, _ = node.communicate(timeout=15)
+        executor.shutdown()
+    markers = probe.recording.decoded("/crossmodal_predictor/markers")
+    assert len(markers) >= 75, out  # 80 tracks messages; reliable QoS
+    assert markers[0].markers[0].action == 3  # DELETEALL first
+    strips = [m for m in markers[10].markers[1:]]
+    assert strips and all(m.type == 4 and m.header.frame_id == "odom" for m in strips)
+
+    statuses = branch_statuses(probe)
+    rel = [((t - START_NS) / NS, v["branch"]) for t, v in statuses]
+    first_rgb = next(t for t, b in rel if b == "rgb")
+    last_lidar_msg = MUTE[0] - PERIOD_S  # the last cloud before the mute
+    # down at the first cycle after the timeout: the fault shows at last + timeout, cycles every 0.1 s
+    assert last_lidar_msg + LIDAR_TIMEOUT_S < first_rgb <= last_lidar_msg + LIDAR_TIMEOUT_S + PERIOD_S + 1e-6
+    back = next(t for t, b in rel if b == "lidar" and t > first_rgb)
+    assert MUTE[1] + HYSTERESIS_S - 1e-6 <= back <= MUTE[1] + HYSTERESIS_S + PERIOD_S + 1e-6
+    switches = [(round((t - START_NS) / NS, 2), v["branch"]) for t, v in statuses if v["switched"] == "true"]
+    assert [b for _, b in switches][-2:] == ["rgb", "lidar"]
+    rgb_reason = next(v["reason"] for t, v in statuses if v["branch"] == "rgb")
+    assert "lidar STALE" in rgb_reason
+    assert all(v["backend"] == "constant_velocity" for _, v in statuses)
+    branches = [m.data for m in probe.recording.decoded("/crossmodal_predictor/active_branch")]
+    assert branches[-2:] == ["rgb", "lidar"]
+
+
+def test_node_rejects_bad_parameter_with_one_line(domain_id):
+    node = start_node(domain_id, "health.lidar_timeout_s:=-2.0")
+    out, _ = node.communicate(timeout=60)
+    assert node.returncode == 2
+    assert "parameter 'health.lidar_timeout_s' = -2.0: must be a positive number" in out
+    assert "Traceback" not in out

@@ -1,0 +1,51 @@
+import json
+
+import pytest
+from rosbags.highlevel import AnyReader
+
+from crossmodal_ros.core.muting import MuteWindow, parse_mute
+from crossmodal_ros.tools.predict_bag import main
+
+
+@pytest.mark.parametrize("spec, expected", [
+    ("/a", MuteWindow("/a", 0.0, None)),
+    ("/a@8-14", MuteWindow("/a", 8.0, 14.0)),
+    ("/a@8-", MuteWindow("/a", 8.0, None)),
+])
+def test_parse_mute(spec, expected):
+    assert parse_mute(spec) == expected
+
+
+@pytest.mark.parametrize("spec", ["@1-2", "/a@5-3", "/a@x-2", "/a@3"])
+def test_parse_mute_rejects(spec):
+    with pytest.raises(ValueError):
+        parse_mute(spec)
+
+
+def test_predict_bag_summary_and_output_bag(tiny_bag, tmp_path):
+    out = tmp_path / "pred"
+    summary_path = tmp_path / "summary.json"
+    rc = main([str(tiny_bag), "--out", str(out), "--mute", "/sensing/lidar/points@2-3.5",
+               "--summary-json", str(summary_path), "--checkpoint", "constant_velocity"])
+    assert rc == 0
+    s = json.loads(summary_path.read_text())
+    assert s["cycles"] == 60 and s["silent_cycles"] == 0
+    assert [b for _, b in s["branch_timeline"]] == ["lidar", "rgb", "lidar"]
+    assert s["failover_delay_s"] == pytest.approx(0.4)  # last cloud at 1.9 s, STALE after 0.3 s, next cycle 2.3 s
+    assert s["latency_ms"]["p50"] > 0 and "lidar" in s["metrics"]  # rgb cycles start after 2 s: no full 4 s future
+    assert s["metrics"]["lidar"]["count"] > 0
+    with AnyReader([out]) as reader:
+        topics = {c.topic: c.msgcount for c in reader.connections}
+    assert topics["/crossmodal_predictor/markers"] == 60 and topics["/crossmodal_predictor/active_branch"] == 3
+
+
+def test_predict_bag_is_deterministic(tiny_bag, tmp_path):
+    outs = []
+    for i in range(2):
+        path = tmp_path / f"s{i}.json"
+        assert main([str(tiny_bag), "--out", str(tmp_path / f"o{i}"), "--summary-json", str(path),
+                     "--checkpoint", "constant_velocity"]) == 0
+        s = json.loads(path.read_text())
+        s.pop("latency_ms")
+        outs.append(s)
+    assert outs[0] == outs[1]
