@@ -132,13 +132,13 @@ def point_labels_from_camera(points_in_ego: np.ndarray, camera, label_image: np.
     P = np.asarray(camera.K, dtype=np.float64) @ camera.T_camera_from_ego[:3]
     ud, vd, d = _affine_rows(points_in_ego, P)
     with np.errstate(invalid="ignore"):
-        # inside the image <=> 0 <= u*d < w*d and 0 <= v*d < h*d for d > 0 (no division needed)
-        ok = (d > 0.1) & (ud >= 0) & (ud < w * d) & (vd >= 0) & (vd < h * d)
-    u = np.divide(ud, d, out=np.zeros_like(ud), where=ok)
-    v = np.divide(vd, d, out=np.zeros_like(vd), where=ok)
-    ui = np.minimum(u.astype(np.intp), w - 1)  # float rounding at the right/bottom edge
-    vi = np.minimum(v.astype(np.intp), h - 1)
-    idx = np.where(ok, vi * w + ui, h * w)
+        # inside the image <=> 0 <= u*d < w*d and 0 <= v*d < h*d for d > 0 (no division needed;
+        # the 0.01 px margin keeps float rounding from producing u == w)
+        ok = (d > 0.1) & (ud >= 0) & (ud < (w - 0.01) * d) & (vd >= 0) & (vd < (h - 0.01) * d)
+    dd = np.where(ok, d, np.float32(1.0))
+    ui = np.where(ok, ud / dd, np.float32(0.0)).astype(np.int32)
+    vi = np.where(ok, vd / dd, np.float32(h)).astype(np.int32)  # rejected -> row h = dummy entry
+    idx = vi * np.int32(w) + ui
     table = np.append(labels.reshape(-1), np.uint8(UNLABELLED_ID))
     return table[idx]
 
@@ -164,11 +164,11 @@ def render_bev_static(points_in_window: np.ndarray, config: BevConfig,
     with np.errstate(invalid="ignore"):
         ok = (row_f >= 0) & (row_f < size) & (col_f >= 0) & (col_f < size) & (z < config.max_height_m)
         ground = ok & (np.abs(z) <= config.ground_z_tolerance_m)
-    # cast only finite in-range values (casting NaN/inf raises slow FP warnings)
-    row_i = np.minimum(np.where(ok, row_f, 0).astype(np.intp), size - 1)
-    col_i = np.minimum(np.where(ok, col_f, 0).astype(np.intp), size - 1)
-    flat_all = row_i * size + col_i
-    flat = np.where(ok, flat_all, n_cells)  # dummy cell n_cells for rejected points
+    # Rejected points get row = size, col = 0, i.e. the dummy cell n_cells; only finite in-range
+    # values are cast (casting NaN/inf raises slow FP warnings). int32 halves memory traffic.
+    row_i = np.where(ok, row_f, np.float32(size)).astype(np.int32)
+    col_i = np.where(ok, col_f, np.float32(0.0)).astype(np.int32)
+    flat = row_i * np.int32(size) + col_i
     out = np.zeros((channels, n_cells + 1), np.float32)
     height = np.full(n_cells + 1, -1.0, np.float32)
     z_ok = np.where(ok, z, np.float32(0.0))

@@ -75,14 +75,20 @@ class FlowEstimator:
         else:
             self._impl = cv2.optflow.DualTVL1OpticalFlow_create()
 
-    def pair(self, prev_u8: np.ndarray, next_u8: np.ndarray) -> np.ndarray:
-        """Flow (H, W, 2) float32 px from ``prev_u8`` to ``next_u8`` (both (H, W) uint8)."""
+    def pair(self, prev_u8: np.ndarray, next_u8: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """Flow (2, H, W) float32 px from ``prev_u8`` to ``next_u8`` (both (H, W) uint8), written
+        into ``out`` (2, H, W) when given."""
+        if out is None:
+            out = np.zeros((2,) + prev_u8.shape, np.float32)
+        else:
+            out[...] = 0.0
         support = (prev_u8 > 0) | (next_u8 > 0)
         if not support.any():
-            return np.zeros(prev_u8.shape + (2,), np.float32)
+            return out
         flow = self._impl.calc(np.ascontiguousarray(prev_u8), np.ascontiguousarray(next_u8), None)
-        flow[~support] = 0.0  # the solvers smear flow into the textureless background
-        return flow
+        # the solvers smear flow into the textureless background: keep it on drawn boxes only
+        np.copyto(out, flow.transpose(2, 0, 1), where=support[None])
+        return out
 
     def sequence(self, images_u8: np.ndarray) -> np.ndarray:
         """Flow between consecutive images of a (T, H, W) uint8 stack -> (T-1, 2, H, W) float32."""
@@ -90,7 +96,7 @@ class FlowEstimator:
         t, h, w = images.shape
         out = np.zeros((max(t - 1, 0), 2, h, w), np.float32)
         for i in range(t - 1):
-            out[i] = self.pair(images[i], images[i + 1]).transpose(2, 0, 1)
+            self.pair(images[i], images[i + 1], out[i])
         return out
 
 
