@@ -300,13 +300,21 @@ def _extract_job(args):
 
 def build_dataset(bags: list[str | Path], out_dir: str | Path, config: InputsConfig | None = None,
                   stride_s: float = 0.4, modalities=MODALITIES, shard_size: int = 256,
-                  workers: int | None = None, progress: bool = True) -> dict:
+                  workers: int | None = None, progress: bool = True, overwrite: bool = False) -> dict:
     """Extract every bag (one process per bag, ``workers`` at a time) and write ``dataset.json``.
-    Returns the dataset description (as written)."""
+    Returns the dataset description (as written). An existing dataset in ``out_dir`` is an
+    error unless ``overwrite`` (then its shards and parts are removed first)."""
     import multiprocessing as mp
+    import shutil
 
     config = config or InputsConfig()
     out_dir = Path(out_dir)
+    if (out_dir / DATASET_JSON).exists() or (out_dir / "parts").exists():
+        if not overwrite:
+            raise FileExistsError(f"{out_dir} already holds a dataset (use overwrite / --overwrite)")
+        for sub in ("shards", "parts"):
+            shutil.rmtree(out_dir / sub, ignore_errors=True)
+        (out_dir / DATASET_JSON).unlink(missing_ok=True)
     out_dir.mkdir(parents=True, exist_ok=True)
     label = flow_method_label(config.flow_method)  # fail early if the method is unavailable
     workers = max(1, min(workers or os.cpu_count() or 1, len(bags)))
@@ -324,7 +332,13 @@ def build_dataset(bags: list[str | Path], out_dir: str | Path, config: InputsCon
                 bar.update(1)
     else:
         ctx = mp.get_context("spawn")  # no forked torch/OpenCV thread state
-        with ctx.Pool(workers) as pool:
+        initializer, initargs = None, ()
+        if progress:
+            from tqdm import tqdm
+            lock = ctx.RLock()  # one lock shared by every worker's bar (no leaked semaphores)
+            tqdm.set_lock(lock)
+            initializer, initargs = tqdm.set_lock, (lock,)
+        with ctx.Pool(workers, initializer=initializer, initargs=initargs) as pool:
             for res in pool.imap_unordered(_extract_job, jobs):
                 results.append(res)
                 if bar is not None:

@@ -1,7 +1,7 @@
 """``crossmodal-dataset``: extract training datasets from recordings.
 
     crossmodal-dataset build BAG... --out DIR [--stride-s 0.4] [--config inputs.yaml]
-                       [--set key=value ...] [--modalities bev,frontal] [--workers N]
+                       [--set key=value ...] [--modalities bev,frontal] [--workers N] [--overwrite]
     crossmodal-dataset info DIR
 
 Each BAG is a rosbag2 directory (or .mcap/.db3 file) with ``ground_truth.npz`` and
@@ -63,6 +63,7 @@ def main(argv=None) -> int:
     b.add_argument("--workers", type=int, default=None, help="processes (default: CPU count)")
     b.add_argument("--shard-size", type=int, default=256)
     b.add_argument("--no-progress", action="store_true")
+    b.add_argument("--overwrite", action="store_true", help="replace a dataset already in --out")
     i = sub.add_parser("info", help="print a dataset's summary")
     i.add_argument("dir")
     args = parser.parse_args(argv)
@@ -81,8 +82,9 @@ def main(argv=None) -> int:
         config = _config(args)
         modalities = tuple(m for m in args.modalities.split(",") if m)
         desc = build_dataset(args.bags, args.out, config, stride_s=args.stride_s, modalities=modalities,
-                             shard_size=args.shard_size, workers=args.workers, progress=not args.no_progress)
-    except (ConfigError, FlowMethodUnavailable, FileNotFoundError, ValueError) as err:
+                             shard_size=args.shard_size, workers=args.workers, progress=not args.no_progress,
+                             overwrite=args.overwrite)
+    except (ConfigError, FlowMethodUnavailable, FileNotFoundError, FileExistsError, ValueError) as err:
         print(f"crossmodal-dataset: {err}", file=sys.stderr)
         return 2
     print(_summary(desc))

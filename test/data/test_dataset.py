@@ -270,3 +270,19 @@ def test_simulator_recording_parity(tmp_path):
             assert sample["bev_static"][0].any() and sample["frontal_static"].any()
             checked += 1
     assert checked == stats.samples_written
+
+
+def test_cli_two_bags_two_processes(bag, tmp_path, capsys):
+    import shutil
+    from crossmodal_ros.tools.dataset import main
+    bags = []
+    for name in ("a", "b"):
+        shutil.copytree(bag, tmp_path / name)
+        bags.append(str(tmp_path / name))
+    out = tmp_path / "ds"
+    assert main(["build", *bags, "--out", str(out), "--workers", "2", "--no-progress", "--stride-s", "0.8"]) == 0
+    text = capsys.readouterr().out
+    assert "samples: 8 from 2 bag(s)" in text and "incomplete future" in text
+    assert len(TrajectoryDataset(out)) == 8
+    assert main(["build", bags[0], "--out", str(out), "--no-progress"]) == 2  # refuses to overwrite
+    assert main(["build", bags[0], "--out", str(tmp_path / "x"), "--set", "flow_method=nope"]) == 2
