@@ -1,0 +1,84 @@
+"""The learned shared cross-modal model behind the ``Predictor`` interface.
+
+``lidar`` runs the top-down (bev) encoder and decoder only; ``rgb`` runs the frontal encoder and
+decoder and back-projects the pixel trajectories to the ground plane of the window frame;
+``motion_only`` is served by constant velocity. One batched forward pass per window.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
+from crossmodal_ros.core.frontal import frontal_camera, frontal_xy_from_px
+from crossmodal_ros.core.inputs import build_model_inputs
+from crossmodal_ros.core.model_inputs import InputsConfig
+from crossmodal_ros.core.predictor import CONSTANT_VELOCITY, current_positions, to_output_frame
+from crossmodal_ros.core.types import BRANCH_LIDAR, BRANCH_MOTION_ONLY, BRANCH_RGB, Predictions, Window
+
+MODALITY_OF_BRANCH = {BRANCH_LIDAR: "bev", BRANCH_RGB: "frontal"}
+
+
+class LearnedPredictor:
+    """``model`` is a ``SharedCrossModalModel`` in eval mode; ``name`` is reported in diagnostics."""
+
+    def __init__(self, model, inputs: InputsConfig, name: str, num_samples: int, seed: int = 0):
+        self.model, self.inputs, self.name, self.num_samples = model, inputs, name, num_samples
+        self.generator = torch.Generator().manual_seed(seed)
+
+    def backend_name(self, branch: str) -> str:
+        if branch == BRANCH_MOTION_ONLY or MODALITY_OF_BRANCH[branch] not in self.model.branches:
+            return CONSTANT_VELOCITY
+        return f"{self.name}:{MODALITY_OF_BRANCH[branch]}"
+
+    def step(self, window: Window, branch: str) -> Predictions:
+        a = window.agents
+        stage: dict[str, float] = {}
+        cv = constant_velocity_forecast(a.past_xy_m, a.past_valid, window.dt_s, self.inputs.predicted_steps)
+        backend = self.backend_name(branch)
+        if backend == CONSTANT_VELOCITY or a.num_agents == 0 or (branch == BRANCH_RGB and window.camera is None):
+            traj_window = cv
+            backend = CONSTANT_VELOCITY
+        else:
+            modality = MODALITY_OF_BRANCH[branch]
+            inputs = build_model_inputs(window, self.inputs, modalities=(modality,), timings=stage)
+            t0 = time.perf_counter()
+            out = self.model.predict_window(inputs, modality, self.num_samples, self.generator)
+            stage["network"] = (time.perf_counter() - t0) * 1e3
+            if modality == "bev":
+                traj_window = out
+            else:
+                cam = frontal_camera(window.camera, self.inputs.frontal)
+                xy, ok = frontal_xy_from_px(out, cam)
+                # agents the camera does not see, or modes above the horizon: constant velocity
+                usable = ok.all(axis=(1, 2)) & inputs.frontal_valid.astype(bool)
+                fallback = np.broadcast_to(cv, out.shape)
+                traj_window = np.where(usable[:, None, None, None], xy, fallback).astype(np.float32)
+        n = traj_window.shape[1]
+        scores = np.tile(np.linspace(1.0, 0.5, n, dtype=np.float32), (a.num_agents, 1)) if n > 1 else \
+            np.ones((a.num_agents, 1), np.float32)
+        return Predictions(
+            stamp_ns=window.stamp_ns, frame_id=window.odom_frame_id, track_ids=a.track_ids, class_ids=a.class_ids,
+            trajectories=to_output_frame(traj_window, window), scores=scores, branch=branch, backend=backend,
+            dt_s=window.dt_s, current_xy=current_positions(window), stage_ms=stage,
+        )
+
+
+def load_learned_predictor(path: Path, num_samples: int) -> tuple[LearnedPredictor, str, InputsConfig]:
+    """Load a checkpoint; raises ``PredictorLoadError`` with one line on any problem."""
+    from crossmodal_ros.core.predictor_loading import PredictorLoadError
+    from crossmodal_ros.training.checkpoint import inputs_config_of, load_checkpoint, model_from_checkpoint
+
+    try:
+        ckpt = load_checkpoint(path)
+        inputs = inputs_config_of(ckpt)
+        model = model_from_checkpoint(ckpt)
+    except Exception as err:  # noqa: BLE001 - corrupt/incompatible files fail in many ways
+        first_line = (str(err).strip().splitlines() or [""])[0]
+        raise PredictorLoadError(f"cannot load model.checkpoint '{path}': {type(err).__name__}: {first_line}") from None
+    name = str(ckpt.get("name") or ckpt.get("variant") or Path(path).stem)
+    return LearnedPredictor(model, inputs, name, num_samples), name, inputs
