@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 
 import cv2
@@ -62,18 +63,24 @@ def synthetic_window(config: InputsConfig, num_agents: int = 32, num_points: int
                   T_ego_from_lidar=T_ego_from_lidar, camera=camera)
 
 
-def _measure(fn, repeats: int, warmup: int = 5) -> tuple[float, float]:
+def _measure(fn, repeats: int, warmup: int = 5) -> tuple[float, float, float]:
+    """(median wall ms, p99 wall ms, median process-CPU ms). CPU time (all threads of this
+    process) is what the stage costs when the machine is shared; wall time is the latency."""
     for _ in range(warmup):
         fn()
-    times = np.empty(repeats)
+    wall = np.empty(repeats)
+    cpu = np.empty(repeats)
     for i in range(repeats):
+        c0 = time.process_time()
         t0 = time.perf_counter()
         fn()
-        times[i] = (time.perf_counter() - t0) * 1e3
-    return float(np.median(times)), float(np.percentile(times, 99))
+        wall[i] = (time.perf_counter() - t0) * 1e3
+        cpu[i] = (time.process_time() - c0) * 1e3
+    return float(np.median(wall)), float(np.percentile(wall, 99)), float(np.median(cpu))
 
 
 def run(repeats: int = 200, num_agents: int = 32, num_points: int = 120_000) -> dict:
+    load_before = os.getloadavg()[0]
     config = InputsConfig()
     w = synthetic_window(config, num_agents, num_points)
     cloud = w.clouds[0]
@@ -100,8 +107,10 @@ def run(repeats: int = 200, num_agents: int = 32, num_points: int = 120_000) -> 
     return {
         "config": {"num_agents": num_agents, "num_points": num_points, "repeats": repeats,
                    "flow_method": flow_method_label(config.flow_method),
-                   "cv2_threads": cv2.getNumThreads()},
+                   "cv2_threads": cv2.getNumThreads(), "cpus": os.cpu_count(),
+                   "loadavg_1min_before": round(load_before, 2), "loadavg_1min_after": round(os.getloadavg()[0], 2)},
         "median_p99_ms": {k: [round(v[0], 3), round(v[1], 3)] for k, v in results.items()},
+        "median_cpu_ms": {k: round(v[2], 3) for k, v in results.items()},
         "mean_stage_ms_both": {k: round(v / 50, 3) for k, v in stages.items()},
     }
 
@@ -118,9 +127,9 @@ def main(argv=None) -> int:
         print(json.dumps(res, indent=2))
         return 0
     print(f"config: {res['config']}")
-    print(f"{'stage':32s} {'median ms':>10s} {'p99 ms':>10s}")
+    print(f"{'stage':32s} {'median ms':>10s} {'p99 ms':>10s} {'cpu ms':>10s}")
     for name, (med, p99) in res["median_p99_ms"].items():
-        print(f"{name:32s} {med:10.3f} {p99:10.3f}")
+        print(f"{name:32s} {med:10.3f} {p99:10.3f} {res['median_cpu_ms'][name]:10.3f}")
     print("mean per-stage ms (both modalities):", res["mean_stage_ms_both"])
     return 0
 

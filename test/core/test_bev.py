@@ -85,3 +85,16 @@ def test_many_points_match_reference():
     assert np.all(s[1][sel] >= np.round(ref[sel] * 255) / 255 - 1e-6)
     assert s[0].sum() == len(np.unique(r[keep] * 160 + c[keep]))
     assert (s[1] * 255 == np.round(s[1] * 255)).all()  # uint8-exact
+
+
+def test_point_labels_nan_inf_behind_and_pixel_convention():
+    cam = PinholeCamera(K=np.array([[100.0, 0, 50], [0, 100.0, 25], [0, 0, 1]]), width=100, height=50,
+                        T_ego_from_camera=camera_extrinsics([0.0, 0.0, 1.5], [0, 0, 0]))
+    lab = np.zeros((50, 100), np.uint8)
+    lab[:, 60] = 7
+    pts = np.array([[np.nan, 0, 0], [10, 0, np.nan], [np.inf, 0, 0], [-10, 0, 0], [1e30, 1e30, 0],
+                    [10.0, -1.04, 0.0],   # u = 50 + 100 * 1.04 / 10 = 60.4 -> pixel 60
+                    [10.0, -0.96, 0.0]],  # u = 59.6 -> pixel 60 (OpenCV centres: nearest)
+                   np.float32)
+    out = point_labels_from_camera(pts, cam, lab)
+    assert out.tolist() == [255, 255, 255, 255, 255, 7, 7]
