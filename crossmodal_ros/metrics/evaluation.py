@@ -13,11 +13,13 @@ from typing import Iterable
 import numpy as np
 import torch
 
+from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.core.types import AGENT_CLASSES
 from crossmodal_ros.metrics.constant_velocity import constant_velocity_forecast
 from crossmodal_ros.metrics.displacement import best_of_n, displacement_errors
 from crossmodal_ros.metrics.success_rate import success_rate_curve
 from crossmodal_ros.metrics.tables import summarize
+from crossmodal_ros.networks.model import frontal_target_in_range
 
 LOG = logging.getLogger(__name__)
 
@@ -45,8 +47,9 @@ class ViewErrors:
         return np.concatenate(self.min_ade), np.concatenate(self.min_fde), np.concatenate(self.class_ids)
 
 
-def eval_mask(batch: dict[str, torch.Tensor], view: str) -> torch.Tensor:
-    """(B, K) agents evaluated in ``view``."""
+def eval_mask(batch: dict[str, torch.Tensor], view: str, inputs_cfg: InputsConfig | None = None) -> torch.Tensor:
+    """(B, K) agents evaluated in ``view``: valid past, complete future; frontal: visible, in
+    front of the camera and within the image margin (``FRONTAL_TARGET_MARGIN``) at every step."""
     mask = batch["past_valid"].any(-1) & batch["future_valid"].all(-1)
     if "agent_mask" in batch:
         mask = mask & batch["agent_mask"]
@@ -54,13 +57,17 @@ def eval_mask(batch: dict[str, torch.Tensor], view: str) -> torch.Tensor:
         mask = mask & batch["frontal_valid"]
     if view == "frontal" and "frontal_future_in_front" in batch:
         mask = mask & batch["frontal_future_in_front"].all(-1)
+    if view == "frontal" and inputs_cfg is not None and "frontal_future_px" in batch:
+        fr = inputs_cfg.frontal
+        mask = mask & frontal_target_in_range(batch["frontal_future_px"], fr.width_px, fr.height_px).all(-1)
     return mask
 
 
 @torch.no_grad()
 def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Tensor]], views: tuple[str, ...],
              samples: tuple[int, ...], dt_s: float, method: str, seed: int = 0,
-             with_constant_velocity: bool = True) -> dict[tuple[str, int, str], ViewErrors]:
+             with_constant_velocity: bool = True, inputs_cfg: InputsConfig | None = None
+             ) -> dict[tuple[str, int, str], ViewErrors]:
     """Errors keyed (method, N, view); constant velocity (N = 1 only, it is deterministic) is
     reported under every requested N so that tables line up."""
     generator = torch.Generator().manual_seed(seed)
@@ -71,7 +78,7 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
             past_key, future_key = VIEW_KEYS[view]
             if future_key not in batch:
                 continue
-            mask = eval_mask(batch, view)
+            mask = eval_mask(batch, view, inputs_cfg if inputs_cfg is not None else getattr(model, "inputs_cfg", None))
             if not bool(mask.any()):
                 continue
             gt = batch[future_key][mask].numpy()

@@ -9,7 +9,8 @@ Batches are dicts of tensors keyed by the :class:`~crossmodal_ros.core.model_inp
 field names with a leading batch dimension B and K padded across the batch (optional
 ``agent_mask`` (B, K) bool marks real agents; otherwise an agent is real when any past step
 is valid). The dataset extra ``frontal_future_in_front`` (B, K, T_pred), when present, masks
-frontal target steps whose pixel position is meaningless. Every agent with a valid past is a target; all targets of all windows go
+frontal target steps whose pixel position is meaningless; frontal steps far outside the
+image (:data:`FRONTAL_TARGET_MARGIN`) are not targets either. Every agent with a valid past is a target; all targets of all windows go
 through one batched pass.
 
 Output parameterisation: the decoder predicts, per future step, the offset from the
@@ -46,6 +47,20 @@ MODALITY_KEYS: dict[str, tuple[str, str, str, str]] = {
     "bev": ("bev_past_m", "bev_static", "bev_flow", "bev_future_m"),
     "frontal": ("frontal_past_px", "frontal_static", "frontal_flow", "frontal_future_px"),
 }
+
+
+#: Frontal target steps farther than this fraction of the image size outside the image are
+#: not used as targets (training and evaluation): agents passing close to the camera project
+#: to pixel coordinates of 10^4 px that no image-space model can (or should) fit.
+FRONTAL_TARGET_MARGIN = 0.5
+
+
+def frontal_target_in_range(future_px: torch.Tensor, width_px: int, height_px: int,
+                            margin: float = FRONTAL_TARGET_MARGIN) -> torch.Tensor:
+    """(..., T, 2) pixel targets -> (..., T) bool: within the image grown by ``margin`` on every side."""
+    u, v = future_px[..., 0], future_px[..., 1]
+    return ((u >= -margin * width_px) & (u <= (1 + margin) * width_px)
+            & (v >= -margin * height_px) & (v <= (1 + margin) * height_px))
 
 
 def fill_invalid_steps(past: torch.Tensor, valid: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -203,8 +218,11 @@ class SharedCrossModalModel(nn.Module):
             c, last, mask = conds[m]
             target = branch.target(batch, last)
             step_mask = future_valid & mask.unsqueeze(-1)
-            if m == "frontal" and "frontal_future_in_front" in batch:
-                step_mask = step_mask & batch["frontal_future_in_front"]  # pixel target meaningful
+            if m == "frontal":
+                if "frontal_future_in_front" in batch:
+                    step_mask = step_mask & batch["frontal_future_in_front"]  # pixel target meaningful
+                fr = self.inputs_cfg.frontal
+                step_mask = step_mask & frontal_target_in_range(batch["frontal_future_px"], fr.width_px, fr.height_px)
             mu, logvar = branch.encoder(target, step_mask, c)
             eps = torch.randn(*mu.shape[:-1], num_samples, mu.shape[-1], generator=generator, device=mu.device)
             z = mu.unsqueeze(-2) + torch.exp(0.5 * logvar).unsqueeze(-2) * eps
