@@ -35,6 +35,8 @@ BASE_CHANNELS: tuple[str, ...] = ("occupancy", "max_height", "ground")
 _TRAIN_ID_TO_STATIC = np.full(256, -1, np.int64)
 for _i, _name in enumerate(STATIC_LABELS):
     _TRAIN_ID_TO_STATIC[CITYSCAPES_TRAIN_IDS[_name]] = _i
+#: The same as a cv2.LUT table (255 = not a static label).
+_TRAIN_ID_TO_STATIC_U8 = np.where(_TRAIN_ID_TO_STATIC >= 0, _TRAIN_ID_TO_STATIC, 255).astype(np.uint8)
 
 
 def bev_channel_names(config: BevConfig) -> tuple[str, ...]:
@@ -167,26 +169,29 @@ def render_bev_static(points_in_window: np.ndarray, config: BevConfig,
     inv = 1.0 / config.resolution_m
     M = np.array([[-inv, 0.0, 0.0, x_max * inv], [0.0, -inv, 0.0, y_max * inv], [0.0, 0.0, 1.0, 0.0]])
     row_f, col_f, z = _affine_rows(pts, M)
-    with np.errstate(invalid="ignore"):
-        ok = (row_f >= 0) & (row_f < size) & (col_f >= 0) & (col_f < size) & (z < config.max_height_m)
-        ground = ok & (np.abs(z) <= config.ground_z_tolerance_m)
-    # Rejected points get row = size, col = 0, i.e. the dummy cell n_cells; only finite in-range
-    # values are cast (casting NaN/inf raises slow FP warnings). int32 halves memory traffic.
-    row_i = np.where(ok, row_f, np.float32(size)).astype(np.int32)
-    col_i = np.where(ok, col_f, np.float32(0.0)).astype(np.int32)
-    flat = row_i * np.int32(size) + col_i
+    # NaN -> out of range, then pure arithmetic (np.where with a random mask is ~15x slower than
+    # a multiply on this CPU). Rejected points are sent to a dummy cell n_cells.
+    cv2.patchNaNs(row_f.reshape(-1, 1), -1.0)
+    cv2.patchNaNs(col_f.reshape(-1, 1), -1.0)
+    cv2.patchNaNs(z.reshape(-1, 1), 1e9)
+    ok = (row_f >= 0) & (row_f < size) & (col_f >= 0) & (col_f < size) & (z < config.max_height_m)
+    ground = ok & (np.abs(z) <= config.ground_z_tolerance_m)
+    row_i = np.clip(row_f, 0, size - 1).astype(np.int32)
+    col_i = np.clip(col_f, 0, size - 1).astype(np.int32)
+    dummy = np.int32(n_cells)
+    cell = row_i * np.int32(size) + col_i
+    flat = (cell - dummy) * ok + dummy  # ok ? cell : dummy
     out = np.zeros((channels, n_cells + 1), np.float32)
     height = np.full(n_cells + 1, -1.0, np.float32)
-    z_ok = np.where(ok, z, np.float32(0.0))
-    np.maximum.at(height, flat, np.clip(z_ok * np.float32(1.0 / config.max_height_m), 0.0, 1.0))
+    np.maximum.at(height, flat, np.clip(z * np.float32(1.0 / config.max_height_m), 0.0, 1.0))
     out[0] = height >= 0.0
     out[1] = np.round(np.maximum(height, 0.0) * 255.0) / 255.0
-    out[2, np.where(ground, flat, n_cells)] = 1.0
+    out[2, (cell - dummy) * ground + dummy] = 1.0
     if config.semantic_channels and point_labels is not None:
-        ch = _TRAIN_ID_TO_STATIC[np.asarray(point_labels, dtype=np.uint8)]
-        sem = out[len(BASE_CHANNELS):].reshape(-1)
-        key = np.where(ok & (ch >= 0), ch * (n_cells + 1) + flat, n_cells)
-        sem[key] = 1.0
+        ch = cv2.LUT(np.ascontiguousarray(point_labels, dtype=np.uint8).reshape(-1, 1), _TRAIN_ID_TO_STATIC_U8).reshape(-1)
+        labelled = ok & (ch < len(STATIC_LABELS))
+        sem = out[len(BASE_CHANNELS):].reshape(-1)  # planes of n_cells + 1; index n_cells = dummy
+        key = ch.astype(np.int32) * np.int32(n_cells + 1) + cell
+        sem[(key - dummy) * labelled + dummy] = 1.0
     out = out[:, :n_cells].reshape(channels, size, size)
-    # the dummy cell of the first semantic plane doubles as the dummy for all planes
     return np.ascontiguousarray(out)

@@ -116,15 +116,18 @@ def render_frontal_boxes(past_xy_m: np.ndarray, past_yaw_rad: np.ndarray, past_v
     rects = rects.reshape(k, t, 4)
     depth = depth.reshape(k, t)
     ok = ok.reshape(k, t) & np.asarray(past_valid, dtype=bool)
-    lim = np.array([camera.width, camera.height, camera.width, camera.height], np.float64) + 1.0
-    rects = np.clip(rects, -1.0, lim)
+    # Fill the pixels whose centres (OpenCV convention: integer coordinates) lie inside the
+    # rectangle (numpy slices: ~10x cheaper than one cv2 call per box); at least one pixel.
+    lim = np.array([camera.width, camera.height], np.float64)
+    lo = np.clip(np.ceil(rects[..., :2] - 1e-9), 0, lim).astype(np.int64)
+    hi = np.clip(np.floor(rects[..., 2:] + 1e-9) + 1.0, 0, lim).astype(np.int64)
+    hi = np.maximum(hi, np.minimum(lo + 1, lim.astype(np.int64)))
     fills = class_fill(class_ids)
     for step in range(t):
         idx = np.nonzero(ok[:, step])[0]
-        idx = idx[np.argsort(-depth[idx, step], kind="stable")]
+        idx = idx[np.argsort(-depth[idx, step], kind="stable")]  # far to near
         img = out[step]
         for i in idx:
-            u0, v0, u1, v1 = rects[i, step]
-            poly = np.round(np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]]) * _SCALE).astype(np.int32)
-            cv2.fillPoly(img, [poly], int(fills[i]), lineType=cv2.LINE_8, shift=_SHIFT)
+            (u0, v0), (u1, v1) = lo[i, step], hi[i, step]
+            img[v0:v1, u0:u1] = fills[i]
     return out
