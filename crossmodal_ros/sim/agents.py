@@ -110,6 +110,7 @@ class Pedestrian:
     next_forward: bool
     lateral_m: float = 0.0
     lateral_target_m: float = 0.0
+    blocked_s: float = 0.0
     cls: str = "pedestrian"
     alive: bool = True
 
@@ -126,6 +127,14 @@ class Traffic:
         self.vehicles: list[Vehicle] = []
         self.peds: list[Pedestrian] = []
         self._rev_cache: dict[int, Path] = {}
+        cw_edges = [i for i, e in enumerate(world.walk_edges) if e.kind == "crosswalk"]
+        self._edge_to_crosswalk = {e: k for k, e in enumerate(cw_edges)}
+        self._cw_geom = []
+        for cw in world.crosswalks:
+            a, b, c_, d = cw.corners_m
+            t = (a - b) / np.linalg.norm(a - b)
+            n = (a - d) / np.linalg.norm(a - d)
+            self._cw_geom.append((cw.centre_m, t, n, 0.5 * np.linalg.norm(a - b), 0.5 * np.linalg.norm(a - d)))
         self.ego = self._spawn_ego()
         for cls in ("bus", "truck", "car", "cyclist"):
             for _ in range(self.counts.get(cls, 0)):
@@ -256,12 +265,29 @@ class Traffic:
         sidewalks = [i for i, e in enumerate(w.walk_edges) if e.kind == "sidewalk"]
         lens = np.array([w.walk_edges[i].path.length_m for i in sidewalks])
         for _ in range(20):
-            edge = int(sidewalks[int(self.rng.choice(len(sidewalks), p=lens / lens.sum()))])
-            forward = bool(self.rng.random() < 0.5)
-            path = self._edge_path(edge, forward)
-            if path.length_m < 3.0:
-                continue
-            s = float(self.rng.uniform(1.0, path.length_m - 1.0))
+            preset_next = None
+            if self._edge_to_crosswalk and self.rng.random() < 0.4:
+                # start a few metres before a crosswalk, heading for it
+                cw_edge = int(list(self._edge_to_crosswalk)[int(self.rng.integers(len(self._edge_to_crosswalk)))])
+                ce = w.walk_edges[cw_edge]
+                node = ce.node_a if self.rng.random() < 0.5 else ce.node_b
+                opts = [e for e in w.walk_node_edges[node] if w.walk_edges[e].kind == "sidewalk"]
+                if not opts:
+                    continue
+                edge = int(opts[int(self.rng.integers(len(opts)))])
+                forward = w.walk_edges[edge].node_b == node
+                path = self._edge_path(edge, forward)
+                if path.length_m < 2.5:
+                    continue
+                s = float(path.length_m - self.rng.uniform(1.0, min(10.0, path.length_m - 0.5)))
+                preset_next = (cw_edge, ce.node_a == node)
+            else:
+                edge = int(sidewalks[int(self.rng.choice(len(sidewalks), p=lens / lens.sum()))])
+                forward = bool(self.rng.random() < 0.5)
+                path = self._edge_path(edge, forward)
+                if path.length_m < 3.0:
+                    continue
+                s = float(self.rng.uniform(1.0, path.length_m - 1.0))
             (xy,), (h,) = path.at([s])
             if len(occupied) and np.min(np.linalg.norm(occupied - xy, axis=1)) < 2.0:
                 continue
@@ -270,7 +296,7 @@ class Traffic:
             if initial and np.linalg.norm(ego_xy - xy) < 8.0:
                 continue
             sp = CLASS_SPECS["pedestrian"]
-            nxt, nfwd = self._choose_next_edge(edge, forward)
+            nxt, nfwd = preset_next if preset_next is not None else self._choose_next_edge(edge, forward)
             v_des = float(self.rng.uniform(*sp.speed_factor))
             self.peds.append(Pedestrian(agent_id=self._new_id(), extent_m=self._sample_size("pedestrian"), xy_m=xy.copy(),
                                         heading_rad=float(h), speed_mps=v_des * 0.8, desired_speed_mps=v_des,
@@ -428,8 +454,9 @@ class Traffic:
             ext_lat = np.abs(np.sin(dh)) * E[None, :, 0] / 2 + np.abs(np.cos(dh)) * E[None, :, 1] / 2
             ext_lon = np.abs(np.cos(dh)) * E[None, :, 0] / 2 + np.abs(np.sin(dh)) * E[None, :, 1] / 2
             my_w = np.array([v.extent_m[1] for v in vehicles])[:, None]
-            margin = np.where(is_ped[None, :], 0.9, 0.35)
-            gap = ds[ii, k_star] + lon - ext_lon
+            margin = np.where(is_ped[None, :], 0.6, 0.35)
+            my_half_len = np.array([v.extent_m[0] / 2.0 for v in vehicles])[:, None]
+            gap = ds[ii, k_star] - my_half_len + lon - ext_lon
             spacing = (ds[:, 1] - ds[:, 0])[:, None]
             ok = (lat < my_w / 2 + ext_lat + margin) & (np.abs(lon) < spacing + ext_lon) & np.isfinite(ds[ii, k_star])
             ok &= gap > -2.0
@@ -457,6 +484,7 @@ class Traffic:
                     else:
                         loser, winner = j, i
                     best_gap[winner, loser] = np.inf
+        cw_gaps = self._crosswalk_gaps(vehicles, Q, ds)
         accels = np.zeros(nv)
         for i, v in enumerate(vehicles):
             sp = CLASS_SPECS[v.cls]
@@ -471,6 +499,11 @@ class Traffic:
             a_free = a_max * (1.0 - (vv / v0) ** 4)
             gaps = list(best_gap[i][np.isfinite(best_gap[i])])
             vleads = list(best_vlead[i][np.isfinite(best_gap[i])])
+            for g_cw, waiting_only in cw_gaps.get(i, []):
+                if waiting_only and g_cw < vv * vv / (2.0 * b) + 2.0:
+                    continue  # cannot stop comfortably for a pedestrian still on the kerb
+                gaps.append(g_cw)
+                vleads.append(0.0)
             # stop line
             stop = self._stop_line_gap(v)
             if stop is not None:
@@ -498,6 +531,40 @@ class Traffic:
             accels[i] = a
         return accels
 
+    def _crosswalk_state(self) -> dict[int, bool]:
+        """Crosswalk index -> True if only waiting (kerb) pedestrians, False if someone is on it."""
+        occ: dict[int, bool] = {}
+        for p in self.peds:
+            if not p.alive:
+                continue
+            ci = self._edge_to_crosswalk.get(p.edge)
+            if ci is not None:
+                occ[ci] = False
+                continue
+            ci = self._edge_to_crosswalk.get(p.next_edge) if p.next_edge is not None else None
+            if ci is not None:
+                path = self._edge_path(p.edge, p.forward)
+                if path.length_m - path.project(p.xy_m)[0] < 1.5:
+                    occ.setdefault(ci, True)
+        return occ
+
+    def _crosswalk_gaps(self, vehicles, Q, ds) -> dict[int, list[tuple[float, bool]]]:
+        """Per vehicle: (gap from the front bumper to an occupied crosswalk zone, waiting_only)."""
+        out: dict[int, list[tuple[float, bool]]] = {}
+        occ = self._crosswalk_state()
+        for ci, waiting_only in occ.items():
+            c, t, n, half_along, half_across = self._cw_geom[ci]
+            rel = Q - c
+            along = np.abs(rel[..., 0] * t[0] + rel[..., 1] * t[1])
+            across = np.abs(rel[..., 0] * n[0] + rel[..., 1] * n[1])
+            inside = (along < half_along + 0.8) & (across < half_across + 0.3) & np.isfinite(ds)
+            for i in np.nonzero(inside.any(axis=1))[0]:
+                k0 = int(np.argmax(inside[i]))
+                if k0 == 0:
+                    continue  # already in the zone: clear it
+                out.setdefault(int(i), []).append((float(ds[i, k0] - vehicles[i].extent_m[0] / 2.0), waiting_only))
+        return out
+
     def _stop_line_gap(self, v: Vehicle):
         """(route position, gap m from the front bumper) of the next pending stop line, or None."""
         idx = _lane_index(v)
@@ -513,19 +580,23 @@ class Traffic:
                 return (v.route[pos], v.lane_starts_m[pos]), gap
         return None
 
-    def _crossing_clear(self, edge: int, P: np.ndarray, V: np.ndarray, nv: int) -> bool:
-        e = self.world.walk_edges[edge]
-        centre = 0.5 * (e.path.xy_m[0] + e.path.xy_m[-1])
-        half_len = 0.5 * e.path.length_m
+    def _crossing_clear(self, edge: int, P: np.ndarray, V: np.ndarray, E: np.ndarray, nv: int) -> bool:
+        """True when no vehicle is on the crosswalk of ``edge`` or reaches it within ~4 s."""
+        c, t, n, half_along, half_across = self._cw_geom[self._edge_to_crosswalk[edge]]
         for j in range(nv):
-            rel = centre - P[j]
-            dist = float(np.linalg.norm(rel))
-            speed = float(np.linalg.norm(V[j]))
-            if dist < half_len + 3.0:
+            rel = P[j] - c
+            along = abs(float(rel @ t))
+            across = abs(float(rel @ n))
+            ext = 0.5 * float(np.hypot(E[j, 0], E[j, 1]))
+            if along < half_along + ext + 0.5 and across < half_across + ext:
                 return False
-            if dist < 45.0 and speed > 0.5 and float(np.dot(V[j], rel)) > 0.3 * speed * dist:
-                if (dist - half_len) / speed < 4.0:
+            speed = float(np.linalg.norm(V[j]))
+            if speed > 0.5 and across < half_across + 2.0 and along < 60.0:
+                closing = -float(V[j] @ t) * np.sign(float(rel @ t))
+                if closing > 0.5 and (along - half_along - ext) / closing < 4.0:
                     return False
+            if speed > 0.5 and along < half_along + 12.0 and across < half_across + 12.0:
+                return False  # turning traffic close to the crossing
         return True
 
     def _step_peds(self, peds, P, Hd, V, E, nv, dt_s) -> None:
@@ -546,33 +617,56 @@ class Traffic:
             remaining = path.length_m - s_proj
             if (p.next_edge is not None and self.world.walk_edges[p.next_edge].kind == "crosswalk"
                     and self.world.walk_edges[p.edge].kind != "crosswalk" and remaining < 1.2):
-                if not self._crossing_clear(p.next_edge, P, V, nv):
+                if not self._crossing_clear(p.next_edge, P, V, E, nv):
                     target_speed = 0.0
             # avoidance: agents ahead in the walking cone
             c, s = np.cos(p.heading_rad), np.sin(p.heading_rad)
             rel = P - p.xy_m
             fwd = c * rel[:, 0] + s * rel[:, 1]
             lat = -s * rel[:, 0] + c * rel[:, 1]
-            near = (fwd > 0.0) & (fwd < 3.0) & (np.abs(lat) < 1.0)
+            lat_lim = np.where(np.arange(len(P)) < nv, 0.5 + E.max(axis=1) / 2.0, 1.0)
+            near = (fwd > -0.5 * E.max(axis=1)) & (fwd < 3.0 + E.max(axis=1) / 2.0) & (np.abs(lat) < lat_lim)
             near[me] = False
             lat_target = 0.0
-            if np.any(near):
-                for j in np.nonzero(near)[0]:
-                    oncoming = np.cos(Hd[j] - p.heading_rad) < -0.3
-                    if oncoming or j < nv:
-                        lat_target = -0.9 if lat[j] >= -0.2 else 0.4
-                    dist_clear = fwd[j] - E[j].max() / 2 - p.extent_m.max() / 2
-                    if dist_clear < 0.6 or (j < nv and dist_clear < 1.5):
-                        target_speed = min(target_speed, 0.0)
-                    elif not oncoming and dist_clear < 1.5:
-                        vj = float(np.dot(V[j], [c, s]))
-                        target_speed = min(target_speed, max(0.0, vj))
+            if p.blocked_s > 3.0:
+                near[nv:] = False  # squeeze past other pedestrians after waiting
+            blocked = False
+            for j in np.nonzero(near)[0]:
+                if j < nv:
+                    # a vehicle across the path: distance to its footprint
+                    cj, sj = np.cos(Hd[j]), np.sin(Hd[j])
+                    rl = p.xy_m + 0.8 * np.array([c, s]) - P[j]
+                    lx = abs(cj * rl[0] + sj * rl[1]) - E[j, 0] / 2
+                    ly = abs(-sj * rl[0] + cj * rl[1]) - E[j, 1] / 2
+                    if float(np.hypot(max(lx, 0.0), max(ly, 0.0))) < 1.0:
+                        target_speed = 0.0
+                        blocked = True
+                    continue
+                dist_clear = fwd[j] - 0.5 * (E[j].max() + p.extent_m.max())
+                cos_rel = float(np.cos(Hd[j] - p.heading_rad))
+                if cos_rel > 0.7:  # walking the same way: follow
+                    if dist_clear < 0.5:
+                        target_speed = min(target_speed, max(0.0, float(np.dot(V[j], [c, s]))))
+                else:  # oncoming or crossing: keep right, slow down, stop only when very close
+                    lat_target = -0.9 if lat[j] >= -0.2 else 0.4
+                    target_speed = min(target_speed, 0.5)
+                    if dist_clear < 0.15 and fwd[j] > 0:
+                        target_speed = 0.0
+                        blocked = True
+            if blocked or 3.0 < p.blocked_s < 5.0:
+                p.blocked_s += dt_s
+            else:
+                p.blocked_s = 0.0
             half_w = self.world.walk_edges[p.edge].half_width_m
             ramp = float(np.clip(min(s_proj, remaining) / 2.0, 0.0, 1.0))
             lim = half_w * ramp
             p.lateral_target_m = float(np.clip(lat_target, -lim, lim))
             step = 0.5 * dt_s
-            p.lateral_m = float(np.clip(p.lateral_m + np.clip(p.lateral_target_m - p.lateral_m, -step, step), -lim, lim))
+            new_lat = float(np.clip(p.lateral_m + np.clip(p.lateral_target_m - p.lateral_m, -step, step), -lim, lim))
+            (_,), (h_here,) = path.at([s_proj])
+            # side-step directly (also while standing), then steer along the shifted path
+            p.xy_m = p.xy_m + (new_lat - p.lateral_m) * np.array([-np.sin(h_here), np.cos(h_here)])
+            p.lateral_m = new_lat
             # carrot on the current and next edge
             look = 1.5
             if s_proj + look <= path.length_m or p.next_edge is None:

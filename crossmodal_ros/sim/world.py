@@ -305,8 +305,11 @@ def build_world(layout: str, rng: np.random.Generator) -> World:
     else:
         c = roads[0].centre
         L = c.length_m
-        s_cws = np.sort(rng.uniform(0.15, 0.85, size=3)) * L
-        s_cws = [float(s) for i, s in enumerate(s_cws) if i == 0 or s - s_cws[i - 1] > 25.0]
+        s_cws = []
+        s_next = float(rng.uniform(0.1, 0.2)) * L
+        while s_next < 0.9 * L:
+            s_cws.append(s_next)
+            s_next += float(rng.uniform(40.0, 70.0))
         for s_c in s_cws:
             add_crosswalk(c, s_c)
         for side in (-1.0, 1.0):
