@@ -386,8 +386,14 @@ def write_dataset_json(out_dir: Path, config: InputsConfig, flow_label: str, mod
 
 
 # ---------------------------------------------------------------------------------- reading
-class TrajectoryDataset:
-    """torch-style map dataset over an extracted dataset directory.
+try:  # a real torch Dataset when torch is installed (it is for training); duck-typed otherwise
+    from torch.utils.data import Dataset as _MapDataset
+except ImportError:  # pragma: no cover
+    _MapDataset = object
+
+
+class TrajectoryDataset(_MapDataset):
+    """torch map-style dataset over an extracted dataset directory.
 
     ``dataset[i]`` is a dict of numpy arrays (decoded: statics/flows float32), with the
     ``ModelInputs`` field names plus the extras; ``collate_samples`` batches them.
@@ -410,6 +416,11 @@ class TrajectoryDataset:
 
     def __len__(self) -> int:
         return len(self.samples)
+
+    def __getstate__(self):  # open zip handles do not travel to DataLoader worker processes
+        state = dict(self.__dict__)
+        state["_open"], state["_pid"] = {}, None
+        return state
 
     def _zip(self, shard: str) -> zipfile.ZipFile:
         if self._pid != os.getpid():  # after a DataLoader worker fork: reopen
