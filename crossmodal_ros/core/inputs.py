@@ -20,13 +20,14 @@ import time
 
 import numpy as np
 
-from crossmodal_ros.core.bev import lidar_points_in_window, point_labels_from_camera, render_bev_static
+from crossmodal_ros.core.bev import (
+    bev_num_channels, lidar_points_in_window, point_labels_from_camera, render_bev_static,
+)
 from crossmodal_ros.core.box_raster import render_bev_boxes, render_frontal_boxes
 from crossmodal_ros.core.flow import flow_sequence
 from crossmodal_ros.core.frontal import (
     frontal_camera, frontal_num_channels, frontal_px_from_xy, render_frontal_static,
 )
-from crossmodal_ros.core.bev import bev_num_channels
 from crossmodal_ros.core.model_inputs import InputsConfig, ModelInputs
 from crossmodal_ros.core.types import Window
 
