@@ -178,20 +178,20 @@ def render_bev_static(points_in_window: np.ndarray, config: BevConfig,
     ground = ok & (np.abs(z) <= config.ground_z_tolerance_m)
     row_i = np.clip(row_f, 0, size - 1).astype(np.int32)
     col_i = np.clip(col_f, 0, size - 1).astype(np.int32)
-    dummy = np.int32(n_cells)
     cell = row_i * np.int32(size) + col_i
-    flat = (cell - dummy) * ok + dummy  # ok ? cell : dummy
-    out = np.zeros((channels, n_cells + 1), np.float32)
+    # One flat buffer: plane p, cell c at p * n_cells + c; the last element is the dummy target
+    # of rejected points for every plane, so the result is a view (no copy).
+    buf = np.zeros(channels * n_cells + 1, np.float32)
+    dummy = np.int32(channels * n_cells)
     height = np.full(n_cells + 1, -1.0, np.float32)
+    flat = (cell - np.int32(n_cells)) * ok + np.int32(n_cells)  # ok ? cell : n_cells (height dummy)
     np.maximum.at(height, flat, np.clip(z * np.float32(1.0 / config.max_height_m), 0.0, 1.0))
-    out[0] = height >= 0.0
-    out[1] = np.round(np.maximum(height, 0.0) * 255.0) / 255.0
-    out[2, (cell - dummy) * ground + dummy] = 1.0
+    buf[0:n_cells] = height[:n_cells] >= 0.0
+    buf[n_cells:2 * n_cells] = np.round(np.maximum(height[:n_cells], 0.0) * 255.0) / 255.0
+    buf[(cell + np.int32(2 * n_cells) - dummy) * ground + dummy] = 1.0
     if config.semantic_channels and point_labels is not None:
         ch = cv2.LUT(np.ascontiguousarray(point_labels, dtype=np.uint8).reshape(-1, 1), _TRAIN_ID_TO_STATIC_U8).reshape(-1)
         labelled = ok & (ch < len(STATIC_LABELS))
-        sem = out[len(BASE_CHANNELS):].reshape(-1)  # planes of n_cells + 1; index n_cells = dummy
-        key = ch.astype(np.int32) * np.int32(n_cells + 1) + cell
-        sem[(key - dummy) * labelled + dummy] = 1.0
-    out = out[:, :n_cells].reshape(channels, size, size)
-    return np.ascontiguousarray(out)
+        key = (ch.astype(np.int32) + np.int32(len(BASE_CHANNELS))) * np.int32(n_cells) + cell
+        buf[(key - dummy) * labelled + dummy] = 1.0
+    return buf[:-1].reshape(channels, size, size)
