@@ -92,6 +92,7 @@ class Vehicle:
     stop_done: set = field(default_factory=set)
     stop_timer_s: float = 0.0
     accel_mps2: float = 0.0
+    entered_s: float | None = None
     is_ego: bool = False
     alive: bool = True
 
@@ -468,22 +469,20 @@ class Traffic:
             better = ok & (gap < best_gap)
             best_gap = np.where(better, gap, best_gap)
             best_vlead = np.where(better, vlead, best_vlead)
-        # resolve mutual vehicle-vehicle blocking: the one further from the conflict yields
+        # crossing conflicts between vehicles: a strict priority order (inside the junction
+        # first, by entry time; then by distance to it) so waiting never forms a cycle
+        keys = self._priority_keys(vehicles, P)
         blk = np.isfinite(best_gap[:, :nv])
-        mutual = blk & blk.T
-        for i in range(nv):
-            for j in range(i + 1, nv):
-                if mutual[i, j]:
-                    aligned = np.cos(Hd[i] - Hd[j]) > 0.7
-                    if aligned:
-                        # same direction: the rear one follows
-                        fwd = np.cos(Hd[i]) * (P[j, 0] - P[i, 0]) + np.sin(Hd[i]) * (P[j, 1] - P[i, 1])
-                        loser, winner = (i, j) if fwd > 0 else (j, i)
-                    elif best_gap[i, j] > best_gap[j, i] + 0.5 or (abs(best_gap[i, j] - best_gap[j, i]) <= 0.5 and vehicles[i].agent_id > vehicles[j].agent_id):
-                        loser, winner = i, j
-                    else:
-                        loser, winner = j, i
-                    best_gap[winner, loser] = np.inf
+        for i, j in zip(*np.nonzero(blk)):
+            aligned = np.cos(Hd[i] - Hd[j]) > 0.7
+            if aligned:
+                if blk[j, i]:  # same direction, both see each other: the rear one follows
+                    fwd = np.cos(Hd[i]) * (P[j, 0] - P[i, 0]) + np.sin(Hd[i]) * (P[j, 1] - P[i, 1])
+                    if fwd < 0:
+                        best_gap[i, j] = np.inf
+                continue
+            if keys[i] < keys[j] and best_gap[i, j] > 3.0:
+                best_gap[i, j] = np.inf
         cw_gaps = self._crosswalk_gaps(vehicles, Q, ds)
         accels = np.zeros(nv)
         for i, v in enumerate(vehicles):
@@ -503,6 +502,10 @@ class Traffic:
                 if waiting_only and g_cw < vv * vv / (2.0 * b) + 2.0:
                     continue  # cannot stop comfortably for a pedestrian still on the kerb
                 gaps.append(g_cw)
+                vleads.append(0.0)
+            g_box = self._box_entry_gap(i, vehicles, P, Hd, keys)
+            if g_box is not None:
+                gaps.append(g_box)
                 vleads.append(0.0)
             # stop line
             stop = self._stop_line_gap(v)
@@ -530,6 +533,73 @@ class Traffic:
                 a = min(a, float(a_int.min()))
             accels[i] = a
         return accels
+
+    def _box_span(self, v: Vehicle) -> tuple[float, float] | None:
+        """Route arc lengths (entry, exit) of the vehicle centre through the junction box, from
+        the vehicle's current position on (None when the route ahead does not enter it)."""
+        w = self.world
+        s_grid = np.arange(v.s_m, min(v.s_m + 80.0, v.path.length_m), 0.5)
+        if s_grid.size == 0:
+            return None
+        (xy, _) = v.path.at(s_grid)
+        inside = np.max(np.abs(xy - w.junction_centre_m), axis=1) < w.junction_half_m
+        if not inside.any():
+            return None
+        k0 = int(np.argmax(inside))
+        after = ~inside[k0:]
+        k1 = k0 + (int(np.argmax(after)) if after.any() else len(after))
+        return float(s_grid[k0]), float(s_grid[min(k1, len(s_grid) - 1)])
+
+    def _box_entry_gap(self, i: int, vehicles, P, Hd, keys) -> float | None:
+        """Gap (m, front bumper) to the junction box edge when entering now would conflict with a
+        vehicle inside it or one entering first; None when clear or not approaching the box."""
+        w = self.world
+        if w.junction_centre_m is None:
+            return None
+        v = vehicles[i]
+        span = self._box_span(v)
+        if span is None or span[0] <= v.s_m + 1e-6:
+            return None  # no junction ahead, or already inside
+        gap = span[0] - (v.s_m + v.extent_m[0] / 2.0) - 0.5
+        if gap > 12.0 or gap < -v.extent_m[0] / 2.0:
+            return None
+        mine, _ = v.path.at(np.arange(span[0], span[1] + 0.5, 1.0))
+        for j, o in enumerate(vehicles):
+            if o is v:
+                continue
+            if np.cos(Hd[i] - Hd[j]) > 0.95 and np.linalg.norm(P[j] - P[i]) < 40.0:
+                continue  # same direction (following / parallel lanes): IDM handles it
+            o_span = self._box_span(o)
+            if o_span is None:
+                continue
+            inside = o_span[0] <= o.s_m + 1e-6
+            if not inside:
+                o_gap = o_span[0] - (o.s_m + o.extent_m[0] / 2.0)
+                if not (o_gap < o.speed_mps * 2.0 + 3.0 and keys[j] < keys[i]):
+                    continue
+            theirs, _ = o.path.at(np.arange(max(o.s_m - o.extent_m[0] / 2.0, 0.0), o_span[1] + o.extent_m[0] / 2.0 + 0.5, 1.0))
+            d = np.min(np.linalg.norm(mine[:, None, :] - theirs[None, :, :], axis=-1))
+            if d < 0.5 * (v.extent_m[1] + o.extent_m[1]) + 0.8:
+                return gap
+        return None
+
+    def _priority_keys(self, vehicles, P) -> list[tuple]:
+        w = self.world
+        keys = []
+        for i, v in enumerate(vehicles):
+            if w.junction_centre_m is None:
+                keys.append((1, 0.0, v.agent_id))
+                continue
+            rel = P[i] - w.junction_centre_m
+            inside = float(np.max(np.abs(rel))) < w.junction_half_m + 0.5
+            if inside:
+                if v.entered_s is None:
+                    v.entered_s = self.time_s
+                keys.append((0, v.entered_s, v.agent_id))
+            else:
+                v.entered_s = None
+                keys.append((1, float(np.linalg.norm(rel)), v.agent_id))
+        return keys
 
     def _crosswalk_state(self) -> dict[int, bool]:
         """Crosswalk index -> True if only waiting (kerb) pedestrians, False if someone is on it."""
@@ -625,7 +695,8 @@ class Traffic:
             fwd = c * rel[:, 0] + s * rel[:, 1]
             lat = -s * rel[:, 0] + c * rel[:, 1]
             lat_lim = np.where(np.arange(len(P)) < nv, 0.5 + E.max(axis=1) / 2.0, 1.0)
-            near = (fwd > -0.5 * E.max(axis=1)) & (fwd < 3.0 + E.max(axis=1) / 2.0) & (np.abs(lat) < lat_lim)
+            is_veh = np.arange(len(P)) < nv
+            near = (np.where(is_veh, fwd > -0.5 * E.max(axis=1), fwd > 0.05)) & (fwd < 3.0 + E.max(axis=1) / 2.0) & (np.abs(lat) < lat_lim)
             near[me] = False
             lat_target = 0.0
             if p.blocked_s > 3.0:
@@ -638,7 +709,7 @@ class Traffic:
                     rl = p.xy_m + 0.8 * np.array([c, s]) - P[j]
                     lx = abs(cj * rl[0] + sj * rl[1]) - E[j, 0] / 2
                     ly = abs(-sj * rl[0] + cj * rl[1]) - E[j, 1] / 2
-                    if float(np.hypot(max(lx, 0.0), max(ly, 0.0))) < 1.0:
+                    if float(np.hypot(max(lx, 0.0), max(ly, 0.0))) < 0.35:
                         target_speed = 0.0
                         blocked = True
                     continue
@@ -647,12 +718,9 @@ class Traffic:
                 if cos_rel > 0.7:  # walking the same way: follow
                     if dist_clear < 0.5:
                         target_speed = min(target_speed, max(0.0, float(np.dot(V[j], [c, s]))))
-                else:  # oncoming or crossing: keep right, slow down, stop only when very close
+                else:  # oncoming or crossing: keep right and slow down (never wait: no deadlocks)
                     lat_target = -0.9 if lat[j] >= -0.2 else 0.4
-                    target_speed = min(target_speed, 0.5)
-                    if dist_clear < 0.15 and fwd[j] > 0:
-                        target_speed = 0.0
-                        blocked = True
+                    target_speed = min(target_speed, 0.7)
             if blocked or 3.0 < p.blocked_s < 5.0:
                 p.blocked_s += dt_s
             else:
