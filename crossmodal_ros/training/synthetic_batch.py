@@ -39,7 +39,10 @@ def synthetic_batch(inputs_cfg: InputsConfig, batch_size: int = 2, num_agents: i
         "neighbor_idx": neighbor_idx,
     }
     fr = inputs_cfg.frontal
-    to_px = lambda xy: torch.stack([fr.width_px / 2 - xy[..., 1] * 4.0, fr.height_px / 2 + xy[..., 0] * 1.0], -1)
+    su, sv = 4.0 * fr.width_px / 414.0, fr.height_px / 125.0  # px per metre, scaled with the image size
+
+    def to_px(xy: torch.Tensor) -> torch.Tensor:
+        return torch.stack([fr.width_px / 2 - xy[..., 1] * su, fr.height_px / 2 + xy[..., 0] * sv], -1)
     if "bev" in modalities:
         batch["bev_past_m"] = past
         if with_rasters:
