@@ -18,6 +18,7 @@ model:
   latent_dim: 256
   encoder_hidden: [1024, 6400, 25600, 6400, 1024]
   decoder_hidden: [1024, 6400, 25600, 102400, 25600, 6400, 1024]
+  cv_residual: true
 train:
   out_dir: runs/paper
   train_samples: 20

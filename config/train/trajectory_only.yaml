@@ -20,6 +20,7 @@ model:
   bev_scale_m: 10.0
   frontal_scale_px: 50.0
   flow_scale_px: 4.0
+  cv_residual: true            # decoder predicts the residual on a constant-velocity prior
 train:
   seed: 0
   train_data: datasets/synth/train

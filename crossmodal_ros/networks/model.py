@@ -15,7 +15,8 @@ through one batched pass.
 
 Output parameterisation: the decoder predicts, per future step, the offset from the
 target's last observed (valid) position, divided by the modality scale
-(``bev_scale_m`` metres, ``frontal_scale_px`` pixels). :meth:`SharedCrossModalModel.predict`
+(``bev_scale_m`` metres, ``frontal_scale_px`` pixels); with ``cv_residual`` (default) it
+predicts that offset minus the constant-velocity offset (a residual on a CV prior). :meth:`SharedCrossModalModel.predict`
 returns absolute positions in the modality's frame and units.
 """
 
@@ -87,6 +88,7 @@ class ModalityBranch(nn.Module):
         self.modality = modality
         self.use_env = spec.use_env
         self.use_soc = spec.use_soc
+        self.cv_residual = bool(cfg.cv_residual)
         self.inputs_cfg = inputs_cfg
         self.scale = float(cfg.bev_scale_m if modality == "bev" else cfg.frontal_scale_px)
         if modality == "bev":
@@ -158,10 +160,34 @@ class ModalityBranch(nn.Module):
         c = self.gnn(h_k, f, h_j, f_j, nb_mask)
         return c, last, mask
 
-    def target(self, batch: dict[str, torch.Tensor], last: torch.Tensor) -> torch.Tensor:
-        """Normalised future offsets (B, K, T_pred, 2)."""
+    def baseline_offsets(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
+        """Normalised constant-velocity offsets (B, K, T_pred, 2) from the last valid observed
+        position (velocity from the last two valid observations, as
+        :func:`crossmodal_ros.metrics.constant_velocity.constant_velocity_forecast`); zeros when
+        ``cv_residual`` is off. The decoder predicts the residual on top of it."""
+        past = batch[MODALITY_KEYS[self.modality][0]]
+        b, k, t, _ = past.shape
+        steps_pred = self.inputs_cfg.predicted_steps
+        if not self.cv_residual:
+            return past.new_zeros(b, k, steps_pred, 2)
+        valid = batch["past_valid"]
+        steps = torch.arange(t, device=past.device).expand_as(valid)
+        neg = torch.full_like(steps, -1)
+        li = torch.where(valid, steps, neg).max(-1).values  # (B, K) last valid index
+        pi = torch.where(valid & (steps < li.unsqueeze(-1)), steps, neg).max(-1).values
+        x_last = torch.gather(past, 2, li.clamp(min=0).reshape(b, k, 1, 1).expand(b, k, 1, 2)).squeeze(2)
+        x_prev = torch.gather(past, 2, pi.clamp(min=0).reshape(b, k, 1, 1).expand(b, k, 1, 2)).squeeze(2)
+        gap = (li - pi).clamp(min=1).to(past.dtype).unsqueeze(-1)
+        vel_per_step = torch.where((pi >= 0).unsqueeze(-1), (x_last - x_prev) / gap, torch.zeros_like(x_last))
+        lead = (t - 1 - li).clamp(min=0).to(past.dtype)  # steps from the last valid one to the window's end
+        ahead = lead.unsqueeze(-1) + torch.arange(1, steps_pred + 1, device=past.device, dtype=past.dtype)
+        return vel_per_step.unsqueeze(-2) * ahead.unsqueeze(-1) / self.scale
+
+    def target(self, batch: dict[str, torch.Tensor], last: torch.Tensor, baseline: torch.Tensor) -> torch.Tensor:
+        """What the decoder reconstructs: normalised future offsets from the last observed
+        position minus the constant-velocity baseline, (B, K, T_pred, 2)."""
         future = batch[MODALITY_KEYS[self.modality][3]]
-        return (future - last.unsqueeze(-2)) / self.scale
+        return (future - last.unsqueeze(-2)) / self.scale - baseline
 
 
 class SharedCrossModalModel(nn.Module):
@@ -204,8 +230,9 @@ class SharedCrossModalModel(nn.Module):
     def forward(self, batch: dict[str, torch.Tensor], num_samples: int = 1, cross_terms: bool | None = None,
                 generator: torch.Generator | None = None) -> dict:
         """Training pass. Returns ``{"views": {m: view}, "cross": {"<dec>|<enc>": view}}`` where a
-        view has ``pred`` (B, K, N, T, 2) normalised offsets decoded from N posterior samples,
-        ``target`` (B, K, T, 2), ``step_mask`` (B, K, T) bool, ``agent_mask`` (B, K) bool, and for
+        view has ``pred`` (B, K, N, T, 2) decoded from N posterior samples and ``target``
+        (B, K, T, 2), both normalised offsets from the last observed position minus the
+        constant-velocity baseline (differences are those of the trajectories, in normalised units), ``step_mask`` (B, K, T) bool, ``agent_mask`` (B, K) bool, and for
         "views" also ``mu``/``logvar`` (B, K, latent). Cross entries decode modality ``dec``'s
         future from z ~ q_enc (only agents seen in both)."""
         if cross_terms is None:
@@ -216,7 +243,7 @@ class SharedCrossModalModel(nn.Module):
         for m in self.modalities:
             branch = self.branches[m]
             c, last, mask = conds[m]
-            target = branch.target(batch, last)
+            target = branch.target(batch, last, branch.baseline_offsets(batch))
             step_mask = future_valid & mask.unsqueeze(-1)
             if m == "frontal":
                 if "frontal_future_in_front" in batch:
@@ -267,7 +294,7 @@ class SharedCrossModalModel(nn.Module):
         else:
             z = torch.randn(b, k, num_samples, self.latent_dim, generator=generator, device=c.device)
         branch = self.branches[modality]
-        offsets = branch.decoder(z, c) * branch.scale
+        offsets = (branch.decoder(z, c) + branch.baseline_offsets(inputs).unsqueeze(2)) * branch.scale
         return offsets + last.reshape(b, k, 1, 1, 2), mask
 
     def predict_window(self, inputs: ModelInputs, modality: str, num_samples: int = 1,

@@ -49,6 +49,8 @@ class ModelConfig:
     bev_scale_m: float = 10.0
     frontal_scale_px: float = 50.0
     flow_scale_px: float = 4.0
+    # Decoder output = offset from the last observed position minus the constant-velocity offset.
+    cv_residual: bool = True
 
 
 @dataclass(frozen=True)

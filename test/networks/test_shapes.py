@@ -97,3 +97,23 @@ def test_channel_counts_follow_inputs_config():
 def test_unknown_variant_is_a_clear_error():
     with pytest.raises(ValueError, match="unknown model variant"):
         build_model(ModelConfig(variant="nope"), INPUTS)
+
+
+def test_zero_residual_decoder_is_constant_velocity():
+    """With cv_residual, a decoder that outputs 0 predicts exactly the CV baseline."""
+    import numpy as np
+
+    from crossmodal_ros.metrics.constant_velocity import constant_velocity_forecast
+
+    model = build_model(tiny_cfg("full"), INPUTS).eval()
+    for branch in model.branches.values():
+        torch.nn.init.zeros_(branch.decoder.net.out.weight)
+        torch.nn.init.zeros_(branch.decoder.net.out.bias)
+    batch = synthetic_batch(INPUTS, batch_size=1, num_agents=5, with_targets=False)
+    batch["past_valid"][0, 2, 3:] = False  # last valid step is 2 steps before the end
+    batch["past_valid"][0, 3, :4] = False  # a single valid step: stays put
+    for view, key in (("bev", "bev_past_m"), ("frontal", "frontal_past_px")):
+        got = model.predict(batch, view, 1)[0][0].numpy()
+        want = constant_velocity_forecast(batch[key][0].numpy(), batch["past_valid"][0].numpy(), INPUTS.dt_s,
+                                          INPUTS.predicted_steps)
+        assert np.allclose(got, want, atol=1e-3), view
