@@ -153,7 +153,15 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
         bar = tqdm(loader, desc=f"epoch {epoch + 1}/{tc.epochs}", disable=rank != 0, leave=False)
         for batch in bar:
             batch = {k: v for k, v in batch.items() if isinstance(v, torch.Tensor)}
-            if batch["past_valid"].shape[1] == 0 or not bool(batch["future_valid"].any()):
+            empty = batch["past_valid"].shape[1] == 0 or not bool(batch["future_valid"].any())
+            if world > 1:  # every rank must take the same decisions (DDP all-reduces gradients)
+                flags = torch.tensor([float(empty), float(bool(out_of_budget()))])
+                torch.distributed.all_reduce(flags, op=torch.distributed.ReduceOp.MAX)
+                empty, stop = bool(flags[0]), bool(flags[1])
+                if stop:
+                    done = True
+                    break
+            if empty:
                 continue  # no agent with a target in this batch
             outputs = net(batch, num_samples=tc.train_samples)
             loss, parts = total_loss(outputs, weights, model.modalities)
@@ -170,7 +178,7 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
                 if tc.val_every_steps and step % tc.val_every_steps == 0:
                     validate()
                     checkpoint(last_path, {**best_metrics, "best_score": best_score}, with_optimizer=True)
-            if out_of_budget():
+            if world == 1 and out_of_budget():
                 done = True
                 break
         if not done:
@@ -185,4 +193,5 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
         LOG.info("training done: %d steps, %d epochs, %.1f s, best score %.4f", step, epoch, seconds, best_score)
     if world > 1:
         torch.distributed.barrier()
+        torch.distributed.destroy_process_group()
     return TrainResult(best_score, best_metrics, step, epoch, seconds, out_dir)
