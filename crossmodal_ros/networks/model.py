@@ -137,7 +137,10 @@ class ModalityBranch(nn.Module):
         past, last = fill_invalid_steps(batch[past_key], valid)
         mask = self.agent_mask(batch)
         row, col = self.raster_px(past)
-        abs_n = torch.stack([row / self.raster_hw[0] * 2 - 1, col / self.raster_hw[1] * 2 - 1], dim=-1)
+        if self.use_env:
+            abs_n = torch.stack([row / self.raster_hw[0] * 2 - 1, col / self.raster_hw[1] * 2 - 1], dim=-1)
+        else:  # no Env: no absolute position either (translation-invariant; world-frame pedestrian data)
+            abs_n = torch.zeros_like(past)
         past_n = past / self.scale
         last_n = last / self.scale
         if self.external is not None:
