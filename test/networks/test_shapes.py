@@ -117,3 +117,12 @@ def test_zero_residual_decoder_is_constant_velocity():
         want = constant_velocity_forecast(batch[key][0].numpy(), batch["past_valid"][0].numpy(), INPUTS.dt_s,
                                           INPUTS.predicted_steps)
         assert np.allclose(got, want, atol=1e-3), view
+
+
+def test_trajectory_only_is_translation_invariant():
+    model = build_model(tiny_cfg("trajectory_only"), INPUTS).eval()
+    batch = synthetic_batch(INPUTS, modalities=("bev",), with_rasters=False, with_targets=False)
+    shifted = dict(batch, bev_past_m=batch["bev_past_m"] + torch.tensor([123.0, -45.0]))
+    a = model.predict(batch, "bev", 1)[0]
+    b = model.predict(shifted, "bev", 1)[0]
+    assert torch.allclose(a + torch.tensor([123.0, -45.0]), b, atol=1e-3)
