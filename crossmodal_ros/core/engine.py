@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from crossmodal_ros.core.branch import BranchDecision, BranchSelector
 from crossmodal_ros.core.camera import camera_extrinsics
 from crossmodal_ros.core.geometry import se3_from_xyz_rpy
-from crossmodal_ros.core.health import OK, HealthMonitor, InputState, check_cloud, check_image
+from crossmodal_ros.core.health import OK, HealthMonitor, InputState, check_image, cloud_problem
 from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.core.node_config import NodeConfig
 from crossmodal_ros.core.predictor import CONSTANT_VELOCITY, ConstantVelocityPredictor, Predictor
@@ -26,6 +26,7 @@ from crossmodal_ros.core.readers import (
     read_image,
     read_odometry,
     read_pointcloud2,
+    quaternion_is_normalised,
 )
 from crossmodal_ros.core.types import Predictions
 from crossmodal_ros.core.windows import InputPipeline
@@ -34,6 +35,64 @@ logger = logging.getLogger(__name__)
 
 LIDAR, CAMERA, CAMERA_INFO, SEMANTIC, TRACKS, ODOMETRY = (
     "lidar", "camera", "camera_info", "semantic", "tracks", "odometry")
+NS = 1_000_000_000
+#: Messages held while a jump of the stamps waits for confirmation (``StampGate``).
+MAX_HELD_MESSAGES = 32
+
+
+class StampGate:
+    """Plausibility of header stamps against ``ref_ns``, the newest stamp accepted from any input.
+
+    A stamp of zero is rejected. A stamp more than ``far_past_s`` behind or ``far_future_s``
+    ahead of ``ref_ns`` is *held*: it is a lone bad stamp unless a message from another input
+    agrees with it (within the same tolerances), which confirms that the clock jumped (a bag
+    loop, ``/clock`` going backwards, a restart after a long pause). ``check`` returns
+    ``"accept"``, ``"zero"``, ``"hold"`` or ``"jump"`` (confirmed: the caller resets and
+    re-dispatches ``take_held()``). Held messages that a plausible stamp dismisses are handed
+    out once by ``take_dismissed()`` so the caller can report them.
+    """
+
+    def __init__(self, far_past_s: float, far_future_s: float):
+        self.far_past_ns, self.far_future_ns = int(far_past_s * NS), int(far_future_s * NS)
+        self.ref_ns: int | None = None
+        self._held: list[tuple[str, int, object, object]] = []  # (input, stamp, handler, msg)
+        self._dismissed: list[tuple[str, int]] = []
+
+    def _near(self, stamp_ns: int, ref_ns: int) -> bool:
+        return ref_ns - self.far_past_ns <= stamp_ns <= ref_ns + self.far_future_ns
+
+    def check(self, name: str, stamp_ns: int, handler=None, msg=None) -> str:
+        if stamp_ns == 0:
+            return "zero"
+        if self.ref_ns is None or self._near(stamp_ns, self.ref_ns):
+            self._dismiss()
+            self.ref_ns = stamp_ns if self.ref_ns is None else max(self.ref_ns, stamp_ns)
+            return "accept"
+        if self._held and self._near(stamp_ns, self._held[0][1]):
+            if any(h[0] != name for h in self._held):
+                return "jump"
+        else:
+            self._dismiss()
+        self._held.append((name, stamp_ns, handler, msg))
+        if len(self._held) > MAX_HELD_MESSAGES:
+            self._dismissed.append(self._held.pop(0)[:2])
+        return "hold"
+
+    def _dismiss(self) -> None:
+        self._dismissed.extend(h[:2] for h in self._held)
+        self._held.clear()
+
+    def take_held(self) -> list[tuple[str, int, object, object]]:
+        held, self._held = self._held, []
+        return held
+
+    def take_dismissed(self) -> list[tuple[str, int]]:
+        out, self._dismissed = self._dismissed, []
+        return out
+
+    def restart(self, ref_ns: int | None) -> None:
+        self.ref_ns = ref_ns
+        self._held.clear()
 
 
 @dataclass
@@ -86,6 +145,9 @@ class PredictionEngine:
         self.read_tracks = TRACK_READERS[config.topics.tracked_objects_type]
         self.cycles = 0
         self.overruns = 0
+        b = self.pipeline.buffers
+        self.gate = StampGate(far_past_s=b.horizon_s, far_future_s=b.horizon_s)
+        self._last_cycle_ns: int | None = None
 
     # -------------------------------------------------------------- problems
     def record_problem(self, code: str, text: str, stamp_ns: int | None = None) -> None:
@@ -99,6 +161,43 @@ class PredictionEngine:
         self.record_problem(code, text, stamp_ns)
         self.health.message_invalid(name, stamp_ns, str(err))
 
+    def _admit(self, name: str, stamp_ns: int, handler, msg) -> bool:
+        """Pass ``stamp_ns`` through the ``StampGate``; False when the message must not be used now."""
+        verdict = self.gate.check(name, stamp_ns, handler, msg)
+        for held_name, held_stamp in self.gate.take_dismissed():
+            where = "future" if self.gate.ref_ns is not None and held_stamp > self.gate.ref_ns else "past"
+            self.record_problem(f"{held_name}_stamp_far_{where}",
+                                f"{held_name}: stamp {held_stamp / NS:.3f} s is more than {self.gate.far_future_ns / NS:.1f} s "
+                                f"from the other inputs' ({(self.gate.ref_ns or 0) / NS:.3f} s): message ignored", held_stamp)
+        if verdict == "accept":
+            return True
+        if verdict == "zero":
+            self.record_problem(f"{name}_stamp_zero", f"{name}: header stamp is zero: message ignored")
+            return False
+        if verdict == "hold":
+            return False
+        held = self.gate.take_held()  # "jump": the clock really moved
+        back = self.gate.ref_ns is not None and stamp_ns < self.gate.ref_ns
+        self.pipeline.reset(f"{name} stamps jumped {'back' if back else 'forward'}")
+        self._after_clock_jump(stamp_ns, back)
+        self.gate.restart(max([stamp_ns] + [h[1] for h in held]))
+        for _, _, held_handler, held_msg in held:
+            held_handler(held_msg)
+        return True
+
+    def _late(self, name: str, stamp_ns: int) -> bool:
+        """True (and counted) when ``stamp_ns`` is older than the input's newest message by less
+        than ``clock_jump_back_s``: the message is still buffered (in stamp order) but does not
+        change the input's health."""
+        s = self.health.inputs[name]
+        back_ns = int(self.pipeline.buffers.clock_jump_back_s * NS)
+        if s.last_stamp_ns is None or not s.last_stamp_ns - back_ns <= stamp_ns < s.last_stamp_ns:
+            return False  # in order, or so far back that it is a clock jump (or invalid), not lateness
+        s.received += 1
+        self.record_problem(f"{name}_out_of_order", f"{name}: message {(s.last_stamp_ns - stamp_ns) / 1e6:.1f} ms older "
+                            "than the previous one (out of order): buffered in stamp order", stamp_ns)
+        return True
+
     @staticmethod
     def _stamp(msg) -> int | None:
         try:
@@ -109,13 +208,18 @@ class PredictionEngine:
     # -------------------------------------------------------------- inputs
     def on_cloud(self, msg) -> None:
         stamp = self._stamp(msg)
+        if stamp is not None and not self._admit(LIDAR, stamp, self.on_cloud, msg):
+            return
         try:
             cloud = read_pointcloud2(msg)
-            reason = check_cloud(cloud, self.config.health.min_points, self.config.health.max_nonfinite_fraction)
-            if reason:
-                raise MessageError("cloud_degraded", reason)
+            problem = cloud_problem(cloud, self.config.health.min_points, self.config.health.max_nonfinite_fraction)
+            if problem:
+                raise MessageError(*problem)
         except Exception as err:  # noqa: BLE001 - never let bad input escape a callback
             self._reject(LIDAR, err, stamp)
+            return
+        if self._late(LIDAR, cloud.stamp_ns):
+            self.pipeline.add_cloud(cloud)
             return
         self.health.message_ok(LIDAR, cloud.stamp_ns)
         if self.health.is_ok(LIDAR):
@@ -123,6 +227,8 @@ class PredictionEngine:
 
     def on_image(self, msg) -> None:
         stamp = self._stamp(msg)
+        if stamp is not None and not self._admit(CAMERA, stamp, self.on_image, msg):
+            return
         try:
             image = read_image(msg)
             reason = check_image(image, self.pipeline.camera_info)
@@ -130,6 +236,9 @@ class PredictionEngine:
                 raise MessageError("image_size_mismatch", reason)
         except Exception as err:  # noqa: BLE001
             self._reject(CAMERA, err, stamp)
+            return
+        if self._late(CAMERA, image.stamp_ns):
+            self.pipeline.add_image(image)
             return
         self.health.message_ok(CAMERA, image.stamp_ns)
         if self.health.is_ok(CAMERA):
@@ -139,32 +248,56 @@ class PredictionEngine:
         if SEMANTIC not in self.health.inputs:
             return
         stamp = self._stamp(msg)
+        if stamp is not None and not self._admit(SEMANTIC, stamp, self.on_semantic, msg):
+            return
         try:
             labels = read_image(msg, expect_mono=True)
         except Exception as err:  # noqa: BLE001
             self._reject(SEMANTIC, err, stamp)
+            return
+        if self._late(SEMANTIC, labels.stamp_ns):
+            self.pipeline.add_labels(labels)
             return
         self.health.message_ok(SEMANTIC, labels.stamp_ns)
         if self.health.is_ok(SEMANTIC):
             self.pipeline.add_labels(labels)
 
     def on_camera_info(self, msg) -> None:
+        """CameraInfo is not stamp-gated (static publishers often stamp it zero). A bad one
+        never replaces the last good one; until a good one arrives the ``rgb`` branch is off."""
         stamp = self._stamp(msg)
         try:
             info = read_camera_info(msg)
         except Exception as err:  # noqa: BLE001
             self._reject(CAMERA_INFO, err, stamp)
             return
-        self.health.message_ok(CAMERA_INFO, stamp or 0)
+        s = self.health.inputs[CAMERA_INFO]
+        self.health.message_ok(CAMERA_INFO, max(stamp or 0, s.last_stamp_ns or 0))
         self.pipeline.add_camera_info(info)
 
     def on_odometry(self, msg) -> None:
         stamp = self._stamp(msg)
+        if stamp is not None and not self._admit(ODOMETRY, stamp, self.on_odometry, msg):
+            return
         try:
             pose = read_odometry(msg)
         except Exception as err:  # noqa: BLE001
             self._reject(ODOMETRY, err, stamp)
             return
+        try:
+            if not quaternion_is_normalised(msg.pose.pose.orientation):
+                self.record_problem("odometry_quaternion_not_normalised",
+                                    "odometry: orientation quaternion is not normalised (normalised and used)", pose.stamp_ns)
+        except Exception:  # noqa: BLE001 - read_odometry accepted it; the check is advisory
+            pass
+        if self._late(ODOMETRY, pose.stamp_ns):
+            self.pipeline.add_odometry(pose)
+            return
+        jump = self.pipeline.odometry_jump(pose)
+        if jump:
+            self.pipeline.reset(jump)
+            self.record_problem("odometry_teleport", f"odometry: {jump} (teleport): input buffers reset, "
+                                "agent histories restart", pose.stamp_ns)
         if self.pipeline.add_odometry(pose):
             self._after_clock_jump(pose.stamp_ns)
         self.health.message_ok(ODOMETRY, pose.stamp_ns)
@@ -179,9 +312,16 @@ class PredictionEngine:
             return None
         if tracks.stamp_ns == 0 and tracks.num_objects == 0:
             return None  # an empty MarkerArray carries no stamp; nothing to predict
-        if dropped:
-            self.record_problem("tracks_dropped_objects", f"tracks: dropped {dropped} object(s) with non-finite pose, "
-                          "duplicate id or foreign frame", tracks.stamp_ns)
+        if not self._admit(TRACKS, tracks.stamp_ns, self.on_tracks, msg):
+            return None
+        self._report_tracks(tracks, dropped)
+        if self._late(TRACKS, tracks.stamp_ns):
+            self.pipeline.add_tracks(tracks)  # history only: no cycle for an old stamp
+            return None
+        changed = self.pipeline.class_changes(tracks)
+        if changed:
+            self.record_problem("tracks_class_changed", f"tracks: {changed} id(s) reused for a different class: "
+                                "their history restarts", tracks.stamp_ns)
         if self.pipeline.add_tracks(tracks):
             self._after_clock_jump(tracks.stamp_ns)
         self.health.message_ok(TRACKS, tracks.stamp_ns)
@@ -189,16 +329,66 @@ class PredictionEngine:
             return self.cycle(tracks.stamp_ns)
         return None
 
-    def _after_clock_jump(self, now_ns: int) -> None:
-        """Time went backwards (bag loop): buffers were cleared; restart health and branch clocks."""
-        self.record_problem("clock_jump_back", "input stamps went backwards: buffers reset", now_ns)
+    def _report_tracks(self, tracks, dropped) -> None:
+        """Problems for what the tracks reader dropped or found odd, and for an unknown frame."""
+        texts = {
+            "tracks_nonfinite_pose": "object(s) with NaN/Inf pose, box or zero quaternion dropped",
+            "tracks_duplicate_id": "duplicate id(s) in one message dropped (first kept)",
+            "tracks_foreign_frame": "object(s) in another frame than the message's first dropped",
+            "tracks_too_many": "object(s) beyond the per-message limit dropped",
+            "tracks_quaternion_not_normalised": "object(s) with a non-normalised quaternion (normalised and used)",
+            "tracks_unknown_class": "object(s) of unknown class (predicted as 'unknown')",
+        }
+        for code, n in getattr(dropped, "details", {}).items():
+            extra = f": {sorted(dropped.unknown_classes)[:5]}" if code == "tracks_unknown_class" else ""
+            self.record_problem(code, f"tracks: {n} {texts.get(code, code)}{extra}", tracks.stamp_ns)
+        if dropped and not getattr(dropped, "details", None):
+            self.record_problem("tracks_dropped_objects", f"tracks: dropped {dropped} object(s)", tracks.stamp_ns)
+        odom = self.pipeline.odometry.latest()
+        if odom is not None and tracks.frame_id not in (odom.frame_id, odom.child_frame_id):
+            self.record_problem("tracks_unknown_frame", f"tracks: frame '{tracks.frame_id}' is neither the odometry "
+                                f"frame '{odom.frame_id}' nor '{odom.child_frame_id}': taken as '{odom.frame_id}'",
+                                tracks.stamp_ns)
+
+    def _after_clock_jump(self, now_ns: int, back: bool = True) -> None:
+        """Time jumped (bag loop, /clock back, long pause): buffers were cleared; restart health and branch clocks."""
+        if back:
+            self.record_problem("clock_jump_back", "input stamps went backwards: buffers reset", now_ns)
+        else:
+            self.record_problem("clock_jump_forward", "input stamps jumped forward: buffers reset", now_ns)
         self.health.reset()
         self.selector = BranchSelector(self.config.branch.hysteresis_s)
+        self._last_cycle_ns = None
+
+    def idle_check(self) -> CycleResult | None:
+        """In ``tracks`` trigger mode no tracks means no cycles; call this periodically (the node
+        does, every ``health.tracks_timeout_s``) to get a status-only result at the newest input
+        stamp when the tracks are overdue, so ``/diagnostics`` reports them (ERROR). None when
+        the tracks are on time, no input has arrived yet, or in ``timer`` mode."""
+        if self.config.cycle.trigger != "tracks" or self.gate.ref_ns is None:
+            return None
+        now = self.gate.ref_ns
+        last = self.health.inputs[TRACKS].last_stamp_ns
+        if last is not None and (now - last) / NS <= self.config.health.tracks_timeout_s:
+            return None
+        t0 = time.perf_counter()
+        health = self.health.evaluate(now)
+        reason = f"tracks {health[TRACKS].state}: {health[TRACKS].reason}: no predictions"
+        decision = BranchDecision(self.selector.branch, reason, False)
+        return CycleResult(now, None, decision, health, "none", (time.perf_counter() - t0) * 1e3,
+                           note="no tracks: status only")
 
     # -------------------------------------------------------------- cycle
     def cycle(self, now_ns: int) -> CycleResult:
         """Judge health, pick the branch, assemble the window at ``now_ns`` and predict."""
         t0 = time.perf_counter()
+        back_ns = int(self.pipeline.buffers.clock_jump_back_s * NS)
+        if self._last_cycle_ns is not None and now_ns < self._last_cycle_ns - back_ns:
+            # the cycle clock went back (timer mode, /clock of a looping bag): start over at it
+            self.pipeline.reset("cycle clock went back")
+            self._after_clock_jump(now_ns)
+            self.gate.restart(now_ns)
+        self._last_cycle_ns = now_ns if self._last_cycle_ns is None else max(self._last_cycle_ns, now_ns)
         health = self.health.evaluate(now_ns)
         lidar_ok = health[LIDAR].state == OK
         camera_ok = health[CAMERA].state == OK and self.pipeline.camera_info is not None

@@ -83,19 +83,27 @@ class HealthMonitor:
         return self.inputs[name].state == OK
 
 
-def check_cloud(cloud: PointCloud, min_points: int, max_nonfinite_fraction: float) -> str | None:
-    """Reason the cloud is unusable, or None: too few finite points or too many NaN/Inf rows."""
+def cloud_problem(cloud: PointCloud, min_points: int, max_nonfinite_fraction: float) -> tuple[str, str] | None:
+    """(code, reason) when the cloud is unusable, else None. Codes: ``cloud_empty``,
+    ``cloud_nonfinite`` (too many NaN/Inf rows), ``cloud_too_few_points``."""
     n = cloud.num_points
     if n == 0:
-        return "cloud has no points"
+        return "cloud_empty", "cloud has no points"
     finite = np.isfinite(cloud.points_in_lidar).all(axis=1)
     n_finite = int(finite.sum())
     bad_fraction = 1.0 - n_finite / n
     if bad_fraction > max_nonfinite_fraction:
-        return f"{100 * bad_fraction:.0f}% of points are NaN/Inf (limit {100 * max_nonfinite_fraction:.0f}%)"
+        return "cloud_nonfinite", (f"{100 * bad_fraction:.0f}% of points are NaN/Inf "
+                                   f"(limit {100 * max_nonfinite_fraction:.0f}%)")
     if n_finite < min_points:
-        return f"only {n_finite} finite points (minimum {min_points})"
+        return "cloud_too_few_points", f"only {n_finite} finite points (minimum {min_points})"
     return None
+
+
+def check_cloud(cloud: PointCloud, min_points: int, max_nonfinite_fraction: float) -> str | None:
+    """Reason the cloud is unusable, or None: too few finite points or too many NaN/Inf rows."""
+    problem = cloud_problem(cloud, min_points, max_nonfinite_fraction)
+    return problem[1] if problem else None
 
 
 def check_image(image: CameraImage, info: CameraIntrinsics | None) -> str | None:

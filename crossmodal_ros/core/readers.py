@@ -30,7 +30,7 @@ POINTFIELD_DTYPES = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f
 MAX_CLOUD_POINTS = 4_000_000
 #: Upper bound on image side length, px.
 MAX_IMAGE_SIDE_PX = 8192
-#: Upper bound on objects in one tracks message.
+#: Upper bound on objects read from one tracks message; the rest are dropped (``tracks_too_many``).
 MAX_TRACKED_OBJECTS = 2000
 
 IMAGE_CHANNELS = {"rgb8": 3, "bgr8": 3, "rgba8": 4, "bgra8": 4, "mono8": 1}
@@ -128,8 +128,9 @@ def read_pointcloud2(msg) -> PointCloud:
         rows = np.zeros(0, dtype=dtype)
     elif row_step == width * point_step:
         rows = data[: n * point_step].view(dtype)
-    else:  # padded rows: drop the padding row by row
-        rows = np.concatenate([data[r * row_step: r * row_step + width * point_step].view(dtype) for r in range(height)])
+    else:  # padded rows (organised cloud): drop each row's padding in one vectorised copy
+        packed = np.ascontiguousarray(data[: row_step * height].reshape(height, row_step)[:, : width * point_step])
+        rows = packed.reshape(-1).view(dtype)
     xyz = np.empty((n, 3), dtype=np.float32)
     xyz[:, 0], xyz[:, 1], xyz[:, 2] = rows["x"], rows["y"], rows["z"]
     intensity = rows["intensity"].astype(np.float32) if "intensity" in names else np.zeros(0, np.float32)
@@ -181,25 +182,77 @@ def read_camera_info(msg) -> CameraIntrinsics:
     return CameraIntrinsics(width=width, height=height, K=K, frame_id=str(msg.header.frame_id))
 
 
-def _finalise_tracks(stamp_ns, frame_id, ids, classes, poses, extents, velocities) -> tuple[TrackedObjects, int]:
+class DropCounts(int):
+    """How many objects a tracks reader dropped (the int value), and why.
+
+    ``details`` maps a problem code to a count: codes of dropped objects (``tracks_nonfinite_pose``,
+    ``tracks_duplicate_id``, ``tracks_foreign_frame``, ``tracks_too_many``) and of objects kept
+    but worth reporting (``tracks_unknown_class``, ``tracks_quaternion_not_normalised``).
+    ``unknown_classes`` holds the class names that mapped to ``unknown``.
+    """
+
+    details: dict[str, int]
+    unknown_classes: set[str]
+
+    def __new__(cls, details: dict[str, int] | None = None, unknown_classes: set[str] | None = None):
+        details = {k: v for k, v in (details or {}).items() if v}
+        obj = super().__new__(cls, sum(v for k, v in details.items() if k in DROP_CODES))
+        obj.details = details
+        obj.unknown_classes = set(unknown_classes or ())
+        return obj
+
+
+#: ``DropCounts`` codes that mean the object was dropped.
+DROP_CODES = ("tracks_nonfinite_pose", "tracks_duplicate_id", "tracks_foreign_frame", "tracks_too_many")
+#: A quaternion whose norm is further than this from 1 is reported (and normalised).
+QUATERNION_NORM_TOLERANCE = 1e-3
+
+
+def quaternion_is_normalised(q) -> bool:
+    """True when ``q`` (x, y, z, w attributes) has unit norm within ``QUATERNION_NORM_TOLERANCE``
+    (non-finite or zero quaternions are reported elsewhere, as non-finite poses)."""
+    n = float(np.sqrt(float(q.x) ** 2 + float(q.y) ** 2 + float(q.z) ** 2 + float(q.w) ** 2))
+    return not np.isfinite(n) or n < 1e-9 or abs(n - 1.0) <= QUATERNION_NORM_TOLERANCE
+
+
+def _class_of(name: str, unknown: set[str]) -> int:
+    cid = class_id_from_name(name)
+    if cid == CLASS_ID["unknown"] and CLASS_SYNONYMS.get(str(name).strip().lower(), str(name).strip().lower()) != "unknown":
+        unknown.add(str(name))
+    return cid
+
+
+def _capped(objects, counts: dict[str, int]) -> list:
+    """At most ``MAX_TRACKED_OBJECTS`` of ``objects`` (the first ones); the rest are counted."""
+    objects = list(objects)
+    if len(objects) > MAX_TRACKED_OBJECTS:
+        counts["tracks_too_many"] = len(objects) - MAX_TRACKED_OBJECTS
+        objects = objects[:MAX_TRACKED_OBJECTS]
+    return objects
+
+
+def _finalise_tracks(stamp_ns, frame_id, ids, classes, poses, extents, velocities,
+                     counts: dict[str, int] | None = None, unknown: set[str] | None = None
+                     ) -> tuple[TrackedObjects, DropCounts]:
     """Arrays from per-object lists; drops non-finite poses and duplicate ids (first kept).
 
-    Returns the tracks and how many objects were dropped.
+    Returns the tracks and the ``DropCounts`` (``counts`` carries what the caller already counted).
     """
-    if len(ids) > MAX_TRACKED_OBJECTS:
-        raise MessageError("tracks_too_many", f"{len(ids)} tracked objects in one message (limit {MAX_TRACKED_OBJECTS})")
+    counts = dict(counts or {})
     if not ids:
-        return TrackedObjects.empty(stamp_ns, frame_id), 0
+        return TrackedObjects.empty(stamp_ns, frame_id), DropCounts(counts, unknown)
     poses = np.asarray(poses, dtype=np.float64).reshape(-1, 4)  # x, y, z, yaw
     extents = np.asarray(extents, dtype=np.float64).reshape(-1, 3)
     velocities = np.asarray(velocities, dtype=np.float64).reshape(-1, 2)
     ids = np.asarray(ids, dtype=np.int64)
-    keep = np.all(np.isfinite(poses), axis=1) & np.all(np.isfinite(extents), axis=1)
-    _, first = np.unique(ids, return_index=True)
+    finite = np.all(np.isfinite(poses), axis=1) & np.all(np.isfinite(extents), axis=1)
+    counts["tracks_nonfinite_pose"] = int((~finite).sum())
+    _, first = np.unique(ids[finite], return_index=True)
     unique_mask = np.zeros(len(ids), bool)
-    unique_mask[first] = True
-    keep &= unique_mask
-    dropped = int((~keep).sum())
+    unique_mask[np.nonzero(finite)[0][first]] = True
+    counts["tracks_duplicate_id"] = int(finite.sum()) - len(first)
+    keep = unique_mask
+    dropped = DropCounts(counts, unknown)
     return TrackedObjects(
         stamp_ns=stamp_ns, frame_id=frame_id, track_ids=ids[keep],
         class_ids=np.asarray(classes, dtype=np.int64)[keep],
@@ -218,64 +271,84 @@ MARKER_DELETE = 2
 MARKER_DELETEALL = 3
 
 
-def read_tracks_marker_array(msg) -> tuple[TrackedObjects, int]:
+def read_tracks_marker_array(msg) -> tuple[TrackedObjects, DropCounts]:
     """visualization_msgs/MarkerArray used as tracks (id = track id, ns = class, pose, scale = box).
 
     All markers must share one stamp and frame (the first marker's are used; others with a
     different frame are dropped and counted). DELETE/DELETEALL markers are ignored. An empty
     array gives empty tracks with stamp 0. Returns (tracks, dropped_count).
     """
-    markers = [m for m in msg.markers if int(m.action) not in (MARKER_DELETE, MARKER_DELETEALL)]
+    counts: dict[str, int] = {}
+    markers = _capped((m for m in msg.markers if int(m.action) not in (MARKER_DELETE, MARKER_DELETEALL)), counts)
     if not markers:
-        return TrackedObjects.empty(0, ""), 0
+        return TrackedObjects.empty(0, ""), DropCounts(counts)
     frame_id = str(markers[0].header.frame_id)
     stamp_ns = stamp_to_ns(markers[0].header.stamp)
     ids, classes, poses, extents, velocities = [], [], [], [], []
-    foreign = 0
+    unknown: set[str] = set()
+    foreign = odd_q = 0
     for m in markers:
         if str(m.header.frame_id) != frame_id:
             foreign += 1
             continue
         ids.append(int(m.id))
-        classes.append(class_id_from_name(m.ns))
+        classes.append(_class_of(m.ns, unknown))
         poses.append(_pose_xyzyaw(m.pose))
+        odd_q += not quaternion_is_normalised(m.pose.orientation)
         extents.append([float(m.scale.x), float(m.scale.y), float(m.scale.z)])
         velocities.append([np.nan, np.nan])
-    tracks, dropped = _finalise_tracks(stamp_ns, frame_id, ids, classes, poses, extents, velocities)
-    return tracks, dropped + foreign
+    counts.update(tracks_foreign_frame=foreign, tracks_quaternion_not_normalised=odd_q)
+    counts["tracks_unknown_class"] = sum(c == CLASS_ID["unknown"] for c in classes) if unknown else 0
+    return _finalise_tracks(stamp_ns, frame_id, ids, classes, poses, extents, velocities, counts, unknown)
 
 
-def read_tracks_autoware(msg) -> tuple[TrackedObjects, int]:
+def read_tracks_autoware(msg) -> tuple[TrackedObjects, DropCounts]:
     """autoware_perception_msgs/TrackedObjects -> TrackedObjects (UUIDs hashed to stable ints)."""
     ids, classes, poses, extents, velocities = [], [], [], [], []
-    for obj in msg.objects:
+    counts: dict[str, int] = {}
+    unknown: set[str] = set()
+    odd_q = 0
+    for obj in _capped(msg.objects, counts):
         ids.append(stable_track_id(bytes(np.asarray(obj.object_id.uuid, dtype=np.uint8))))
         best = max(obj.classification, key=lambda c: float(c.probability), default=None)
+        if best is not None and int(best.label) not in AUTOWARE_LABELS:
+            unknown.add(f"label {int(best.label)}")
         classes.append(class_id_from_name(AUTOWARE_LABELS.get(int(best.label), "unknown")) if best else CLASS_ID["unknown"])
         kin = obj.kinematics
         xyzyaw = _pose_xyzyaw(kin.pose_with_covariance.pose)
+        odd_q += not quaternion_is_normalised(kin.pose_with_covariance.pose.orientation)
         poses.append(xyzyaw)
         d = obj.shape.dimensions
         extents.append([float(d.x), float(d.y), float(d.z)])
         tw = kin.twist_with_covariance.twist.linear  # in the object's frame
         c, s = np.cos(xyzyaw[3]), np.sin(xyzyaw[3])
         velocities.append([c * tw.x - s * tw.y, s * tw.x + c * tw.y])
-    return _finalise_tracks(stamp_to_ns(msg.header.stamp), str(msg.header.frame_id), ids, classes, poses, extents, velocities)
+    counts["tracks_quaternion_not_normalised"] = odd_q
+    counts["tracks_unknown_class"] = sum(c == CLASS_ID["unknown"] for c in classes) if unknown else 0
+    return _finalise_tracks(stamp_to_ns(msg.header.stamp), str(msg.header.frame_id), ids, classes, poses, extents,
+                            velocities, counts, unknown)
 
 
-def read_tracks_detection3d(msg) -> tuple[TrackedObjects, int]:
+def read_tracks_detection3d(msg) -> tuple[TrackedObjects, DropCounts]:
     """vision_msgs/Detection3DArray -> TrackedObjects (``id`` string -> int; best hypothesis class)."""
     ids, classes, poses, extents, velocities = [], [], [], [], []
-    for i, det in enumerate(msg.detections):
+    counts: dict[str, int] = {}
+    unknown: set[str] = set()
+    odd_q = 0
+    for i, det in enumerate(_capped(msg.detections, counts)):
         raw_id = str(det.id)
-        ids.append(int(raw_id) if raw_id.isdigit() else stable_track_id(raw_id or f"index-{i}"))
+        ids.append(int(raw_id) if raw_id.isdigit() and len(raw_id) < 19 else stable_track_id(raw_id or f"index-{i}"))
         best = max(det.results, key=lambda r: float(r.hypothesis.score), default=None)
-        classes.append(class_id_from_name(best.hypothesis.class_id) if best else CLASS_ID["unknown"])
+        classes.append(_class_of(best.hypothesis.class_id, unknown) if best else CLASS_ID["unknown"])
         poses.append(_pose_xyzyaw(det.bbox.center))
+        odd_q += not quaternion_is_normalised(det.bbox.center.orientation)
         s = det.bbox.size
         extents.append([float(s.x), float(s.y), float(s.z)])
         velocities.append([np.nan, np.nan])
-    return _finalise_tracks(stamp_to_ns(msg.header.stamp), str(msg.header.frame_id), ids, classes, poses, extents, velocities)
+    counts["tracks_quaternion_not_normalised"] = odd_q
+    counts["tracks_unknown_class"] = sum(c == CLASS_ID["unknown"] for c in classes) if unknown else 0
+    return _finalise_tracks(stamp_to_ns(msg.header.stamp), str(msg.header.frame_id), ids, classes, poses, extents,
+                            velocities, counts, unknown)
 
 
 #: Tracked-objects adapters by ROS type name.

@@ -45,6 +45,13 @@ class BufferConfig:
     sensor_tolerance_s: float = 0.06
     odometry_extrapolation_s: float = 0.25
     clock_jump_back_s: float = 0.5
+    #: Odometry "teleports" (relocalisation): a jump of more than ``teleport_min_m`` +
+    #: ``teleport_speed_mps`` x dt, or of more than ``teleport_min_rad`` + ``teleport_yaw_rate_radps``
+    #: x dt in yaw, between consecutive odometry messages clears every buffer.
+    teleport_min_m: float = 2.0
+    teleport_speed_mps: float = 70.0
+    teleport_min_rad: float = 0.5
+    teleport_yaw_rate_radps: float = 3.0
 
 
 @dataclass
@@ -105,6 +112,30 @@ class InputPipeline:
         jumped = self._check_jump(self.odometry, pose.stamp_ns, "odometry")
         self.odometry.add(pose.stamp_ns, pose)
         return jumped
+
+    def odometry_jump(self, pose: EgoPose) -> str | None:
+        """Why ``pose`` is a teleport from the newest buffered odometry (None when it is not, or
+        when it is not newer than it)."""
+        latest = self.odometry.latest()
+        if latest is None or pose.stamp_ns <= latest.stamp_ns:
+            return None
+        b = self.buffers
+        dt_s = (pose.stamp_ns - latest.stamp_ns) / NS
+        dist = float(np.hypot(*(pose.xy_m - latest.xy_m)))
+        dyaw = abs(float(wrap_angle(pose.yaw_rad - latest.yaw_rad)))
+        if dist > b.teleport_min_m + b.teleport_speed_mps * dt_s or dyaw > b.teleport_min_rad + b.teleport_yaw_rate_radps * dt_s:
+            return f"odometry jumped {dist:.1f} m and {dyaw:.2f} rad in {dt_s:.2f} s"
+        return None
+
+    def class_changes(self, tracks: TrackedObjects) -> int:
+        """How many of ``tracks``' ids had another class in the newest earlier tracks message
+        (an id reused for a different object: its history is not carried over)."""
+        before, _ = self.tracks.bracket(tracks.stamp_ns - 1)
+        if before is None or tracks.num_objects == 0 or before[1].num_objects == 0:
+            return 0
+        prev = before[1]
+        common, i, j = np.intersect1d(tracks.track_ids, prev.track_ids, assume_unique=False, return_indices=True)
+        return int(np.count_nonzero(tracks.class_ids[i] != prev.class_ids[j])) if len(common) else 0
 
     def add_cloud(self, cloud: PointCloud) -> None:
         self.clouds.add(cloud.stamp_ns, cloud)
@@ -192,6 +223,8 @@ class InputPipeline:
             pos = np.searchsorted(sorted_ids, msg.track_ids)
             pos = np.clip(pos, 0, max(K - 1, 0))
             hit = (K > 0) & (sorted_ids[pos] == msg.track_ids) if K else np.zeros(msg.num_objects, bool)
+            if K:  # an id seen with another class is another object: do not join their histories
+                hit &= current.class_ids[order[pos]] == msg.class_ids
             rows = order[pos[hit]]
             pts, yaws = msg.xy_m[hit], msg.yaw_rad[hit]
             if have_odometry and child_frame is not None and msg.frame_id == child_frame:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib
 import sys
+import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -28,6 +29,8 @@ from crossmodal_ros.ros.conversions import diagnostic_array, marker_array
 from crossmodal_ros.ros.params import declare_node_parameters
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+#: A problem code already logged is logged again at most this often (with its count).
+PROBLEM_LOG_PERIOD_S = 5.0
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
@@ -50,6 +53,7 @@ class PredictorNode(Node):
         predictor, self.model_name, inputs = load_predictor(self.config.model)
         self.engine = PredictionEngine(self.config, predictor, inputs)
         self._seen_problems: dict[str, int] = {}
+        self._problem_logged_at: dict[str, float] = {}
         self._last_branch: str | None = None
         self._last_diag_ns: int | None = None
         t = self.config.topics
@@ -66,6 +70,9 @@ class PredictorNode(Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", RELIABLE)
         if self.config.cycle.trigger == "timer":
             self.create_timer(self.config.cycle.timer_period_s, self._on_timer)
+        else:  # no tracks = no cycles: report overdue tracks in /diagnostics anyway
+            self.create_timer(self.config.health.tracks_timeout_s, self._on_idle_check)
+        self.create_timer(1.0, self._log_new_problems)  # problems of inputs that arrive between cycles
         self.get_logger().info(
             f"predicting with {self.model_name}; tracks from {t.tracked_objects} ({t.tracked_objects_type}), "
             f"LiDAR {t.lidar_points}, camera {t.camera_image}; cycle trigger: {self.config.cycle.trigger}")
@@ -85,6 +92,15 @@ class PredictorNode(Node):
             self._publish(self.engine.cycle(self.get_clock().now().nanoseconds))
         except Exception as err:  # noqa: BLE001
             self.engine.record_problem("cycle_error", f"cycle failed: {type(err).__name__}: {err}")
+        self._log_new_problems()
+
+    def _on_idle_check(self) -> None:
+        try:
+            result = self.engine.idle_check()
+            if result is not None:
+                self._publish(result)
+        except Exception as err:  # noqa: BLE001
+            self.engine.record_problem("cycle_error", f"idle check failed: {type(err).__name__}: {err}")
         self._log_new_problems()
 
     def _publish(self, result: CycleResult) -> None:
@@ -110,36 +126,58 @@ class PredictorNode(Node):
             self._last_diag_ns = result.stamp_ns
 
     def _log_new_problems(self) -> None:
-        """One log line per new kind of problem, then throttled repeats with the count."""
-        for code, p in self.engine.problems.items():
+        """One log line per new kind of problem (``[code] text``), then repeats with the count at
+        most every ``PROBLEM_LOG_PERIOD_S`` per code (a flood of one kind never hides another)."""
+        now = time.monotonic()
+        for code, p in list(self.engine.problems.items()):
             seen = self._seen_problems.get(code, 0)
             if p.count == seen:
                 continue
             if seen == 0:
-                self.get_logger().warning(p.text)
+                self.get_logger().warning(f"[{code}] {p.text}")
+            elif now - self._problem_logged_at.get(code, 0.0) >= PROBLEM_LOG_PERIOD_S:
+                self.get_logger().warning(f"[{code}] {p.text} ({p.count} so far)")
             else:
-                self._log_repeat(f"{p.text} ({p.count} so far)")
+                continue
+            self._problem_logged_at[code] = now
             self._seen_problems[code] = p.count
 
 
-    def _log_repeat(self, text: str) -> None:
-        self.get_logger().warning(text, throttle_duration_sec=5.0)
+def _one_line(err: BaseException) -> str:
+    return (str(err).strip().splitlines() or [""])[0]
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
+    """Exit codes: 0 after a clean shutdown, 2 for a configuration or checkpoint error, 1 for
+    any other start-up failure; errors are one line, never a traceback."""
+    log = rclpy.logging.get_logger("crossmodal_predictor")
+    try:
+        rclpy.init(args=args)
+    except Exception as err:  # noqa: BLE001 - e.g. a missing or unparsable --params-file
+        log.fatal(f"error: cannot start ROS: {type(err).__name__}: {_one_line(err)}")
+        return 2
     node = None
     code = 0
     try:
-        node = PredictorNode()
+        try:
+            node = PredictorNode()
+        except (ConfigError, PredictorLoadError):
+            raise
+        except (KeyboardInterrupt, ExternalShutdownException):
+            raise
+        except Exception as err:  # noqa: BLE001 - a parameter of the wrong type, an unknown message type
+            raise ConfigError(f"{type(err).__name__}: {_one_line(err)}") from None
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         executor.spin()
     except (ConfigError, PredictorLoadError) as err:
-        rclpy.logging.get_logger("crossmodal_predictor").fatal(f"error: {err}")
+        log.fatal(f"error: {err}")
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception as err:  # noqa: BLE001 - never a traceback dump
+        log.fatal(f"error: {type(err).__name__}: {_one_line(err)}")
+        code = 1
     finally:
         if node is not None:
             node.destroy_node()
