@@ -112,6 +112,8 @@ class Pedestrian:
     lateral_m: float = 0.0
     lateral_target_m: float = 0.0
     blocked_s: float = 0.0
+    avoid_lat_m: float = 0.0
+    avoid_timer_s: float = 0.0
     cls: str = "pedestrian"
     alive: bool = True
 
@@ -499,7 +501,7 @@ class Traffic:
             gaps = list(best_gap[i][np.isfinite(best_gap[i])])
             vleads = list(best_vlead[i][np.isfinite(best_gap[i])])
             for g_cw, waiting_only in cw_gaps.get(i, []):
-                if waiting_only and g_cw < vv * vv / (2.0 * b) + 2.0:
+                if waiting_only and (g_cw < vv * vv / (2.0 * b) + 2.0 or keys[i][0] == 0):
                     continue  # cannot stop comfortably for a pedestrian still on the kerb
                 gaps.append(g_cw)
                 vleads.append(0.0)
@@ -511,7 +513,7 @@ class Traffic:
             stop = self._stop_line_gap(v)
             if stop is not None:
                 lane_pos, gap = stop
-                if gap < 1.5 and vv < 0.3:
+                if gap < v.min_gap_m + 1.0 and vv < 0.3:
                     v.stop_timer_s += dt_s
                     if v.stop_timer_s >= 1.0 and (self._junction_clear(v, vehicles, P, V) or v.stop_timer_s > 20.0):
                         v.stop_done.add(lane_pos)
@@ -694,9 +696,9 @@ class Traffic:
             rel = P - p.xy_m
             fwd = c * rel[:, 0] + s * rel[:, 1]
             lat = -s * rel[:, 0] + c * rel[:, 1]
-            lat_lim = np.where(np.arange(len(P)) < nv, 0.5 + E.max(axis=1) / 2.0, 1.0)
+            lat_lim = np.where(np.arange(len(P)) < nv, 0.5 + E.max(axis=1) / 2.0, 1.2)
             is_veh = np.arange(len(P)) < nv
-            near = (np.where(is_veh, fwd > -0.5 * E.max(axis=1), fwd > 0.05)) & (fwd < 3.0 + E.max(axis=1) / 2.0) & (np.abs(lat) < lat_lim)
+            near = (np.where(is_veh, fwd > -0.5 * E.max(axis=1), fwd > 0.05)) & (fwd < 5.0 + E.max(axis=1) / 2.0) & (np.abs(lat) < lat_lim)
             near[me] = False
             lat_target = 0.0
             if p.blocked_s > 3.0:
@@ -714,9 +716,14 @@ class Traffic:
                         blocked = True
                     continue
                 dist_clear = fwd[j] - 0.5 * (E[j].max() + p.extent_m.max())
+                centre_clear = float(np.hypot(rel[j, 0], rel[j, 1])) - 0.5 * (E[j].max() + p.extent_m.max())
+                standing = float(np.hypot(V[j, 0], V[j, 1])) < 0.1
+                if centre_clear < 0.35 and (standing or p.agent_id > peds[j - nv].agent_id):
+                    target_speed = 0.0  # about to touch: the younger agent gives way
+                    blocked = True
                 cos_rel = float(np.cos(Hd[j] - p.heading_rad))
                 if cos_rel > 0.7:  # walking the same way: follow
-                    if dist_clear < 0.5:
+                    if dist_clear < 0.8:
                         target_speed = min(target_speed, max(0.0, float(np.dot(V[j], [c, s]))))
                 else:  # oncoming or crossing: keep right and slow down (never wait: no deadlocks)
                     lat_target = -0.9 if lat[j] >= -0.2 else 0.4
@@ -726,10 +733,15 @@ class Traffic:
             else:
                 p.blocked_s = 0.0
             half_w = self.world.walk_edges[p.edge].half_width_m
-            ramp = float(np.clip(min(s_proj, remaining) / 2.0, 0.0, 1.0))
+            ramp = float(np.clip(min(s_proj, remaining) / 0.5, 0.0, 1.0))
             lim = half_w * ramp
+            if lat_target != 0.0:
+                p.avoid_lat_m, p.avoid_timer_s = lat_target, 2.5
+            elif p.avoid_timer_s > 0.0:
+                p.avoid_timer_s -= dt_s
+                lat_target = p.avoid_lat_m  # hold the side until well past each other
             p.lateral_target_m = float(np.clip(lat_target, -lim, lim))
-            step = 0.5 * dt_s
+            step = 0.8 * dt_s
             new_lat = float(np.clip(p.lateral_m + np.clip(p.lateral_target_m - p.lateral_m, -step, step), -lim, lim))
             (_,), (h_here,) = path.at([s_proj])
             # side-step directly (also while standing), then steer along the shifted path
@@ -752,6 +764,11 @@ class Traffic:
             dv = target_speed - p.speed_mps
             p.speed_mps = float(max(0.0, p.speed_mps + np.clip(dv, -sp.max_decel_mps2 * dt_s, sp.max_accel_mps2 * dt_s)))
             p.xy_m = p.xy_m + p.speed_mps * dt_s * np.array([np.cos(p.heading_rad), np.sin(p.heading_rad)])
+            s_new, lat_new = path.project(p.xy_m)
+            max_lat = half_w + 0.3
+            if abs(lat_new) > max_lat and 0.0 < s_new < path.length_m:
+                (q,), (hq,) = path.at([s_new])
+                p.xy_m = q + np.sign(lat_new) * max_lat * np.array([-np.sin(hq), np.cos(hq)])
 
 
 def _lane_index(v: Vehicle) -> int:
