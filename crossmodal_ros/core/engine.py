@@ -46,15 +46,21 @@ class StampGate:
     A stamp of zero is rejected. A stamp more than ``far_past_s`` behind or ``far_future_s``
     ahead of ``ref_ns`` is *held*: it is a lone bad stamp unless a message from another input
     agrees with it (within the same tolerances), which confirms that the clock jumped (a bag
-    loop, ``/clock`` going backwards, a restart after a long pause). ``check`` returns
-    ``"accept"``, ``"zero"``, ``"hold"`` or ``"jump"`` (confirmed: the caller resets and
-    re-dispatches ``take_held()``). Held messages that a plausible stamp dismisses are handed
-    out once by ``take_dismissed()`` so the caller can report them.
+    loop, ``/clock`` going backwards, a restart after a long pause). A held message is
+    dismissed as a bad stamp when its own input goes on with plausible stamps (other inputs
+    do not dismiss it: DDS does not order messages across topics, so at a bag loop the old
+    epoch's last messages can arrive after the new epoch's first). After a confirmed jump,
+    stamps near the previous epoch are stragglers and dropped quietly (``stragglers``).
+    ``check`` returns ``"accept"``, ``"zero"``, ``"hold"``, ``"straggler"`` or ``"jump"``
+    (confirmed: the caller resets and re-dispatches ``take_held()``). Dismissed messages are
+    handed out once by ``take_dismissed()`` so the caller can report them.
     """
 
     def __init__(self, far_past_s: float, far_future_s: float):
         self.far_past_ns, self.far_future_ns = int(far_past_s * NS), int(far_future_s * NS)
         self.ref_ns: int | None = None
+        self.previous_ref_ns: int | None = None
+        self.stragglers = 0
         self._held: list[tuple[str, int, object, object]] = []  # (input, stamp, handler, msg)
         self._dismissed: list[tuple[str, int]] = []
 
@@ -65,9 +71,12 @@ class StampGate:
         if stamp_ns == 0:
             return "zero"
         if self.ref_ns is None or self._near(stamp_ns, self.ref_ns):
-            self._dismiss()
+            self._dismiss(name)
             self.ref_ns = stamp_ns if self.ref_ns is None else max(self.ref_ns, stamp_ns)
             return "accept"
+        if self.previous_ref_ns is not None and self._near(stamp_ns, self.previous_ref_ns):
+            self.stragglers += 1
+            return "straggler"
         if self._held and self._near(stamp_ns, self._held[0][1]):
             if any(h[0] != name for h in self._held):
                 return "jump"
@@ -78,9 +87,15 @@ class StampGate:
             self._dismissed.append(self._held.pop(0)[:2])
         return "hold"
 
-    def _dismiss(self) -> None:
-        self._dismissed.extend(h[:2] for h in self._held)
-        self._held.clear()
+    def _dismiss(self, name: str | None = None) -> None:
+        """Dismiss the held messages (of input ``name`` only, when given)."""
+        keep = []
+        for h in self._held:
+            if name is not None and h[0] != name:
+                keep.append(h)
+            else:
+                self._dismissed.append(h[:2])
+        self._held = keep
 
     def take_held(self) -> list[tuple[str, int, object, object]]:
         held, self._held = self._held, []
@@ -91,6 +106,9 @@ class StampGate:
         return out
 
     def restart(self, ref_ns: int | None) -> None:
+        """A new epoch at ``ref_ns`` (the clock jumped); the old one's stragglers are dropped."""
+        if self.ref_ns is not None and ref_ns is not None and not self._near(ref_ns, self.ref_ns):
+            self.previous_ref_ns = self.ref_ns
         self.ref_ns = ref_ns
         self._held.clear()
 
@@ -174,7 +192,7 @@ class PredictionEngine:
         if verdict == "zero":
             self.record_problem(f"{name}_stamp_zero", f"{name}: header stamp is zero: message ignored")
             return False
-        if verdict == "hold":
+        if verdict in ("hold", "straggler"):
             return False
         held = self.gate.take_held()  # "jump": the clock really moved
         back = self.gate.ref_ns is not None and stamp_ns < self.gate.ref_ns

@@ -310,3 +310,21 @@ def test_camera_info_bad_keeps_last_good_intrinsics():
     good = engine.pipeline.camera_info
     engine.on_camera_info(bad_info(k=np.zeros(9)))
     assert engine.pipeline.camera_info is good
+
+
+def test_bag_loop_with_messages_reordered_across_topics():
+    """DDS does not order topics: at a loop the old epoch's last tracks can arrive after the new
+    epoch's first cloud. Neither is reported as a bad stamp and the new cloud is not lost."""
+    engine = healthy()
+    for i in range(INJECT_STEP + 1, 60):
+        step(engine, i)
+    engine.on_cloud(cloud_msg(TS, stamp(0), POINTS))  # new epoch (held)
+    engine.on_tracks(tracks_msg(TS, stamp(59), objects(59)))  # old epoch, late
+    engine.on_odometry(odom_msg(TS, stamp(0), 0.0, 0.0, 0.0, 5.0))  # confirms the jump
+    engine.on_tracks(tracks_msg(TS, stamp(59), objects(59)))  # a straggler after the jump
+    assert engine.problems["clock_jump_back"].count == 1
+    assert engine.health.inputs["lidar"].last_stamp_ns == stamp(0)
+    assert engine.gate.stragglers == 1
+    assert not any(c.endswith(("_far_past", "_far_future")) for c in engine.problems), engine.problems
+    results = [step(engine, i) for i in range(1, 5)]
+    assert all(r.predictions is not None and r.decision.branch == "lidar" for r in results)
