@@ -216,7 +216,13 @@ class Traffic:
         occupied = self._positions()
         ego_xy = self.vehicle_pose(self.ego)[0]
         for _ in range(20):
-            if initial:
+            if initial and w.junction_centre_m is not None and self.rng.random() < 0.7:
+                # most vehicles start within reach of the junction so turns happen early
+                cands = [i for i, ln in enumerate(w.lanes) if ln.kind == "lane" and ln.successors]
+                lane_idx = int(cands[int(self.rng.integers(len(cands)))])
+                L = w.lanes[lane_idx].path.length_m
+                s = float(L - self.rng.uniform(8.0, 100.0))
+            elif initial:
                 cands = [i for i, ln in enumerate(w.lanes) if ln.kind == "lane"]
                 lens = np.array([w.lanes[i].path.length_m for i in cands])
                 lane_idx = int(cands[int(self.rng.choice(len(cands), p=lens / lens.sum()))])

@@ -375,8 +375,10 @@ def build_world(layout: str, rng: np.random.Generator) -> World:
     label[near > 0] = SIDEWALK
     label[road_mask > 0] = ROAD
     walk = (label == SIDEWALK).astype(np.uint8)
-    for cw in crosswalks:
-        fill(walk, cw.corners_m, 1)
+    for cw in crosswalks:  # widened across so the zebra meets the (possibly curved) kerb
+        a, b, c_, d = cw.corners_m
+        across = (a - d) / np.linalg.norm(a - d)
+        fill(walk, [a + 0.6 * across, b + 0.6 * across, c_ - 0.6 * across, d - 0.6 * across], 1)
     raster.walkable[:] = walk.astype(bool)
 
     colour = raster.colour
