@@ -33,7 +33,7 @@ train:
   lr: 0.001
   weight_decay: 0.0
   grad_clip: 5.0
-  num_workers: 0
+  num_workers: 1                # overlap shard decoding with compute
   val_every_steps: 500
   val_max_batches: 0
   log_every_steps: 50
