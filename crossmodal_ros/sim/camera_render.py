@@ -12,7 +12,7 @@ import numpy as np
 from crossmodal_ros.core.camera import PinholeCamera
 from crossmodal_ros.core.types import CITYSCAPES_TRAIN_IDS
 from crossmodal_ros.sim.boxes import BoxSet
-from crossmodal_ros.sim.raycast import cast_box_into, cast_ground
+from crossmodal_ros.sim.raycast import cast_box_into, cast_ground, hit_normals
 from crossmodal_ros.sim.world import GroundRaster
 
 SKY = CITYSCAPES_TRAIN_IDS["sky"]
@@ -48,7 +48,9 @@ class CameraRenderer:
             Rt = R.T
             pc = (corners - origin) @ Rt.T  # (B, 8, 3) optical
             depth_c = np.linalg.norm(boxes.centre_m[:, :2] - origin[:2], axis=1)
-            for b in np.nonzero(depth_c < MAX_BOX_M + np.linalg.norm(boxes.half_extent_m, axis=1))[0]:
+            cand = np.nonzero(depth_c < MAX_BOX_M + np.linalg.norm(boxes.half_extent_m, axis=1))[0]
+            cand = cand[np.argsort(pc[cand, :, 2].min(axis=1), kind="stable")]  # near to far
+            for b in cand:
                 z = pc[b, :, 2]
                 if np.all(z < 0.1):
                     continue
@@ -64,6 +66,8 @@ class CameraRenderer:
                     if u1 <= u0 or v1 <= v0:
                         continue
                     rows, cols = slice(v0, v1), slice(u0, u1)
+                    if float(z.min()) > float(hits.t[rows, cols].max()):
+                        continue  # hidden behind nearer geometry
                 cast_box_into(hits, origin, dirs, boxes, int(b), rows, cols)
         H, W = cam.height, cam.width
         label = np.full((H, W), SKY, np.uint8)
@@ -78,7 +82,7 @@ class CameraRenderer:
         if np.any(bh):
             bi = hits.box[bh]
             label[bh] = boxes.label[bi]
-            shade = 0.55 + 0.45 * np.clip(hits.normal[bh] @ SUN_DIR, 0.0, 1.0)
+            shade = 0.55 + 0.45 * np.clip(hit_normals(hits, origin, dirs, boxes, bh) @ SUN_DIR, 0.0, 1.0)
             rgb[bh] = boxes.colour_rgb[bi] * shade[:, None]
             # windows / texture on buildings: darker bands by height
             hit_pts = origin + dirs[bh] * hits.t[bh][:, None]

@@ -10,7 +10,7 @@ import numpy as np
 
 from crossmodal_ros.core.geometry import invert_se3, transform_points
 from crossmodal_ros.sim.boxes import BoxSet
-from crossmodal_ros.sim.raycast import cast_box_into, cast_ground
+from crossmodal_ros.sim.raycast import cast_box_into, cast_ground, hit_normals
 from crossmodal_ros.sim.sensors_config import SensorRig
 from crossmodal_ros.sim.world import GroundRaster
 
@@ -44,6 +44,7 @@ class Lidar:
             dist_c = np.linalg.norm(rel_c[:, :2], axis=1)
             cand = np.nonzero(dist_c - radius < rig.lidar_max_range_m)[0]
             A = rig.lidar_azimuths
+            cand = cand[np.argsort(dist_c[cand] - radius[cand], kind="stable")]  # near to far
             for b in cand:
                 cl = transform_points(T_lidar_from_odom, corners[b])
                 # distance from the sensor to the footprint, in the box frame
@@ -76,17 +77,21 @@ class Lidar:
                         cols = slice(i0, i1)
                     else:
                         cols = np.arange(i0, i1) % A
+                if isinstance(cols, slice) and dmin > float(hits.t[b0:b1, cols].max()):
+                    continue  # hidden behind nearer geometry
                 cast_box_into(hits, origin, dirs, boxes, int(b), slice(b0, b1), cols)
         t = hits.t
         valid = np.isfinite(t) & (t >= rig.lidar_min_range_m) & (t <= rig.lidar_max_range_m)
         valid &= rng.random(t.shape) >= rig.lidar_dropout_prob
         # intensity: material reflectivity times incidence cosine
-        cos_inc = np.abs(np.sum(hits.normal * dirs, axis=-1))
+        cos_inc = np.abs(dirs[..., 2]).astype(np.float64)  # ground normal is +z
         refl = np.full(t.shape, 0.1)
         bi = hits.box
-        box_hit = bi >= 0
-        if boxes.count:
+        box_hit = (bi >= 0) & valid
+        if boxes.count and np.any(box_hit):
             refl[box_hit] = boxes.reflectivity[bi[box_hit]]
+            normals = hit_normals(hits, origin, dirs, boxes, box_hit)
+            cos_inc[box_hit] = np.abs(np.sum(normals * dirs[box_hit], axis=-1))
         g = hits.ground & valid
         if np.any(g):
             pts = origin[None, :2] + dirs[g][:, :2] * t[g][:, None]

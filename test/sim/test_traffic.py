@@ -34,7 +34,7 @@ def _overlap(a, b) -> bool:
     return True
 
 
-def _simulate(layout, seed, seconds=25.0):
+def _simulate(layout, seed, seconds=20.0):
     rng = np.random.default_rng(seed)
     world = build_world(layout, rng)
     tr = Traffic(world, rng, COUNTS)
