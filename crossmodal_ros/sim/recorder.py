@@ -2,7 +2,7 @@
 
 Output directory layout (``generate_recording(out_dir, ...)``)::
 
-    out_dir/bag/               rosbag2 (metadata.yaml + bag_0.mcap or bag_0.db3)
+    out_dir/bag/               rosbag2 (metadata.yaml + bag.mcap, or bag.db3 with --storage sqlite3)
     out_dir/ground_truth.npz   exact agent states, tracker association, ego poses (see below)
     out_dir/extrinsics.yaml    sensor rig (SensorRig.to_dict())
     out_dir/scenario.json      seed, layout, duration, agent counts, sim version, epoch
@@ -17,6 +17,11 @@ Topics (10 Hz, header stamp = bag time = ``EPOCH_NS + k * 100 ms``):
 width_m, height_m`` (one row per agent and stamp, odom, box centre on the ground; ego excluded),
 ``assoc_stamp_ns, assoc_track_id, assoc_agent_id`` (which agent each published track is), and
 ``ego_stamp_ns, ego_x_m, ego_y_m, ego_yaw_rad`` (base_link in odom).
+
+A MarkerArray has no header: a frame without tracks is an empty array whose bag time is the
+stamp. Randomness: one ``SeedSequence(seed)`` spawns independent generators for the world,
+traffic, LiDAR, camera, tracker and scenario choices, so e.g. ``camera=False`` leaves the traffic
+and LiDAR of a seed unchanged. PointCloud2 ``point_step`` is 20 (2 pad bytes after ``ring``).
 """
 
 from __future__ import annotations
