@@ -173,7 +173,10 @@ def read_image(msg, expect_mono: bool = False) -> CameraImage:
 
 def read_camera_info(msg) -> CameraIntrinsics:
     """sensor_msgs/CameraInfo -> CameraIntrinsics. Raises on zero/NaN focal lengths or size."""
-    K = np.asarray(msg.k, dtype=np.float64).reshape(3, 3)
+    K = np.asarray(msg.k, dtype=np.float64).reshape(-1)
+    if K.size != 9:
+        raise MessageError("camera_info_bad_intrinsics", f"CameraInfo K has {K.size} values, expected 9")
+    K = K.reshape(3, 3)
     width, height = int(msg.width), int(msg.height)
     if not np.all(np.isfinite(K)) or K[0, 0] <= 0 or K[1, 1] <= 0 or K[2, 2] != 1.0:
         raise MessageError("camera_info_bad_intrinsics", f"CameraInfo K is not a valid pinhole matrix: {K.ravel().tolist()}")
