@@ -3,6 +3,7 @@ with staggered faults (degraded clouds written into the bag, mutes by the replay
 
 | t (s)      | fault                              | expected                                              |
 |------------|------------------------------------|-------------------------------------------------------|
+| 0.5 - 1.5  | odometry muted                     | predictions go on (tracks frame); odometry WARN        |
 | 2.0 - 3.0  | LiDAR degraded (NaN clouds in bag) | lidar INVALID -> rgb; back to lidar >= 3.0 + 1 s       |
 | 5.0 - 6.0  | LiDAR muted                        | lidar STALE -> rgb; back to lidar >= 6.0 + 1 s         |
 | 7.5 - 8.5  | camera muted, LiDAR fine           | stays lidar; input camera WARN (STALE)                 |
@@ -33,7 +34,8 @@ from crossmodal_ros.ros.replay import replay
 
 pytestmark = pytest.mark.dds
 LIDAR, CAMERA, TRACKS = TOPICS["lidar"][0], TOPICS["image"][0], TOPICS["tracks"][0]
-MUTES = [f"{LIDAR}@5.0-6.0", f"{CAMERA}@7.5-8.5", f"{TRACKS}@9.0-10.0", f"{LIDAR}@10.5-11.5", f"{CAMERA}@10.5-11.5"]
+ODOM = TOPICS["odom"][0]
+MUTES = [f"{ODOM}@0.5-1.5", f"{LIDAR}@5.0-6.0", f"{CAMERA}@7.5-8.5", f"{TRACKS}@9.0-10.0", f"{LIDAR}@10.5-11.5", f"{CAMERA}@10.5-11.5"]
 DEGRADED = (2.0, 3.0)
 
 
@@ -107,6 +109,8 @@ def test_staggered_faults_over_dds(tmp_path, ros_context, domain_id):
         return [s[f"input {name}"] for t, s in st if lo <= t < hi and f"input {name}" in s]
 
     assert branch_at(0.5, 1.9) == {"lidar"}
+    # odometry muted: predictions continue (in the tracks' frame), odometry WARN (STALE)
+    assert any(s.level == 1 and "STALE" in s.message for s in inputs_at("odometry", 1.1, 1.5))
     # LiDAR degraded: INVALID -> rgb, then back after the hysteresis
     assert branch_at(2.1, 3.9) == {"rgb"}, branch_at(2.1, 3.9)
     assert any(s.values and "INVALID" in s.message for s in inputs_at("lidar", 2.1, 3.0))
@@ -120,6 +124,7 @@ def test_staggered_faults_over_dds(tmp_path, ros_context, domain_id):
     # tracks muted: no markers stamped in the gap, tracks ERROR, markers again afterwards
     marker_stamps = [(stamp_to_ns(m.markers[0].header.stamp) - START_NS) / NS
                      for m in probe.recording.decoded("/crossmodal_predictor/markers") if m.markers]
+    assert len([t for t in marker_stamps if 0.5 <= t < 1.5]) >= 9
     assert not [t for t in marker_stamps if 9.0 <= t < 10.0]
     assert [t for t in marker_stamps if 10.0 <= t < 10.5]
     assert any(s.level == 2 and "STALE" in s.message for s in inputs_at("tracks", 9.0, 10.1)), \

@@ -328,3 +328,17 @@ def test_bag_loop_with_messages_reordered_across_topics():
     assert not any(c.endswith(("_far_past", "_far_future")) for c in engine.problems), engine.problems
     results = [step(engine, i) for i in range(1, 5)]
     assert all(r.predictions is not None and r.decision.branch == "lidar" for r in results)
+
+
+def test_odometry_muted_keeps_predicting_in_the_tracks_frame():
+    engine = healthy()
+    for i in range(INJECT_STEP + 1, INJECT_STEP + 12):
+        result = step(engine, i, skip=("odom",))
+    assert result.predictions is not None and result.num_agents == 3
+    assert result.health["odometry"].state == "STALE"
+    assert result.decision.branch == "lidar"
+    assert result.predictions.frame_id == "odom"  # the tracks' frame
+    assert engine.pipeline.counters.windows_without_odometry > 0
+    for i in range(INJECT_STEP + 12, INJECT_STEP + 20):
+        result = step(engine, i)
+    assert result.health["odometry"].state == OK and "odometry_teleport" not in engine.problems
