@@ -380,7 +380,7 @@ class PredictionEngine:
 
     def idle_check(self) -> CycleResult | None:
         """In ``tracks`` trigger mode no tracks means no cycles; call this periodically (the node
-        does, every ``health.tracks_timeout_s``) to get a status-only result at the newest input
+        does, every ``health.tracks_timeout_s`` / 5) to get a status-only result at the newest input
         stamp when the tracks are overdue, so ``/diagnostics`` reports them (ERROR). None when
         the tracks are on time, no input has arrived yet, or in ``timer`` mode."""
         if self.config.cycle.trigger != "tracks" or self.gate.ref_ns is None:

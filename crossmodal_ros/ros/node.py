@@ -71,7 +71,7 @@ class PredictorNode(Node):
         if self.config.cycle.trigger == "timer":
             self.create_timer(self.config.cycle.timer_period_s, self._on_timer)
         else:  # no tracks = no cycles: report overdue tracks in /diagnostics anyway
-            self.create_timer(self.config.health.tracks_timeout_s, self._on_idle_check)
+            self.create_timer(self.config.health.tracks_timeout_s / 5.0, self._on_idle_check)
         self.create_timer(1.0, self._log_new_problems)  # problems of inputs that arrive between cycles
         self.get_logger().info(
             f"predicting with {self.model_name}; tracks from {t.tracked_objects} ({t.tracked_objects_type}), "
@@ -176,8 +176,11 @@ def main(args=None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as err:  # noqa: BLE001 - never a traceback dump
-        log.fatal(f"error: {type(err).__name__}: {_one_line(err)}")
-        code = 1
+        if node is not None and not rclpy.ok():
+            pass  # SIGINT shut the context down while the executor was waiting: a clean stop
+        else:
+            log.fatal(f"error: {type(err).__name__}: {_one_line(err)}")
+            code = 1
     finally:
         if node is not None:
             node.destroy_node()

@@ -91,7 +91,8 @@ def test_staggered_faults_over_dds(tmp_path, ros_context, domain_id):
     threading.Thread(target=executor.spin, daemon=True).start()
     try:
         assert probe.wait_for_predictor(60.0), "node did not come up"
-        replay(bag, mutes=MUTES, wait_s=15.0, node=Node("test_fault_replay", context=ros_context))
+        # stamp time drives every decision, so twice real time changes nothing but the wait
+        replay(bag, rate=2.0, mutes=MUTES, wait_s=15.0, node=Node("test_fault_replay", context=ros_context))
         deadline = time.monotonic() + 5
         while time.monotonic() < deadline and len(probe.recording.of("/crossmodal_predictor/markers")) < 105:
             time.sleep(0.1)
