@@ -15,8 +15,10 @@ from crossmodal_ros.core.model_inputs import InputsConfig
 def synthetic_batch(inputs_cfg: InputsConfig, batch_size: int = 2, num_agents: int = 6,
                     bev_channels: int = 11, frontal_channels: int = 8, seed: int = 0,
                     modalities: tuple[str, ...] = ("bev", "frontal"), with_targets: bool = True,
-                    with_rasters: bool = True) -> dict[str, torch.Tensor]:
-    """A dict of tensors: B = ``batch_size`` windows of K = ``num_agents`` agents."""
+                    with_rasters: bool = True, accel_mps2: float = 0.0) -> dict[str, torch.Tensor]:
+    """A dict of tensors: B = ``batch_size`` windows of K = ``num_agents`` agents. Agents move
+    with random velocities and, with ``accel_mps2`` > 0, random constant accelerations up to
+    that magnitude per axis (so constant velocity does not explain them)."""
     g = torch.Generator().manual_seed(seed)
     b, k = batch_size, num_agents
     t_obs, t_pred, dt = inputs_cfg.observed_steps, inputs_cfg.predicted_steps, inputs_cfg.dt_s
@@ -24,7 +26,9 @@ def synthetic_batch(inputs_cfg: InputsConfig, batch_size: int = 2, num_agents: i
     start = (torch.rand(b, k, 2, generator=g) - 0.5) * 40.0
     vel = (torch.rand(b, k, 2, generator=g) - 0.5) * 10.0
     t = torch.arange(t_obs + t_pred, dtype=torch.float32) * dt
-    traj = start.unsqueeze(-2) + vel.unsqueeze(-2) * t.reshape(1, 1, -1, 1)
+    accel = (torch.rand(b, k, 2, generator=g) * 2 - 1) * accel_mps2
+    tt = t.reshape(1, 1, -1, 1)
+    traj = start.unsqueeze(-2) + vel.unsqueeze(-2) * tt + 0.5 * accel.unsqueeze(-2) * tt**2
     traj = traj + 0.05 * torch.randn(traj.shape, generator=g)
     past, future = traj[..., :t_obs, :], traj[..., t_obs:, :]
     # neighbours: the m nearest others at the last observed step, -1 padded

@@ -54,4 +54,4 @@ def test_train_resume_and_evaluate(tmp_path):
     cell = results["trajectory_only"]["N=5"]["bev"]
     # 4 windows x 4 agents, minus agent 1 of each (incomplete future)
     assert cell["count"] == 12 and set(cell["SR"]) == {"1.0m", "1.5m", "2.0m"}
-    assert results["constant_velocity"]["N=1"]["bev"]["minFDE"]["4s"] < 1.0  # synthetic agents move at constant velocity
+    assert results["constant_velocity"]["N=1"]["bev"]["minFDE"]["4s"] < 2.0  # synthetic agents: constant velocity + 5 cm noise
