@@ -290,7 +290,8 @@ class PredictionEngine:
             self._reject(CAMERA_INFO, err, stamp)
             return
         s = self.health.inputs[CAMERA_INFO]
-        self.health.message_ok(CAMERA_INFO, max(stamp or 0, s.last_stamp_ns or 0))
+        # a zero-stamped (static) CameraInfo counts as received now, never as going backwards
+        self.health.message_ok(CAMERA_INFO, max(stamp or self.gate.ref_ns or 0, s.last_stamp_ns or 0))
         self.pipeline.add_camera_info(info)
 
     def on_odometry(self, msg) -> None:

@@ -218,11 +218,22 @@ def quaternion_is_normalised(q) -> bool:
     return not np.isfinite(n) or n < 1e-9 or abs(n - 1.0) <= QUATERNION_NORM_TOLERANCE
 
 
+_CLASS_CACHE: dict[str, tuple[int, bool]] = {}
+
+
 def _class_of(name: str, unknown: set[str]) -> int:
-    cid = class_id_from_name(name)
-    if cid == CLASS_ID["unknown"] and CLASS_SYNONYMS.get(str(name).strip().lower(), str(name).strip().lower()) != "unknown":
-        unknown.add(str(name))
-    return cid
+    """Class id of ``name``; names that are not a known class (nor 'unknown') go into ``unknown``."""
+    name = str(name)
+    hit = _CLASS_CACHE.get(name)
+    if hit is None:
+        cid = class_id_from_name(name)
+        key = name.strip().lower()
+        hit = (cid, cid == CLASS_ID["unknown"] and CLASS_SYNONYMS.get(key, key) != "unknown")
+        if len(_CLASS_CACHE) < 1024:  # bounded: hostile publishers may send endless new names
+            _CLASS_CACHE[name] = hit
+    if hit[1]:
+        unknown.add(name)
+    return hit[0]
 
 
 def _capped(objects, counts: dict[str, int]) -> list:
