@@ -34,6 +34,7 @@ train:
   weight_decay: 0.0
   grad_clip: 5.0
   num_workers: 1                # overlap shard decoding with compute
+  torch_threads: 0              # 0 = torch default; 1 on a busy shared machine
   val_every_steps: 500
   val_max_batches: 0
   log_every_steps: 50

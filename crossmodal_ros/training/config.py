@@ -68,6 +68,7 @@ class TrainConfig:
     weight_decay: float = 0.0
     grad_clip: float = 5.0
     num_workers: int = 0
+    torch_threads: int = 0  # intra-op threads; 0 = torch's default (1 is faster on a busy shared machine)
     val_every_steps: int = 500
     val_max_batches: int = 0  # 0 = the whole validation set
     resume: bool = True  # continue from <out_dir>/last.pt when it exists

@@ -94,6 +94,8 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
     """Train ``cfg.model`` on ``train_set``; checkpoints in ``cfg.train.out_dir``."""
     tc = cfg.train
     rank, world = _distributed()
+    if tc.torch_threads > 0:
+        torch.set_num_threads(tc.torch_threads)
     seed_everything(tc.seed + rank)
     out_dir = Path(tc.out_dir)
     model_cfg = resolve_model_config(cfg.model, inputs_cfg)
