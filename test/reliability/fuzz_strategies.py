@@ -49,14 +49,14 @@ def clouds(draw):
             msg.row_step = draw(st.integers(0, 20_000))
         elif choice == 3:
             msg.data = msg.data[: draw(st.integers(0, len(msg.data)))]
-        elif choice == 4:
-            msg.fields[draw(st.integers(0, 3))].datatype = draw(st.integers(0, 255))
+        elif choice == 4 and msg.fields:
+            msg.fields[draw(st.integers(0, len(msg.fields) - 1))].datatype = draw(st.integers(0, 255))
         elif choice == 5:
             msg.width, msg.height = draw(st.integers(0, 10**7)), draw(st.integers(0, 4))
         elif choice == 6:
             msg.is_bigendian = True
-        elif choice == 7:
-            msg.fields[draw(st.integers(0, 3))].offset = draw(st.integers(0, 64))
+        elif choice == 7 and msg.fields:
+            msg.fields[draw(st.integers(0, len(msg.fields) - 1))].offset = draw(st.integers(0, 64))
         elif choice == 8:
             msg.fields = draw(st.permutations(msg.fields))[: draw(st.integers(0, 4))]
         elif choice == 9 and n % 2 == 0 and n:

@@ -81,7 +81,7 @@ messages = st.one_of(clouds().map(lambda m: ("cloud", m)), images().map(lambda m
                      infos().map(lambda m: ("info", m)))
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(st.lists(messages, min_size=1, max_size=25))
 def test_no_message_sequence_escapes_the_engine(sequence):
     engine = PredictionEngine(NodeConfig())

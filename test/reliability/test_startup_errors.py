@@ -43,7 +43,7 @@ def cases(tmp_path):
 
 #: The default suite starts these few (parallel node start-ups are costly on 2 shared cores);
 #: ``-m slow`` runs every case.
-QUICK = ("corrupt checkpoint", "parameter of the wrong type", "tracks type not installed", "missing params file")
+QUICK = ("corrupt checkpoint", "tracks type not installed", "missing params file")
 
 
 def test_start_up_errors_are_one_line(tmp_path, domain_id):
