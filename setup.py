@@ -36,6 +36,7 @@ setup(
             "crossmodal-eval = crossmodal_ros.tools.evaluate:main",
             "crossmodal-bench = crossmodal_ros.tools.bench:main",
             "crossmodal-import = crossmodal_ros.tools.import_data:main",
+            "crossmodal-soak = crossmodal_ros.ros.soak:main",
         ],
     },
 )
