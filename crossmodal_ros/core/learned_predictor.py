@@ -45,7 +45,10 @@ class LearnedPredictor:
             backend = CONSTANT_VELOCITY
         else:
             modality = MODALITY_OF_BRANCH[branch]
-            inputs = build_model_inputs(window, self.inputs, modalities=(modality,), timings=stage)
+            # the fusion variant conditions every view on both views' inputs: build them all
+            needed = tuple(self.model.modalities) if getattr(getattr(self.model, "spec", None), "fusion", False) \
+                else (modality,)
+            inputs = build_model_inputs(window, self.inputs, modalities=needed, timings=stage)
             t0 = time.perf_counter()
             out = self.model.predict_window(inputs, modality, self.num_samples, self.generator)
             stage["network"] = (time.perf_counter() - t0) * 1e3

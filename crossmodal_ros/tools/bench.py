@@ -1,0 +1,570 @@
+"""``crossmodal-bench --json OUT [--agents 1 8 32 64 128] [--samples 1 20] [--quick]``: speed of the node (issue 7).
+
+Measures, on the machine it runs on:
+
+- **cycle**: per-cycle latency (p50/p99/max, ms) split by stage for each predictor variant,
+  agent count and sample count. Inputs are a synthetic recording's messages (rosbags objects,
+  the same attribute-access path as rclpy messages), fed to ``PredictionEngine`` in log-time
+  order, so windows are assembled by ``InputPipeline`` exactly as in the node. Clouds are
+  densified to ``--cloud-points`` points (tiled with 5 cm jitter) and tracks replicated/jittered
+  to the requested agent count. A cycle is everything the node does for one tracks message:
+  decoding the messages that arrived since the previous cycle and the tracks, the engine
+  cycle (health, branch, window, inputs, flow, network, post-processing) and the marker
+  strips. Variants: ``lidar`` (shipped model, LiDAR branch), ``rgb`` (shipped model, RGB
+  branch: LiDAR muted), ``fusion`` and ``single_modal`` (LiDAR branch), ``constant_velocity``.
+- **dds** and **rss** (``crossmodal_ros.ros.bench_dds`` in a subprocess: only ``ros/`` imports
+  rclpy): end-to-end latency over DDS between three processes and the node's RSS over a
+  looping replay.
+- **train**: training throughput (windows/s) of the compact config on a synthetic dataset.
+
+Writes JSON (``cycle[variant]["<agents>"]["N=<n>"]``, ``dds``, ``rss_growth_pct``, ``train``,
+``machine``), a Markdown table beside it (``.md``) and a PNG of latency vs agents (``.png``).
+Weights do not change the cost: variants without a checkpoint are built with random weights.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[2]
+DEFAULT_BAG = REPO / ".cache/demo_seed7_30s/bag"
+VARIANTS = ("lidar", "rgb", "fusion", "single_modal", "constant_velocity")
+#: variant -> (train config for a random-weight model when no checkpoint is given, branch fed)
+VARIANT_CONFIG = {
+    "lidar": ("config/train/compact.yaml", "lidar"),
+    "rgb": ("config/train/compact.yaml", "rgb"),
+    "fusion": ("config/train/fusion.yaml", "lidar"),
+    "single_modal": ("config/train/single_modal.yaml", "lidar"),
+    "constant_velocity": (None, "lidar"),
+}
+STAGE_ORDER = ("decode", "health_branch", "window", "bev_static", "bev_flow", "frontal_static", "frontal_px",
+               "frontal_flow", "network", "post", "markers")
+
+
+# ------------------------------------------------------------------ machine / stats
+def machine_state() -> dict:
+    """Load average and CPU count now (every figure is reported with it)."""
+    la = os.getloadavg()
+    return {"load_avg": [round(x, 2) for x in la], "cpus": os.cpu_count(), "time_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+
+
+def percentiles(values) -> dict:
+    v = np.asarray(values, dtype=np.float64)
+    if v.size == 0:
+        return {"p50_ms": None, "p99_ms": None, "max_ms": None, "n": 0}
+    return {"p50_ms": round(float(np.percentile(v, 50)), 3), "p99_ms": round(float(np.percentile(v, 99)), 3),
+            "max_ms": round(float(v.max()), 3), "n": int(v.size)}
+
+
+def cpu_s() -> float:
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
+# ------------------------------------------------------------------ input messages
+def densify_cloud(msg, target_points: int, seed: int = 0):
+    """A copy of a PointCloud2 (rosbags object) with ``target_points`` points: the cloud tiled,
+    each extra copy jittered by 5 cm (x, y, z float32 at offsets 0/4/8)."""
+    n = int(msg.width) * int(msg.height)
+    step = int(msg.point_step)
+    if target_points <= n or n == 0:
+        return msg
+    raw = np.asarray(msg.data, dtype=np.uint8).reshape(n, step)
+    reps = -(-target_points // n)
+    out = np.tile(raw, (reps, 1))[:target_points].copy()
+    fields = {f.name: f for f in msg.fields}
+    if all(k in fields and fields[k].datatype == 7 for k in "xyz") and not msg.is_bigendian:
+        rng = np.random.default_rng(seed)
+        for k in "xyz":
+            off = fields[k].offset
+            col = out[n:, off:off + 4].copy().view(np.float32)[:, 0]
+            col += rng.normal(0.0, 0.05, col.shape).astype(np.float32)
+            out[n:, off:off + 4] = col.astype(np.float32).view(np.uint8).reshape(-1, 4)
+    return dataclasses.replace(msg, height=1, width=target_points, row_step=target_points * step,
+                               data=out.reshape(-1))
+
+
+def replica_offsets(copies: int) -> list[tuple[float, float]]:
+    """(dx, dy) metres for copy c of the tracks: copy 0 is the original, the others on a grid of
+    8 m x 3.5 m cells around it (stable per copy so every replica is a consistent track)."""
+    offsets = [(0.0, 0.0)]
+    ring = 1
+    while len(offsets) < copies:
+        for ix in range(-ring, ring + 1):
+            for iy in range(-ring, ring + 1):
+                if max(abs(ix), abs(iy)) == ring and len(offsets) < copies:
+                    offsets.append((8.0 * ix, 3.5 * iy))
+        ring += 1
+    return offsets
+
+
+def replicate_tracks(msg, agents: int):
+    """A MarkerArray (rosbags object) with ``agents`` markers: the original objects and jittered
+    copies (ids + 100000 x copy, fixed offset per copy), cut to ``agents``."""
+    src = [m for m in msg.markers]
+    if not src:
+        return msg
+    copies = -(-agents // len(src))
+    out = []
+    for c, (dx, dy) in enumerate(replica_offsets(copies)):
+        for m in src:
+            if len(out) >= agents:
+                break
+            if c == 0:
+                out.append(m)
+                continue
+            p = m.pose.position
+            pose = dataclasses.replace(m.pose, position=dataclasses.replace(p, x=p.x + dx, y=p.y + dy))
+            out.append(dataclasses.replace(m, id=int(m.id) + 100000 * c, pose=pose))
+    return dataclasses.replace(msg, markers=out)
+
+
+def load_messages(bag: Path, seconds: float | None = None) -> list[tuple[str, object]]:
+    """[(topic, message)] in log-time order (rosbags objects)."""
+    from rosbags.highlevel import AnyReader
+
+    out = []
+    with AnyReader([Path(bag)]) as reader:
+        t0 = reader.start_time
+        for conn, t_ns, raw in reader.messages():
+            if seconds is not None and (t_ns - t0) / 1e9 > seconds:
+                break
+            out.append((conn.topic, reader.deserialize(raw, conn.msgtype)))
+    return out
+
+
+def agents_per_message(messages, tracks_topic: str) -> float:
+    counts = [len(m.markers) for t, m in messages if t == tracks_topic and len(m.markers)]
+    return float(np.mean(counts)) if counts else 0.0
+
+
+# ------------------------------------------------------------------ predictors
+class TimedPredictor:
+    """Wraps a predictor and adds ``predictor_total`` (ms of ``step``) to its stage times."""
+
+    def __init__(self, inner):
+        self.inner = inner
+
+    def backend_name(self, branch: str) -> str:
+        return self.inner.backend_name(branch)
+
+    def step(self, window, branch):
+        t0 = time.perf_counter()
+        p = self.inner.step(window, branch)
+        p.stage_ms = dict(p.stage_ms)
+        p.stage_ms["predictor_total"] = (time.perf_counter() - t0) * 1e3
+        return p
+
+
+def random_checkpoint(config_path: str, out_dir: Path, inputs_cfg=None) -> Path:
+    """A checkpoint of ``config_path``'s model with random weights (latency does not depend on them)."""
+    import torch
+
+    from crossmodal_ros.core.model_inputs import InputsConfig
+    from crossmodal_ros.networks.registry import build_model, resolve_model_config
+    from crossmodal_ros.training.checkpoint import make_checkpoint, save_checkpoint
+    from crossmodal_ros.training.config import load_experiment_config
+
+    torch.manual_seed(0)
+    inputs_cfg = inputs_cfg or InputsConfig()
+    cfg = resolve_model_config(load_experiment_config(str(REPO / config_path)).model, inputs_cfg)
+    model = build_model(cfg, inputs_cfg)
+    path = out_dir / f"random_{Path(config_path).stem}.pt"
+    save_checkpoint(path, make_checkpoint(model, cfg, inputs_cfg))
+    return path
+
+
+def shipped_checkpoint() -> Path | None:
+    from crossmodal_ros.core.predictor_loading import default_checkpoint
+
+    return default_checkpoint()
+
+
+def make_predictor(variant: str, checkpoints: dict[str, Path], num_samples: int):
+    """(predictor, inputs config, model name)."""
+    from crossmodal_ros.core.model_inputs import InputsConfig
+    from crossmodal_ros.core.predictor import ConstantVelocityPredictor
+
+    if variant == "constant_velocity":
+        return ConstantVelocityPredictor(), InputsConfig(), "constant_velocity"
+    from crossmodal_ros.core.learned_predictor import load_learned_predictor
+
+    pred, name, inputs = load_learned_predictor(checkpoints[variant], num_samples)
+    return pred, inputs, name
+
+
+# ------------------------------------------------------------------ the cycle benchmark
+def run_cycles(messages, variant: str, predictor, inputs_cfg, agents: int, cycles: int, warmup: int,
+               max_modes: int = 6) -> dict:
+    """Feed the messages to a fresh engine; time ``cycles`` cycles after ``warmup`` cycles."""
+    from crossmodal_ros.core.engine import PredictionEngine
+    from crossmodal_ros.core.markers import line_strips
+    from crossmodal_ros.core.node_config import NodeConfig
+
+    config = NodeConfig()
+    tp = config.topics
+    inputs_cfg = dataclasses.replace(inputs_cfg, max_agents=max(inputs_cfg.max_agents, agents))
+    engine = PredictionEngine(config, TimedPredictor(predictor), inputs_cfg)
+    mute_lidar = variant == "rgb"
+    handlers = {tp.lidar_points: engine.on_cloud, tp.camera_image: engine.on_image,
+                tp.camera_info: engine.on_camera_info, tp.camera_semantic: engine.on_semantic,
+                tp.odometry: engine.on_odometry}
+    totals, stages_acc, agents_seen, branches, backends = [], {}, [], {}, {}
+    decode_ms = 0.0
+    done = 0
+    cpu0 = None
+    wall0 = None
+    for topic, msg in messages:
+        if topic == tp.tracked_objects:
+            t0 = time.perf_counter()
+            result = engine.on_tracks(msg)
+            t_tracks = (time.perf_counter() - t0) * 1e3
+            if result is None:
+                continue
+            t1 = time.perf_counter()
+            strips = line_strips(result.predictions, max_modes, 0.3) if result.predictions is not None else []
+            markers_ms = (time.perf_counter() - t1) * 1e3
+            st = dict(result.stage_ms)
+            pred_total = st.pop("predictor_total", 0.0)
+            inner = sum(v for k, v in st.items() if k != "window")
+            stage = {k: v for k, v in st.items()}
+            stage["decode"] = decode_ms + max(t_tracks - result.latency_ms, 0.0)
+            stage["post"] = max(pred_total - inner, 0.0)
+            stage["health_branch"] = max(result.latency_ms - st.get("window", 0.0) - pred_total, 0.0)
+            stage["markers"] = markers_ms
+            decode_ms = 0.0
+            done += 1
+            if done == warmup:
+                cpu0, wall0 = cpu_s(), time.perf_counter()
+            if done <= warmup or result.predictions is None:
+                continue
+            totals.append(stage["decode"] + result.latency_ms + markers_ms)
+            for k, v in stage.items():
+                stages_acc.setdefault(k, []).append(v)
+            agents_seen.append(result.num_agents)
+            branches[result.decision.branch] = branches.get(result.decision.branch, 0) + 1
+            backends[result.backend] = backends.get(result.backend, 0) + 1
+            if len(totals) >= cycles:
+                break
+            continue
+        h = handlers.get(topic)
+        if h is None or (mute_lidar and topic == tp.lidar_points):
+            continue
+        t0 = time.perf_counter()
+        h(msg)
+        decode_ms += (time.perf_counter() - t0) * 1e3
+    wall = (time.perf_counter() - wall0) if wall0 is not None else 0.0
+    cpu = (cpu_s() - cpu0) if cpu0 is not None else 0.0
+    out = percentiles(totals)
+    out["mean_ms"] = round(float(np.mean(totals)), 3) if totals else None
+    out["stages"] = {k: {"p50_ms": round(float(np.percentile(v, 50)), 3), "p99_ms": round(float(np.percentile(v, 99)), 3)}
+                     for k, v in sorted(stages_acc.items(), key=lambda kv: STAGE_ORDER.index(kv[0])
+                                        if kv[0] in STAGE_ORDER else 99)}
+    out["agents_mean"] = round(float(np.mean(agents_seen)), 1) if agents_seen else 0.0
+    out["branches"], out["backends"] = branches, backends
+    out["cpu_ms_per_cycle"] = round(1e3 * cpu / max(len(totals), 1), 3)
+    out["cpu_share"] = round(cpu / wall, 2) if wall > 0 else None
+    out["problems"] = sorted(engine.problems)
+    return out
+
+
+def cycle_benchmark(args, checkpoints: dict[str, Path], log) -> dict:
+    import torch
+
+    torch.set_num_threads(args.threads)
+    base = load_messages(args.bag, args.seconds)
+    tp_tracks = "/perception/tracked_objects"
+    tp_lidar = "/sensing/lidar/points"
+    log(f"recording {args.bag}: {len(base)} messages, {agents_per_message(base, tp_tracks):.1f} agents per tracks "
+        f"message; clouds densified to {args.cloud_points} points")
+    cloud_cache = {}
+    dense = []
+    for i, (topic, msg) in enumerate(base):
+        if topic == tp_lidar:
+            msg = densify_cloud(msg, args.cloud_points, seed=i)
+        dense.append((topic, msg))
+    cloud_bytes = [len(m.data) for t, m in dense if t == tp_lidar]
+    del cloud_cache
+    result: dict = {}
+    for variant in args.variants:
+        result[variant] = {}
+        for k in args.agents:
+            msgs = [(t, replicate_tracks(m, k) if t == tp_tracks else m) for t, m in dense]
+            result[variant][str(k)] = {}
+            for n in args.samples:
+                if variant == "constant_velocity" and n != args.samples[0]:
+                    # constant velocity has one mode whatever N is: same figures
+                    result[variant][str(k)][f"N={n}"] = result[variant][str(k)][f"N={args.samples[0]}"]
+                    continue
+                predictor, inputs_cfg, name = make_predictor(variant, checkpoints, n)
+                load0 = os.getloadavg()[0]
+                r = run_cycles(msgs, variant, predictor, inputs_cfg, k, args.cycles, args.warmup)
+                r["load_avg_1min"] = [round(load0, 2), round(os.getloadavg()[0], 2)]
+                r["model"] = name
+                result[variant][str(k)][f"N={n}"] = r
+                log(f"{variant:17s} K={k:3d} N={n:2d}: p50 {r['p50_ms']} p99 {r['p99_ms']} max {r['max_ms']} ms "
+                    f"(cpu {r['cpu_ms_per_cycle']} ms/cycle, agents {r['agents_mean']}, {r['backends']}, "
+                    f"load {r['load_avg_1min']})")
+    return {"cycle": result, "cloud_bytes_mean": float(np.mean(cloud_bytes)) if cloud_bytes else 0.0}
+
+
+# ------------------------------------------------------------------ training throughput
+def train_benchmark(args, log) -> dict:
+    """Windows (and agents) per second of training steps (forward + backward + Adam) of the
+    compact config on batches from a synthetic dataset, ``train.batch_size`` windows a batch."""
+    import torch
+    from torch.utils.data import DataLoader
+
+    from crossmodal_ros.data.dataset import TrajectoryDataset, collate_samples
+    from crossmodal_ros.networks.registry import build_model, resolve_model_config
+    from crossmodal_ros.tools.train import dataset_fields
+    from crossmodal_ros.training.config import load_experiment_config
+    from crossmodal_ros.training.losses import LossWeights, total_loss
+
+    torch.set_num_threads(args.threads)
+    cfg = load_experiment_config(str(REPO / "config/train/compact.yaml"))
+    data = Path(args.train_data)
+    if not (data / "dataset.json").is_file():
+        log(f"train: no dataset at {data}; skipped")
+        return {"skipped": f"no dataset at {data}"}
+    ds = TrajectoryDataset(data, fields=dataset_fields(cfg))
+    inputs_cfg = ds.inputs_config
+    model = build_model(resolve_model_config(cfg.model, inputs_cfg), inputs_cfg).train()
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.train.lr)
+    weights = LossWeights.from_config(cfg.train, diversity_on=model.spec.diversity)
+    loader = DataLoader(ds, batch_size=cfg.train.batch_size, shuffle=True, collate_fn=collate_samples,
+                        num_workers=0, generator=torch.Generator().manual_seed(0))
+    steps, windows, agents = 0, 0, 0
+    t_wall = t_cpu = None
+    load0 = os.getloadavg()[0]
+    total_steps = args.train_steps + 2
+    while steps < total_steps:
+        for batch in loader:
+            batch = {k: v for k, v in batch.items() if isinstance(v, torch.Tensor)}
+            if batch["past_valid"].shape[1] == 0 or not bool(batch["future_valid"].any()):
+                continue
+            if steps == 2:  # two warm-up steps
+                t_wall, t_cpu = time.perf_counter(), cpu_s()
+            out = model(batch, num_samples=cfg.train.train_samples)
+            loss, _ = total_loss(out, weights, model.modalities)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.train.grad_clip)
+            opt.step()
+            steps += 1
+            if steps > 2:
+                windows += int(batch["past_valid"].shape[0])
+                agents += int(batch["agent_mask"].sum()) if "agent_mask" in batch else 0
+            if steps >= total_steps:
+                break
+    wall = time.perf_counter() - t_wall
+    cpu = cpu_s() - t_cpu
+    r = {"config": "config/train/compact.yaml", "dataset": str(data), "batch_size": cfg.train.batch_size,
+         "train_samples": cfg.train.train_samples, "threads": args.threads, "steps": args.train_steps,
+         "windows_per_s": round(windows / wall, 2), "agents_per_s": round(agents / wall, 1),
+         "s_per_step": round(wall / args.train_steps, 3), "cpu_s_per_step": round(cpu / args.train_steps, 3),
+         "windows_per_cpu_s": round(windows / cpu, 2) if cpu > 0 else None,
+         "load_avg_1min": [round(load0, 2), round(os.getloadavg()[0], 2)]}
+    log(f"train: {r['windows_per_s']} windows/s ({r['agents_per_s']} agents/s), {r['s_per_step']} s/step, "
+        f"{r['cpu_s_per_step']} CPU s/step, load {r['load_avg_1min']}")
+    return r
+
+
+# ------------------------------------------------------------------ DDS / RSS (subprocess)
+def dds_benchmark(args, checkpoint: Path | None, out_json: Path, log) -> dict:
+    """Runs ``python -m crossmodal_ros.ros.bench_dds`` (only ros/ imports rclpy)."""
+    cmd = [sys.executable, "-m", "crossmodal_ros.ros.bench_dds", "--out", str(out_json),
+           "--bag", str(args.bag), "--agents", str(args.dds_agents), "--seconds", str(args.dds_seconds),
+           "--cloud-mb", str(args.dds_cloud_mb), "--rss-minutes", str(args.rss_minutes),
+           "--rss-rate", str(args.rss_rate), "--threads", str(args.threads)]
+    if checkpoint is not None:
+        cmd += ["--checkpoint", str(checkpoint)]
+    if args.skip_rss:
+        cmd += ["--skip-rss"]
+    log("running: " + " ".join(cmd))
+    env = dict(os.environ)
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", str(REPO / "config/fastdds_large_messages.xml"))
+    timeout = 300 + 120 * args.dds_seconds / 10 + (0 if args.skip_rss else 60 * args.rss_minutes * 2 / args.rss_rate + 120)
+    proc = subprocess.run(cmd, env=env, cwd=REPO, timeout=timeout, text=True, capture_output=True)
+    sys.stderr.write(proc.stderr[-4000:])
+    if proc.returncode != 0 or not out_json.is_file():
+        log(f"bench_dds failed (exit {proc.returncode})")
+        return {"error": f"bench_dds exit {proc.returncode}", "stderr_tail": proc.stderr[-2000:]}
+    return json.loads(out_json.read_text())
+
+
+# ------------------------------------------------------------------ outputs
+def markdown(report: dict) -> str:
+    lines = [f"# crossmodal-bench {report['machine']['time_utc']}", "",
+             f"Machine: {report['machine']['cpus']} CPUs, {report['machine']['platform']}; torch threads "
+             f"{report['settings']['threads']}; load average at start {report['machine']['load_avg']}, at end "
+             f"{report['machine_end']['load_avg']}.", ""]
+    cyc = report.get("cycle", {})
+    if cyc:
+        lines += ["## Cycle latency (ms): decode + engine cycle + markers", "",
+                  "| variant | agents | N | p50 | p99 | max | CPU ms/cycle | load | top stages (p50 ms) |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for variant, by_k in cyc.items():
+            for k, by_n in by_k.items():
+                for n, r in by_n.items():
+                    top = sorted(r["stages"].items(), key=lambda kv: -kv[1]["p50_ms"])[:4]
+                    tops = ", ".join(f"{s} {v['p50_ms']:.1f}" for s, v in top)
+                    lines.append(f"| {variant} | {k} | {n[2:]} | {r['p50_ms']} | {r['p99_ms']} | {r['max_ms']} | "
+                                 f"{r['cpu_ms_per_cycle']} | {r['load_avg_1min'][0]}–{r['load_avg_1min'][1]} | {tops} |")
+        lines.append("")
+    d = report.get("dds")
+    if d:
+        lines += ["## End to end over DDS", "", "```", json.dumps({k: v for k, v in d.items() if k != "latencies_ms"},
+                                                                   indent=1), "```", ""]
+    if "rss_growth_pct" in report:
+        lines += [f"RSS growth after warm-up: {report['rss_growth_pct']} %", ""]
+    if report.get("train"):
+        lines += ["## Training throughput", "", "```", json.dumps(report["train"], indent=1), "```", ""]
+    return "\n".join(lines)
+
+
+def plot(report: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cyc = report.get("cycle", {})
+    if not cyc:
+        return
+    ns = sorted({n for by_k in cyc.values() for by_n in by_k.values() for n in by_n}, key=lambda s: int(s[2:]))
+    fig, axes = plt.subplots(1, len(ns), figsize=(5.5 * len(ns), 4), squeeze=False)
+    for ax, n in zip(axes[0], ns):
+        for variant, by_k in cyc.items():
+            ks = sorted(int(k) for k in by_k if n in by_k[k])
+            if not ks:
+                continue
+            p50 = [by_k[str(k)][n]["p50_ms"] for k in ks]
+            p99 = [by_k[str(k)][n]["p99_ms"] for k in ks]
+            line, = ax.plot(ks, p50, "o-", label=f"{variant} p50")
+            ax.plot(ks, p99, "x--", color=line.get_color(), alpha=0.6, label=f"{variant} p99")
+        ax.axhline(25, color="grey", lw=0.8, ls=":")
+        ax.axhline(100, color="red", lw=0.8, ls=":")
+        ax.set_xlabel("agents")
+        ax.set_ylabel("cycle latency (ms)")
+        ax.set_title(f"{n}, load {report['machine']['load_avg'][0]} on {report['machine']['cpus']} CPUs")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="crossmodal-bench", description=__doc__.splitlines()[0])
+    p.add_argument("--json", type=Path, required=True, help="output JSON (Markdown .md and plot .png beside it)")
+    p.add_argument("--agents", type=int, nargs="+", default=[1, 8, 32, 64, 128])
+    p.add_argument("--samples", type=int, nargs="+", default=[1, 20])
+    p.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=VARIANTS)
+    p.add_argument("--bag", type=Path, default=DEFAULT_BAG, help="synthetic recording (default: the demo's 30 s one)")
+    p.add_argument("--seconds", type=float, default=None, help="use only the first SECONDS of the recording")
+    p.add_argument("--cycles", type=int, default=150, help="measured cycles per configuration")
+    p.add_argument("--warmup", type=int, default=12, help="cycles before measuring (the first 5 have no full window)")
+    p.add_argument("--cloud-points", type=int, default=100_000, help="clouds densified to this many points")
+    p.add_argument("--threads", type=int, default=1, help="torch intra-op threads (the node's cycle.torch_threads)")
+    p.add_argument("--checkpoint", type=Path, default=None,
+                   help="model for lidar/rgb (default: models/crossmodal_compact.pt, else random compact weights)")
+    p.add_argument("--train-data", default=str(REPO / "datasets/synth/train"))
+    p.add_argument("--train-steps", type=int, default=20)
+    p.add_argument("--dds-agents", type=int, default=32)
+    p.add_argument("--dds-seconds", type=float, default=30.0, help="recording seconds replayed for the DDS figures")
+    p.add_argument("--dds-cloud-mb", type=float, default=1.2)
+    p.add_argument("--rss-minutes", type=float, default=10.0, help="recording minutes of the looping replay for RSS")
+    p.add_argument("--rss-rate", type=float, default=2.0, help="replay speed factor of the RSS run")
+    p.add_argument("--skip", nargs="*", default=[], choices=["cycle", "dds", "rss", "train"])
+    p.add_argument("--quick", action="store_true", help="tiny settings (smoke test): 1 and 8 agents, N=1 and 2, "
+                   "10 cycles, no DDS/RSS/training unless asked")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.quick:
+        argv = argv if argv is not None else sys.argv[1:]
+        if "--agents" not in argv:
+            args.agents = [1, 8]
+        if "--samples" not in argv:
+            args.samples = [1, 2]
+        if "--cycles" not in argv:
+            args.cycles = 10
+        if "--warmup" not in argv:
+            args.warmup = 6
+        if "--seconds" not in argv:
+            args.seconds = 4.0
+        if "--cloud-points" not in argv:
+            args.cloud_points = 30_000
+        if "--skip" not in argv:
+            args.skip = ["dds", "rss", "train"]
+        if "--train-steps" not in argv:
+            args.train_steps = 2
+        if "--dds-seconds" not in argv:
+            args.dds_seconds = 5.0
+        if "--rss-minutes" not in argv:
+            args.rss_minutes = 0.5
+    args.skip_rss = "rss" in args.skip
+
+    def log(text: str) -> None:
+        print(f"[crossmodal-bench {time.strftime('%H:%M:%S')} load {os.getloadavg()[0]:.2f}] {text}", flush=True)
+
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    report: dict = {"machine": {**machine_state(), "platform": platform.platform()},
+                    "settings": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items() if k != "json"}}
+    with tempfile.TemporaryDirectory(prefix="crossmodal_bench_") as tmp:
+        tmp = Path(tmp)
+        shipped = args.checkpoint or shipped_checkpoint()
+        checkpoints: dict[str, Path] = {}
+        weights: dict[str, str] = {}
+        for variant, (cfg_path, _) in VARIANT_CONFIG.items():
+            if cfg_path is None or variant not in args.variants and not (variant == "lidar" and "dds" not in args.skip):
+                continue
+            if variant in ("lidar", "rgb") and shipped is not None:
+                checkpoints[variant], weights[variant] = shipped, str(shipped)
+            else:
+                if cfg_path not in {str(v) for v in weights.values()}:
+                    pass
+                checkpoints[variant] = random_checkpoint(cfg_path, tmp)
+                weights[variant] = f"random weights of {cfg_path}"
+        report["models"] = weights
+        log(f"models: {weights}")
+        if "cycle" not in args.skip:
+            report.update(cycle_benchmark(args, checkpoints, log))
+        if "dds" not in args.skip or "rss" not in args.skip:
+            d = dds_benchmark(args, checkpoints.get("lidar"), tmp / "dds.json", log)
+            if "dds" not in args.skip:
+                report["dds"] = d.get("dds", d)
+            if "rss" not in args.skip:
+                report["rss"] = d.get("rss", d)
+                report["rss_growth_pct"] = d.get("rss", {}).get("rss_growth_pct")
+        if "train" not in args.skip:
+            report["train"] = train_benchmark(args, log)
+    report["machine_end"] = machine_state()
+    args.json.write_text(json.dumps(report, indent=1))
+    args.json.with_suffix(".md").write_text(markdown(report))
+    try:
+        plot(report, args.json.with_suffix(".png"))
+    except ImportError as err:  # matplotlib missing: JSON and Markdown still written
+        log(f"no plot: {err}")
+    log(f"wrote {args.json}, {args.json.with_suffix('.md')}, {args.json.with_suffix('.png')}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
