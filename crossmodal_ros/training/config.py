@@ -47,7 +47,7 @@ class ModelConfig:
     decoder_hidden: tuple[int, ...] = (128, 128, 128)
     # Normalisation of the inputs/outputs of the networks.
     bev_scale_m: float = 10.0
-    frontal_scale_px: float = 50.0
+    frontal_scale_px: float = 20.0
     flow_scale_px: float = 4.0
     # Decoder output = offset from the last observed position minus the constant-velocity offset.
     cv_residual: bool = True
