@@ -18,7 +18,7 @@ model:
   encoder_hidden: [128, 128, 128]
   decoder_hidden: [128, 128, 128]
   bev_scale_m: 10.0
-  frontal_scale_px: 50.0
+  frontal_scale_px: 20.0
   flow_scale_px: 4.0
   cv_residual: true            # decoder predicts the residual on a constant-velocity prior
 train:
