@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import struct
+
+import numpy as np
 from builtin_interfaces.msg import Duration, Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point
@@ -42,6 +45,95 @@ def marker_array(strips: list[LineStrip], stamp_ns: int, frame_id: str, lifetime
         m.points = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in s.points_xyz_m]
         out.markers.append(m)
     return out
+
+
+_LINE_STRIP, _ADD, _DELETEALL = Marker.LINE_STRIP, Marker.ADD, Marker.DELETEALL
+_I_I = struct.Struct("<iI")
+_3I = struct.Struct("<iii")
+_POSE_SCALE = struct.Struct("<10d")
+_COLOR_LIFE = struct.Struct("<4fiI")
+
+
+class _CdrWriter:
+    """Little-endian CDR (XCDR1, what rmw_fastrtps publishes) into one bytearray; alignment is
+    relative to the end of the 4-byte encapsulation header."""
+
+    __slots__ = ("buf",)
+
+    def __init__(self) -> None:
+        self.buf = bytearray(b"\x00\x01\x00\x00")
+
+    def align(self, n: int) -> None:
+        pad = -(len(self.buf) - 4) % n
+        if pad:
+            self.buf += bytes(pad)
+
+    def u32(self, v: int) -> None:
+        self.align(4)
+        self.buf += struct.pack("<I", v)
+
+    def string(self, encoded: bytes) -> None:
+        """``encoded``: the UTF-8 bytes followed by one NUL."""
+        self.align(4)
+        self.buf += struct.pack("<I", len(encoded))
+        self.buf += encoded
+
+
+def _marker_cdr(w: _CdrWriter, sec: int, nanosec: int, frame: bytes, ns: bytes, marker_id: int, mtype: int,
+                action: int, scale_x: float, rgba, lifetime: tuple[int, int], points: np.ndarray | None) -> None:
+    """One visualization_msgs/Marker (identity pose, empty colors/texture/uv/text/mesh)."""
+    w.align(4)
+    w.buf += _I_I.pack(sec, nanosec)
+    w.string(frame)
+    w.string(ns)
+    w.align(4)
+    w.buf += _3I.pack(marker_id, mtype, action)
+    w.align(8)
+    w.buf += _POSE_SCALE.pack(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, scale_x, 0.0, 0.0)
+    w.buf += _COLOR_LIFE.pack(rgba[0], rgba[1], rgba[2], rgba[3], lifetime[0], lifetime[1])
+    w.buf += b"\x00"  # frame_locked
+    n = 0 if points is None else len(points)
+    w.u32(n)
+    if n:
+        w.align(8)
+        w.buf += np.ascontiguousarray(points, dtype="<f8").tobytes()
+    w.u32(0)  # colors
+    w.string(b"\x00")  # texture_resource
+    w.align(4)
+    w.buf += _I_I.pack(0, 0)  # texture.header.stamp
+    w.string(b"\x00")  # texture.header.frame_id
+    w.string(b"\x00")  # texture.format
+    w.u32(0)  # texture.data
+    w.u32(0)  # uv_coordinates
+    w.string(b"\x00")  # text
+    w.string(b"\x00")  # mesh_resource
+    w.string(b"\x00")  # mesh_file.filename
+    w.u32(0)  # mesh_file.data
+    w.buf += b"\x00"  # mesh_use_embedded_materials
+
+
+def marker_array_cdr(strips: list[LineStrip], stamp_ns: int, frame_id: str, lifetime_s: float, width_m: float) -> bytes:
+    """The serialised (CDR) bytes of ``marker_array(...)``, built directly: what the node publishes
+    (``Publisher.publish(bytes)``). Building rclpy Marker/Point objects and serialising them costs
+    ~45 ms for 32 agents x 6 modes on the development VM; this takes a few ms. Byte-identical to
+    ``rclpy.serialization.serialize_message(marker_array(...))`` (tested)."""
+    stamp = time_msg(stamp_ns)
+    sec, nanosec = int(stamp.sec), int(stamp.nanosec)
+    life = duration_msg(lifetime_s)
+    lifetime = (int(life.sec), int(life.nanosec))
+    frame = frame_id.encode() + b"\x00"
+    w = _CdrWriter()
+    w.u32(len(strips) + 1)
+    _marker_cdr(w, sec, nanosec, frame, b"\x00", 0, 0, _DELETEALL, 0.0, (0.0, 0.0, 0.0, 0.0), (0, 0), None)
+    ns_cache: dict[str, bytes] = {}
+    width = float(width_m)
+    for s in strips:
+        ns = ns_cache.get(s.ns)
+        if ns is None:
+            ns = ns_cache[s.ns] = s.ns.encode() + b"\x00"
+        _marker_cdr(w, sec, nanosec, frame, ns, int(s.marker_id), _LINE_STRIP, _ADD, width, s.rgba, lifetime,
+                    s.points_xyz_m)
+    return bytes(w.buf)
 
 
 def diagnostic_array(statuses: list[Status], stamp_ns: int, hardware_id: str) -> DiagnosticArray:

@@ -25,7 +25,7 @@ from crossmodal_ros.core.diagnostics import cycle_statuses
 from crossmodal_ros.core.engine import CycleResult, PredictionEngine
 from crossmodal_ros.core.markers import line_strips
 from crossmodal_ros.core.predictor_loading import PredictorLoadError, load_predictor
-from crossmodal_ros.ros.conversions import diagnostic_array, marker_array
+from crossmodal_ros.ros.conversions import diagnostic_array, marker_array_cdr
 from crossmodal_ros.ros.params import declare_node_parameters
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
@@ -51,6 +51,8 @@ class PredictorNode(Node):
         super().__init__("crossmodal_predictor", **kwargs)
         self.config = declare_node_parameters(self)
         predictor, self.model_name, inputs = load_predictor(self.config.model)
+        if "torch" in sys.modules:  # a learned model: intra-op threads of the executor (cycle.torch_threads)
+            sys.modules["torch"].set_num_threads(self.config.cycle.torch_threads)
         self.engine = PredictionEngine(self.config, predictor, inputs)
         self._seen_problems: dict[str, int] = {}
         self._problem_logged_at: dict[str, float] = {}
@@ -108,7 +110,8 @@ class PredictorNode(Node):
         pred = result.predictions
         if pred is not None:
             strips = line_strips(pred, cfg.max_modes, cfg.height_m)
-            self.markers_pub.publish(marker_array(strips, pred.stamp_ns, pred.frame_id, cfg.lifetime_s, cfg.line_width_m))
+            # CDR bytes built directly (10x faster than rclpy Marker/Point objects + serialisation)
+            self.markers_pub.publish(marker_array_cdr(strips, pred.stamp_ns, pred.frame_id, cfg.lifetime_s, cfg.line_width_m))
         branch = result.decision.branch
         if branch != self._last_branch:
             self.branch_pub.publish(String(data=branch))

@@ -548,6 +548,8 @@ def main(argv: list[str] | None = None) -> int:
             report.update(cycle_benchmark(args, checkpoints, log))
         if "dds" not in args.skip or "rss" not in args.skip:
             d = dds_benchmark(args, checkpoints.get("lidar"), tmp / "dds.json", log)
+            report["markers_message"] = d.get("markers_message")
+            report["dds_recording"] = d.get("recording")
             if "dds" not in args.skip:
                 report["dds"] = d.get("dds", d)
             if "rss" not in args.skip:
