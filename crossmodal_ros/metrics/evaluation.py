@@ -15,7 +15,7 @@ import torch
 
 from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.core.types import AGENT_CLASSES
-from crossmodal_ros.metrics.constant_velocity import constant_velocity_forecast
+from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
 from crossmodal_ros.metrics.displacement import best_of_n, displacement_errors
 from crossmodal_ros.metrics.success_rate import success_rate_curve
 from crossmodal_ros.metrics.tables import summarize

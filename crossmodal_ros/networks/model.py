@@ -166,7 +166,7 @@ class ModalityBranch(nn.Module):
     def baseline_offsets(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
         """Normalised constant-velocity offsets (B, K, T_pred, 2) from the last valid observed
         position (velocity from the last two valid observations, as
-        :func:`crossmodal_ros.metrics.constant_velocity.constant_velocity_forecast`); zeros when
+        :func:`crossmodal_ros.core.constant_velocity.constant_velocity_forecast`); zeros when
         ``cv_residual`` is off. The decoder predicts the residual on top of it."""
         past = batch[MODALITY_KEYS[self.modality][0]]
         b, k, t, _ = past.shape

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from crossmodal_ros.metrics.constant_velocity import constant_velocity_forecast
+from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
 from crossmodal_ros.metrics.displacement import best_of_n, displacement_errors, interpolate_at
 from crossmodal_ros.metrics.success_rate import success_rate, success_rate_curve
 from crossmodal_ros.metrics.tables import results_to_markdown, summarize

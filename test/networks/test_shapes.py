@@ -103,7 +103,7 @@ def test_zero_residual_decoder_is_constant_velocity():
     """With cv_residual, a decoder that outputs 0 predicts exactly the CV baseline."""
     import numpy as np
 
-    from crossmodal_ros.metrics.constant_velocity import constant_velocity_forecast
+    from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
 
     model = build_model(tiny_cfg("full"), INPUTS).eval()
     for branch in model.branches.values():
