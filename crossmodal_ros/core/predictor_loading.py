@@ -13,7 +13,7 @@ logger = logging.getLogger(__name__)
 
 #: Where shipped checkpoints live in a source checkout (an installed package uses its share dir).
 REPO_MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
-DEFAULT_CHECKPOINT_NAME = "crossmodal_compact.pt"
+REGISTRY_FILE = "registry.yaml"
 
 
 class PredictorLoadError(RuntimeError):
@@ -34,8 +34,16 @@ def models_dir() -> Path:
 
 
 def default_checkpoint() -> Path | None:
-    path = models_dir() / DEFAULT_CHECKPOINT_NAME
-    return path if path.is_file() else None
+    """The registry's ``default`` model file, when the registry and the file exist."""
+    registry = models_dir() / REGISTRY_FILE
+    if not registry.is_file():
+        return None
+    import yaml
+
+    data = yaml.safe_load(registry.read_text()) or {}
+    entry = (data.get("models") or {}).get(data.get("default", ""), {})
+    path = models_dir() / str(entry.get("file", ""))
+    return path if entry.get("file") and path.is_file() else None
 
 
 def load_predictor(model: ModelConfig) -> tuple[Predictor, str, InputsConfig]:
