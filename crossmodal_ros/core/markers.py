@@ -44,20 +44,32 @@ def rank_alpha(rank: int, num_modes: int) -> float:
 
 
 def line_strips(predictions: Predictions, max_modes: int, height_m: float) -> list[LineStrip]:
-    """LINE_STRIPs for every agent and its ``max_modes`` best modes (by score)."""
-    strips = []
+    """LINE_STRIPs for every agent and its ``max_modes`` best modes (by score).
+
+    Vectorised: the selected modes of all agents are gathered and the points (start + T steps,
+    float64 x/y/z) built in one array; only the ``LineStrip`` objects are made per strip."""
     K, N = predictions.scores.shape[:2] if predictions.scores.ndim == 2 else (predictions.num_agents, 1)
-    order = np.argsort(-predictions.scores, axis=1, kind="stable") if K else np.zeros((0, N), int)
+    if K == 0:
+        return []
+    order = np.argsort(-predictions.scores, axis=1, kind="stable") if predictions.scores.ndim == 2 \
+        else np.zeros((K, N), int)
     shown = min(max_modes, N)
+    sel = order[:, :shown]
+    xy = np.asarray(predictions.trajectories)[np.arange(K)[:, None], sel]  # (K, shown, T, 2)
+    if predictions.current_xy is not None:
+        start = np.broadcast_to(np.asarray(predictions.current_xy)[:, None, None, :], (K, shown, 1, 2))
+        xy = np.concatenate([start.astype(xy.dtype, copy=False), xy], axis=2)
+    pts = np.empty(xy.shape[:-1] + (3,), np.float64)
+    pts[..., :2] = xy
+    pts[..., 2] = height_m
+    names = [f"{predictions.branch}/mode_{rank}" for rank in range(shown)]
+    alphas = [rank_alpha(rank, shown) for rank in range(shown)]
+    strips = []
     for k in range(K):
-        cls = AGENT_CLASSES[int(predictions.class_ids[k])] if 0 <= predictions.class_ids[k] < len(AGENT_CLASSES) else "unknown"
-        r, g, b = CLASS_COLORS[cls]
-        start = predictions.current_xy[k] if predictions.current_xy is not None else None
-        for rank in range(shown):
-            xy = predictions.trajectories[k, order[k, rank]]
-            if start is not None:
-                xy = np.vstack([start[None, :], xy])
-            pts = np.column_stack([xy, np.full(len(xy), height_m)])
-            strips.append(LineStrip(ns=f"{predictions.branch}/mode_{rank}", marker_id=marker_id(predictions.track_ids[k]),
-                                    points_xyz_m=pts, rgba=(r, g, b, rank_alpha(rank, shown))))
+        c = int(predictions.class_ids[k])
+        r, g, b = CLASS_COLORS[AGENT_CLASSES[c] if 0 <= c < len(AGENT_CLASSES) else "unknown"]
+        mid = marker_id(predictions.track_ids[k])
+        pk = pts[k]
+        strips.extend(LineStrip(ns=names[rank], marker_id=mid, points_xyz_m=pk[rank], rgba=(r, g, b, alphas[rank]))
+                      for rank in range(shown))
     return strips

@@ -266,18 +266,50 @@ class InputPipeline:
 
 
 def _fill_gaps(xy: np.ndarray, yaw: np.ndarray, valid: np.ndarray) -> None:
-    """In place: linear interpolation between valid steps, hold at the ends (per agent)."""
+    """In place: linear interpolation between valid steps, hold at the ends (per agent); yaw is
+    unwrapped along the valid steps first (as ``np.unwrap`` of them, then ``np.interp``).
+
+    Vectorised over agents (no per-agent Python loop); same values as the per-agent
+    ``np.interp``/``np.unwrap`` formulation, bit for bit (tested)."""
     K, T = valid.shape
     if K == 0 or valid.all():
         return
+    rows = np.nonzero(~valid.all(axis=1) & valid.any(axis=1))[0]
+    if rows.size == 0:
+        return
+    v = valid[rows]
     t = np.arange(T)
-    for i in np.nonzero(~valid.all(axis=1))[0]:
-        v = valid[i]
-        if not v.any():
-            continue
-        for d in range(2):
-            xy[i, :, d] = np.interp(t, t[v], xy[i, v, d])
-        yaw[i] = np.interp(t, t[v], np.unwrap(yaw[i, v])) if v.sum() > 1 else yaw[i, v][0]
+    prev = np.maximum.accumulate(np.where(v, t, -1), axis=1)  # last valid step <= t (-1: none)
+    nxt = np.minimum.accumulate(np.where(v, t, T)[:, ::-1], axis=1)[:, ::-1]  # first valid step >= t (T: none)
+    lo = np.where(prev < 0, nxt, prev)  # hold the first valid value before it
+    hi = np.where(nxt >= T, lo, nxt)  # hold the last valid value after it
+    lo = np.where(nxt >= T, hi, lo)
+    span = (hi - lo).astype(np.float64)
+    frac_num = (t[None, :] - lo).astype(np.float64)
+    r = np.arange(rows.size)[:, None]
+
+    def interp(f: np.ndarray) -> np.ndarray:  # f: (R, T) with valid entries meaningful
+        f_lo, f_hi = f[r, lo], f[r, hi]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            slope = (f_hi - f_lo) / span
+            out = slope * frac_num + f_lo
+        return np.where(span > 0, out, f_lo)
+
+    for d in range(2):
+        xy[rows, :, d] = interp(xy[rows, :, d])
+    # np.unwrap over the valid steps of each agent
+    y = yaw[rows]
+    pv = np.maximum.accumulate(np.where(v, t, -1), axis=1)
+    before = np.concatenate([np.full((rows.size, 1), -1), pv[:, :-1]], axis=1)  # previous valid step < t
+    has_prev = v & (before >= 0)
+    dd = np.where(has_prev, y - y[r, np.maximum(before, 0)], 0.0)
+    ddmod = np.mod(dd + np.pi, 2 * np.pi) - np.pi
+    ddmod = np.where((ddmod == -np.pi) & (dd > 0), np.pi, ddmod)
+    correct = ddmod - dd
+    correct = np.where(np.abs(dd) < np.pi, 0.0, correct)
+    correct = np.where(has_prev, correct, 0.0)
+    unwrapped = np.where(v, y + np.cumsum(correct, axis=1), 0.0)
+    yaw[rows] = interp(unwrapped)
 
 
 def nearest_neighbors(points_xy: np.ndarray, m: int) -> np.ndarray:

@@ -112,11 +112,27 @@ def _marker_cdr(w: _CdrWriter, sec: int, nanosec: int, frame: bytes, ns: bytes, 
     w.buf += b"\x00"  # mesh_use_embedded_materials
 
 
+#: After a marker's points (8-aligned: Point is 3 float64) everything up to the end of the
+#: marker is constant: empty colors, texture_resource, texture (zero header, format, data),
+#: uv_coordinates, text, mesh_resource, mesh_file, mesh_use_embedded_materials = false.
+_EMPTY_STR = struct.pack("<I", 1) + b"\x00\x00\x00\x00"  # length 1, NUL, pad to 4
+_MARKER_TAIL = (struct.pack("<I", 0) + struct.pack("<I", 1) + b"\x00\x00\x00\x00"
+                + _I_I.pack(0, 0) + _EMPTY_STR + _EMPTY_STR + struct.pack("<I", 0) + struct.pack("<I", 0)
+                + _EMPTY_STR + _EMPTY_STR + _EMPTY_STR + struct.pack("<I", 0) + b"\x00")
+_BODY = struct.Struct("<10d4fiI?3xI")  # pose, scale, color, lifetime, frame_locked, pad, len(points)
+
+
+def _cdr_string(text: str) -> bytes:
+    encoded = text.encode() + b"\x00"
+    return struct.pack("<I", len(encoded)) + encoded
+
+
 def marker_array_cdr(strips: list[LineStrip], stamp_ns: int, frame_id: str, lifetime_s: float, width_m: float) -> bytes:
     """The serialised (CDR) bytes of ``marker_array(...)``, built directly: what the node publishes
     (``Publisher.publish(bytes)``). Building rclpy Marker/Point objects and serialising them costs
-    ~45 ms for 32 agents x 6 modes on the development VM; this takes a few ms. Byte-identical to
-    ``rclpy.serialization.serialize_message(marker_array(...))`` (tested)."""
+    ~25 ms for 32 agents x 6 modes on the development VM; this takes about 1 ms. Decodes to the
+    same message as ``rclpy.serialization.serialize_message(marker_array(...))`` (tested; only
+    padding bytes may differ)."""
     stamp = time_msg(stamp_ns)
     sec, nanosec = int(stamp.sec), int(stamp.nanosec)
     life = duration_msg(lifetime_s)
@@ -125,15 +141,31 @@ def marker_array_cdr(strips: list[LineStrip], stamp_ns: int, frame_id: str, life
     w = _CdrWriter()
     w.u32(len(strips) + 1)
     _marker_cdr(w, sec, nanosec, frame, b"\x00", 0, 0, _DELETEALL, 0.0, (0.0, 0.0, 0.0, 0.0), (0, 0), None)
-    ns_cache: dict[str, bytes] = {}
+    buf = w.buf
+    stamp_frame = _I_I.pack(sec, nanosec) + _cdr_string(frame_id)
+    heads: dict[str, bytes] = {}
     width = float(width_m)
     for s in strips:
-        ns = ns_cache.get(s.ns)
-        if ns is None:
-            ns = ns_cache[s.ns] = s.ns.encode() + b"\x00"
-        _marker_cdr(w, sec, nanosec, frame, ns, int(s.marker_id), _LINE_STRIP, _ADD, width, s.rgba, lifetime,
-                    s.points_xyz_m)
-    return bytes(w.buf)
+        head = heads.get(s.ns)
+        if head is None:
+            h = stamp_frame + _cdr_string(s.ns)
+            head = heads[s.ns] = h + bytes(-len(h) % 4)
+        pad = -(len(buf) - 4) % 4
+        if pad:
+            buf += bytes(pad)
+        buf += head
+        buf += _3I.pack(int(s.marker_id), _LINE_STRIP, _ADD)
+        pad = -(len(buf) - 4) % 8
+        if pad:
+            buf += bytes(pad)
+        pts = s.points_xyz_m
+        r = s.rgba
+        buf += _BODY.pack(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, width, 0.0, 0.0, r[0], r[1], r[2], r[3],
+                          lifetime[0], lifetime[1], False, len(pts))
+        if len(pts):
+            buf += np.ascontiguousarray(pts, dtype="<f8").tobytes()
+        buf += _MARKER_TAIL
+    return bytes(buf)
 
 
 def diagnostic_array(statuses: list[Status], stamp_ns: int, hardware_id: str) -> DiagnosticArray:
