@@ -126,14 +126,22 @@ def publish_main(args) -> int:
 
 
 # ------------------------------------------------------------------ process 3: the probe
+#: Source tree the node runs from (``--node-src``: e.g. an older commit's ``git archive``, for
+#: before/after figures); None = this checkout.
+NODE_SRC: Path | None = None
+
+
 def start_node(domain_id: int, params: list[str], log_path: Path) -> subprocess.Popen:
     cmd = [sys.executable, "-m", "crossmodal_ros.ros.node", "--ros-args", "--params-file",
            str(REPO / "config/crossmodal_predictor.yaml"), "-p", "cycle.diagnostics_period_s:=0.0"]
     for p in params:
         cmd += ["-p", p]
+    env = dict(_env(), ROS_DOMAIN_ID=str(domain_id))
+    if NODE_SRC is not None:
+        env["PYTHONPATH"] = str(NODE_SRC) + os.pathsep + env.get("PYTHONPATH", "")
     log = open(log_path, "w")  # noqa: SIM115 - lives as long as the process
-    return subprocess.Popen(cmd, env=dict(_env(), ROS_DOMAIN_ID=str(domain_id)), stdout=log,
-                            stderr=subprocess.STDOUT, text=True, cwd=REPO)
+    return subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT, text=True,
+                            cwd=NODE_SRC or REPO)
 
 
 def stop(proc: subprocess.Popen) -> None:
@@ -236,12 +244,13 @@ def end_to_end(bag: Path, domain_id: int, params: list[str], work: Path, warmup_
 
 
 def markers_message_cost(agents_list, reps: int = 30) -> dict:
-    """ms to build (``marker_array``) and serialise the markers message, 6 modes per agent."""
+    """ms to build the markers message, 6 modes per agent: ``line_strips``; rclpy objects
+    (``marker_array``) + ``serialize_message`` (before) vs ``marker_array_cdr`` (what the node does)."""
     from rclpy.serialization import serialize_message
 
     from crossmodal_ros.core.markers import line_strips
     from crossmodal_ros.core.types import Predictions
-    from crossmodal_ros.ros.conversions import marker_array
+    from crossmodal_ros.ros.conversions import marker_array, marker_array_cdr
 
     out = {}
     for k in agents_list:
@@ -251,16 +260,25 @@ def markers_message_cost(agents_list, reps: int = 30) -> dict:
                            scores=np.tile(np.linspace(1, 0.5, 20, dtype=np.float32), (k, 1)), branch="lidar",
                            backend="x", dt_s=0.4, current_xy=np.zeros((k, 2), np.float32), stage_ms={})
         strips = line_strips(pred, 6, 0.3)
-        build, ser = [], []
+        build, ser, cdr, strip_ms = [], [], [], []
         for _ in range(reps):
             t0 = time.perf_counter()
             msg = marker_array(strips, 1, "odom", 0.5, 0.2)
             t1 = time.perf_counter()
             serialize_message(msg)
             t2 = time.perf_counter()
+            marker_array_cdr(strips, 1, "odom", 0.5, 0.2)
+            t3 = time.perf_counter()
+            line_strips(pred, 6, 0.3)
+            t4 = time.perf_counter()
             build.append((t1 - t0) * 1e3)
             ser.append((t2 - t1) * 1e3)
-        out[str(k)] = {"build_p50_ms": round(float(np.median(build)), 3), "serialize_p50_ms": round(float(np.median(ser)), 3)}
+            cdr.append((t3 - t2) * 1e3)
+            strip_ms.append((t4 - t3) * 1e3)
+        out[str(k)] = {"line_strips_p50_ms": round(float(np.median(strip_ms)), 3),
+                       "rclpy_build_p50_ms": round(float(np.median(build)), 3),
+                       "rclpy_serialize_p50_ms": round(float(np.median(ser)), 3),
+                       "cdr_p50_ms": round(float(np.median(cdr)), 3)}
     return out
 
 
@@ -304,12 +322,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--skip-rss", action="store_true")
     p.add_argument("--skip-dds", action="store_true")
     p.add_argument("--domain-id", type=int, default=87)
+    p.add_argument("--node-src", type=Path, default=None, help="run the node from this source tree "
+                   "(e.g. `git archive` of an older commit) for before/after figures")
+    p.add_argument("--markers-only", action="store_true", help="only the markers-message timing")
     p.add_argument("--warmup-s", type=float, default=2.0, help="recording seconds not counted in the latency")
     args = p.parse_args(argv)
 
     def log(text: str) -> None:
         print(f"[bench_dds {time.strftime('%H:%M:%S')} load {os.getloadavg()[0]:.2f}] {text}", file=sys.stderr, flush=True)
 
+    global NODE_SRC
+    NODE_SRC = args.node_src.resolve() if args.node_src else None
     params = [f"cycle.torch_threads:={args.threads}", "model.num_samples:=20"]
     if args.checkpoint is not None:
         params.append(f"model.checkpoint:={args.checkpoint}")
@@ -318,10 +341,13 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="crossmodal_bench_dds_") as tmp:
         work = Path(tmp)
         bag = work / "bag"
-        log(f"preparing {bag}: {args.agents} agents, {args.cloud_mb} MB clouds, {args.seconds} s")
-        result["recording"] = prepare_bag(args.bag, bag, args.agents, args.cloud_mb, args.seconds)
         result["markers_message"] = markers_message_cost([8, 32, 128])
+        if not args.markers_only:
+            log(f"preparing {bag}: {args.agents} agents, {args.cloud_mb} MB clouds, {args.seconds} s")
+            result["recording"] = prepare_bag(args.bag, bag, args.agents, args.cloud_mb, args.seconds)
         log(f"markers message: {result['markers_message']}")
+        if args.markers_only:
+            args.skip_dds = args.skip_rss = True
         if not args.skip_dds:
             try:
                 result["dds"] = {"agents": args.agents, **end_to_end(bag, args.domain_id, params, work, args.warmup_s, log)}

@@ -122,9 +122,11 @@ _MARKER_TAIL = (struct.pack("<I", 0) + struct.pack("<I", 1) + b"\x00\x00\x00\x00
 _BODY = struct.Struct("<10d4fiI?3xI")  # pose, scale, color, lifetime, frame_locked, pad, len(points)
 
 
-def _cdr_string(text: str) -> bytes:
+def _cdr_string_padded(text: str) -> bytes:
+    """A CDR string starting 4-aligned, padded so that what follows is 4-aligned."""
     encoded = text.encode() + b"\x00"
-    return struct.pack("<I", len(encoded)) + encoded
+    out = struct.pack("<I", len(encoded)) + encoded
+    return out + bytes(-len(out) % 4)
 
 
 def marker_array_cdr(strips: list[LineStrip], stamp_ns: int, frame_id: str, lifetime_s: float, width_m: float) -> bytes:
@@ -142,14 +144,13 @@ def marker_array_cdr(strips: list[LineStrip], stamp_ns: int, frame_id: str, life
     w.u32(len(strips) + 1)
     _marker_cdr(w, sec, nanosec, frame, b"\x00", 0, 0, _DELETEALL, 0.0, (0.0, 0.0, 0.0, 0.0), (0, 0), None)
     buf = w.buf
-    stamp_frame = _I_I.pack(sec, nanosec) + _cdr_string(frame_id)
+    stamp_frame = _I_I.pack(sec, nanosec) + _cdr_string_padded(frame_id)
     heads: dict[str, bytes] = {}
     width = float(width_m)
     for s in strips:
         head = heads.get(s.ns)
         if head is None:
-            h = stamp_frame + _cdr_string(s.ns)
-            head = heads[s.ns] = h + bytes(-len(h) % 4)
+            head = heads[s.ns] = stamp_frame + _cdr_string_padded(s.ns)
         pad = -(len(buf) - 4) % 4
         if pad:
             buf += bytes(pad)
