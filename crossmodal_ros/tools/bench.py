@@ -289,14 +289,12 @@ def cycle_benchmark(args, checkpoints: dict[str, Path], log) -> dict:
     tp_lidar = "/sensing/lidar/points"
     log(f"recording {args.bag}: {len(base)} messages, {agents_per_message(base, tp_tracks):.1f} agents per tracks "
         f"message; clouds densified to {args.cloud_points} points")
-    cloud_cache = {}
     dense = []
     for i, (topic, msg) in enumerate(base):
         if topic == tp_lidar:
             msg = densify_cloud(msg, args.cloud_points, seed=i)
         dense.append((topic, msg))
     cloud_bytes = [len(m.data) for t, m in dense if t == tp_lidar]
-    del cloud_cache
     result: dict = {}
     for variant in args.variants:
         result[variant] = {}
@@ -533,13 +531,12 @@ def main(argv: list[str] | None = None) -> int:
         checkpoints: dict[str, Path] = {}
         weights: dict[str, str] = {}
         for variant, (cfg_path, _) in VARIANT_CONFIG.items():
-            if cfg_path is None or variant not in args.variants and not (variant == "lidar" and "dds" not in args.skip):
+            node_needs_it = variant == "lidar" and not {"dds", "rss"} <= set(args.skip)
+            if cfg_path is None or (variant not in args.variants and not node_needs_it):
                 continue
             if variant in ("lidar", "rgb") and shipped is not None:
                 checkpoints[variant], weights[variant] = shipped, str(shipped)
             else:
-                if cfg_path not in {str(v) for v in weights.values()}:
-                    pass
                 checkpoints[variant] = random_checkpoint(cfg_path, tmp)
                 weights[variant] = f"random weights of {cfg_path}"
         report["models"] = weights
