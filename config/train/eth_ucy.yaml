@@ -17,7 +17,7 @@ model:
   latent_dim: 16
   encoder_hidden: [128, 128, 128]
   decoder_hidden: [128, 128, 128]
-  bev_scale_m: 10.0
+  bev_scale_m: 2.0             # pedestrians: residuals on CV are ~1 m (10 m left 321-step models jagged)
   frontal_scale_px: 20.0
   flow_scale_px: 4.0
   cv_residual: true            # decoder predicts the residual on a constant-velocity prior
@@ -29,13 +29,13 @@ train:
   epochs: 1000
   max_steps: 0
   max_minutes: 8.0
-  batch_size: 16
+  batch_size: 8
   lr: 0.001
   weight_decay: 0.0
   grad_clip: 5.0
   num_workers: 0                # overlap shard decoding with compute
   torch_threads: 1
-  val_every_steps: 400
+  val_every_steps: 200
   val_max_batches: 25
   log_every_steps: 50
   resume: true

@@ -77,6 +77,25 @@ def score_cycles(cycles, gt_path: Path, dt_s: float = 0.4, steps: int = 10,
     return out
 
 
+def av2_markdown(results: dict) -> str:
+    """Rows method x class group: minADE / minFDE at 1-4 s and SR at 1 / 2 m (FDE@4s)."""
+    head = ("| method | agents | count | minADE 1/2/3/4 s | minFDE 1/2/3/4 s | SR 1 m | SR 2 m |\n"
+            "|---|---|---|---|---|---|---|")
+    rows = [head]
+    for method, by_n in results.items():
+        if method.startswith("_"):
+            continue
+        for n_key, by_view in by_n.items():
+            if not n_key.startswith("N="):
+                continue
+            for group, c in by_view["bev"].items():
+                ade = " / ".join(f"{c['minADE'][h]:.2f}" for h in ("1s", "2s", "3s", "4s"))
+                fde = " / ".join(f"{c['minFDE'][h]:.2f}" for h in ("1s", "2s", "3s", "4s"))
+                rows.append(f"| {method} {n_key} | {group} | {c['count']} | {ade} | {fde} | "
+                            f"{c['SR']['1.0m']:.2f} | {c['SR']['2.0m']:.2f} |")
+    return "\n".join(rows)
+
+
 def _cmd_av2_score(args) -> int:
     from crossmodal_ros.tools.predict_bag import node_config_from_params_file, run_bag
 
@@ -101,9 +120,56 @@ def _cmd_av2_score(args) -> int:
         for key, cell in cells.items():
             LOG.info("%s N=%d %s: minADE@4s %.2f minFDE@4s %.2f SR2m %.2f (%d)", name, n, key,
                      cell["minADE"]["4s"], cell["minFDE"]["4s"], cell["SR"]["2.0m"], cell["count"])
+        if args.plot and (name != "constant_velocity" or not args.checkpoint):
+            plot_cycle(run.cycles, gt_path, args.plot, f"{rec.name[:8]}: {name} N={n}", args.plot_time_s)
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)
     Path(args.json).write_text(json.dumps(results, indent=2, default=str))
+    print(av2_markdown(results))
     return 0
+
+
+def plot_cycle(cycles, gt_path: Path, out_png: str, title: str, at_s: float = 6.0, radius_m: float = 45.0) -> None:
+    """Top-down odom view of one cycle: every track's true path (grey, past solid black), the
+    predicted modes (blue) of agents near the ego, the ego (red triangle)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    gt = np.load(gt_path)
+    cyc = [c for c in cycles if c.trajectories is not None and c.track_ids is not None]
+    t0 = cyc[0].stamp_ns
+    c = min(cyc, key=lambda c: abs((c.stamp_ns - t0) / NS - at_s))
+    e = int(np.argmin(np.abs(gt["ego_stamp_ns"] - c.stamp_ns)))
+    ex, ey = gt["ego_x_m"][e], gt["ego_y_m"][e]
+    fig, ax = plt.subplots(figsize=(6.5, 6.5), dpi=80)
+    for aid in np.unique(gt["agent_id"]):
+        m = gt["agent_id"] == aid
+        st, x, y = gt["stamp_ns"][m], gt["x_m"][m], gt["y_m"][m]
+        o = np.argsort(st)
+        st, x, y = st[o], x[o], y[o]
+        ax.plot(x, y, color="0.8", lw=0.8)
+        past = (st <= c.stamp_ns) & (st >= c.stamp_ns - 2 * NS)
+        fut = (st >= c.stamp_ns) & (st <= c.stamp_ns + 4 * NS)
+        ax.plot(x[past], y[past], "k-", lw=1.5)
+        ax.plot(x[fut], y[fut], color="tab:green", lw=1.5)
+    for k, tid in enumerate(c.track_ids):
+        modes = np.asarray(c.trajectories[k])
+        if np.hypot(modes[0, 0, 0] - ex, modes[0, 0, 1] - ey) > radius_m:
+            continue
+        for mode in modes:
+            ax.plot(mode[:, 0], mode[:, 1], color="tab:blue", alpha=0.5, lw=1.0, zorder=3)
+    ax.plot([ex], [ey], "r^", ms=9)
+    ax.set_xlim(ex - radius_m, ex + radius_m)
+    ax.set_ylim(ey - radius_m, ey + radius_m)
+    ax.set_aspect("equal")
+    ax.set_title(f"{title} at t = {(c.stamp_ns - t0) / NS:.1f} s\nblack: past 2 s, green: true 4 s, "
+                 "blue: predicted modes, red: ego", fontsize=9)
+    ax.set_xlabel("odom x (m)")
+    ax.set_ylabel("odom y (m)")
+    fig.tight_layout()
+    fig.savefig(out_png)
+    plt.close(fig)
 
 
 def _cmd_eth_ucy(args) -> int:
@@ -145,6 +211,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--params-file", type=Path, default=None)
     s.add_argument("--moving-min-m", type=float, default=MOVING_MIN_DISPLACEMENT_M)
     s.add_argument("--json", required=True)
+    s.add_argument("--plot", default=None, help="PNG of one cycle's predictions over the true tracks")
+    s.add_argument("--plot-time-s", type=float, default=6.0)
     s.set_defaults(func=_cmd_av2_score)
     e = sub.add_parser("eth-ucy", help="ETH/UCY files -> TrajectoryDataset")
     e.add_argument("--data-root", default=None, help="default $CROSSMODAL_DATA_DIR/eth_ucy")
