@@ -28,6 +28,7 @@ from crossmodal_ros.core.muting import MuteWindow
 from crossmodal_ros.core.readers import read_odometry, read_pointcloud2, read_tracks_marker_array, stamp_to_ns
 from crossmodal_ros.core.run_summary import CycleRecord, summarize_run
 from crossmodal_ros.data.truth_lookup import TruthLookup
+from crossmodal_ros.tools.predict_bag import node_config_from_params_file, run_bag
 from crossmodal_ros.ros.recorder import PredictorProbe
 from crossmodal_ros.ros.replay import replay
 from crossmodal_ros.viz.birdseye import plot_birdseye
@@ -63,7 +64,7 @@ def ensure_recording(cache_dir: Path, seed: int, duration_s: float):
 
 def node_command(params_file: Path, extrinsics: dict, checkpoint: str | None) -> list[str]:
     cmd = [sys.executable, "-m", "crossmodal_ros.ros.node", "--ros-args", "--params-file", str(params_file),
-           "-p", "cycle.diagnostics_period_s:=0.0"]
+           "-p", "cycle.diagnostics_period_s:=0.0", "-p", "markers.max_modes:=20"]
     lidar, cam = extrinsics.get("lidar", {}), extrinsics.get("camera_front", {})
     for name, value in (("extrinsics.lidar_xyz_m", lidar.get("xyz_m")), ("extrinsics.lidar_rpy_rad", lidar.get("rpy_rad")),
                         ("extrinsics.camera_xyz_m", cam.get("body_xyz_m")), ("extrinsics.camera_rpy_rad", cam.get("body_rpy_rad"))):
@@ -179,14 +180,18 @@ def print_summary(summary: dict, paths: dict) -> None:
     ]
     for branch, m in summary["metrics"].items():
         lines.append(f"{branch:>8} branch:  minADE@4s {m['minADE_4s']:.2f} m, minFDE@4s {m['minFDE_4s']:.2f} m "
-                     f"over {m['count']} predictions")
+                     f"(best of the published modes) over {m['count']} predictions")
+    for branch, m in summary.get("constant_velocity_metrics", {}).items():
+        lines.append(f"{branch:>8} constant velocity on the same cycles: minADE@4s {m['minADE_4s']:.2f} m, "
+                     f"minFDE@4s {m['minFDE_4s']:.2f} m")
     lines += [f"{k}: {v}" for k, v in paths.items()]
     print("\n".join(lines))
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="crossmodal-demo", description=__doc__.splitlines()[0])
-    p.add_argument("--seed", type=int, default=7)
+    p.add_argument("--seed", type=int, default=9_000_007,
+                   help="scene seed (default outside the train/val/test suite seeds, so the model has not seen it)")
     p.add_argument("--duration-s", type=float, default=30.0)
     p.add_argument("--mute-start-s", type=float, default=12.0, help="LiDAR muted from here (s from start)")
     p.add_argument("--mute-end-s", type=float, default=20.0, help="... to here")
@@ -253,6 +258,10 @@ def main(argv: list[str] | None = None) -> int:
     cycles = cycles_from_outputs(probe)
     summary = summarize_run(cycles, tracks_stamps, lidar_stamps, [mute], LIDAR_TOPIC, start_ns, truth)
     summary["model"] = model_name_from_log(node_log)
+    if truth is not None:  # the honest baseline on the very same cycles, offline
+        cv_config = node_config_from_params_file(args.params_file, {"model.checkpoint": "constant_velocity"})
+        summary["constant_velocity_metrics"] = run_bag(bag, cv_config, [mute], truth_path=truth_path,
+                                                       progress=False).summary["metrics"]
     summary["recording"] = str(bag)
     summary_path = args.out / "summary.json"
     summary_path.write_text(json.dumps(summary, indent=2))
