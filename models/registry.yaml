@@ -4,6 +4,6 @@ models:
   crossmodal_compact:
     file: crossmodal_compact.pt
     card: crossmodal_compact.md
-    variant: full
+    variant: no_reg
     config: config/train/compact.yaml
-    sha256: 26ddf3651402cde7e44643aed42c9621035258db4582a0034db2e40c6547e4a7
+    sha256: c1dfc1824de19d92ff61a2ebd2a96323440df10ad04cc4fd922c8f39288ffa94
