@@ -22,6 +22,7 @@ from crossmodal_ros.core.predictor import CONSTANT_VELOCITY, ConstantVelocityPre
 from crossmodal_ros.core.readers import (
     TRACK_READERS,
     MessageError,
+    header_stamp_ns,
     read_camera_info,
     read_image,
     read_odometry,
@@ -216,16 +217,9 @@ class PredictionEngine:
                             "than the previous one (out of order): buffered in stamp order", stamp_ns)
         return True
 
-    @staticmethod
-    def _stamp(msg) -> int | None:
-        try:
-            return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
-        except Exception:  # noqa: BLE001 - a message without a usable header
-            return None
-
     # -------------------------------------------------------------- inputs
     def on_cloud(self, msg) -> None:
-        stamp = self._stamp(msg)
+        stamp = header_stamp_ns(msg)
         if stamp is not None and not self._admit(LIDAR, stamp, self.on_cloud, msg):
             return
         try:
@@ -244,7 +238,7 @@ class PredictionEngine:
             self.pipeline.add_cloud(cloud)
 
     def on_image(self, msg) -> None:
-        stamp = self._stamp(msg)
+        stamp = header_stamp_ns(msg)
         if stamp is not None and not self._admit(CAMERA, stamp, self.on_image, msg):
             return
         try:
@@ -265,7 +259,7 @@ class PredictionEngine:
     def on_semantic(self, msg) -> None:
         if SEMANTIC not in self.health.inputs:
             return
-        stamp = self._stamp(msg)
+        stamp = header_stamp_ns(msg)
         if stamp is not None and not self._admit(SEMANTIC, stamp, self.on_semantic, msg):
             return
         try:
@@ -283,7 +277,7 @@ class PredictionEngine:
     def on_camera_info(self, msg) -> None:
         """CameraInfo is not stamp-gated (static publishers often stamp it zero). A bad one
         never replaces the last good one; until a good one arrives the ``rgb`` branch is off."""
-        stamp = self._stamp(msg)
+        stamp = header_stamp_ns(msg)
         try:
             info = read_camera_info(msg)
         except Exception as err:  # noqa: BLE001
@@ -295,7 +289,7 @@ class PredictionEngine:
         self.pipeline.add_camera_info(info)
 
     def on_odometry(self, msg) -> None:
-        stamp = self._stamp(msg)
+        stamp = header_stamp_ns(msg)
         if stamp is not None and not self._admit(ODOMETRY, stamp, self.on_odometry, msg):
             return
         try:
@@ -323,7 +317,7 @@ class PredictionEngine:
 
     def on_tracks(self, msg) -> CycleResult | None:
         """Buffer tracks; in ``tracks`` trigger mode run one cycle at their stamp."""
-        stamp = self._stamp(msg)
+        stamp = header_stamp_ns(msg)
         try:
             tracks, dropped = self.read_tracks(msg)
         except Exception as err:  # noqa: BLE001

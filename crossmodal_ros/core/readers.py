@@ -59,6 +59,14 @@ def stamp_to_ns(stamp) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
+def header_stamp_ns(msg) -> int | None:
+    """``msg.header.stamp`` in nanoseconds, or None for a message without a usable header."""
+    try:
+        return stamp_to_ns(msg.header.stamp)
+    except Exception:  # noqa: BLE001 - any malformed header
+        return None
+
+
 def _as_bytes_array(data) -> np.ndarray:
     """uint8 view of a message's ``data`` field (bytes, array.array, list or numpy)."""
     if isinstance(data, np.ndarray):

@@ -24,6 +24,7 @@ from crossmodal_ros.core.markers import line_strips
 from crossmodal_ros.core.muting import MuteWindow, is_muted, parse_mute
 from crossmodal_ros.core.node_config import NodeConfig, unflatten, validate
 from crossmodal_ros.core.predictor_loading import PredictorLoadError, load_predictor
+from crossmodal_ros.core.readers import header_stamp_ns
 from crossmodal_ros.core.run_summary import CycleRecord, summarize_run
 from crossmodal_ros.data.prediction_bag import PredictionBagWriter
 from crossmodal_ros.data.truth_lookup import TruthLookup
@@ -97,7 +98,7 @@ def run_bag(bag: Path, config: NodeConfig, mutes: list[MuteWindow], out_bag: Pat
             if conn.topic != t.tracked_objects:
                 handlers[conn.topic](msg)
                 if conn.topic == t.lidar_points:
-                    lidar_stamps.append(engine._stamp(msg) or t_ns)
+                    lidar_stamps.append(header_stamp_ns(msg) or t_ns)
                 continue
             result = engine.on_tracks(msg)
             if result is None:
