@@ -17,7 +17,7 @@ model:
   latent_dim: 16
   encoder_hidden: [128, 128, 128]
   decoder_hidden: [128, 128, 128]
-  bev_scale_m: 2.0             # pedestrians: residuals on CV are ~1 m (10 m left 321-step models jagged)
+  bev_scale_m: 0.5             # pedestrians: residuals on CV are < 1 m (10 m left short runs jagged, 2 m still noisy at step 1)
   frontal_scale_px: 20.0
   flow_scale_px: 4.0
   cv_residual: true            # decoder predicts the residual on a constant-velocity prior
@@ -42,7 +42,7 @@ train:
   train_samples: 10
   kl_weight: 1.0
   recon_weight: 1.0
-  diversity_weight: 10.0
+  diversity_weight: 1.0         # 10 spread the 20 samples ~0.9 m already at the first step (ADE >> CV)
   sigma_g: 0.1
   cross_weight: 1.0
   modality_weights: [1.0, 1.0]
