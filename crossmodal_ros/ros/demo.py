@@ -9,17 +9,13 @@ import argparse
 import json
 import logging
 import os
-import signal
-import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
 import numpy as np
 import rclpy
 import yaml
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rosbags.highlevel import AnyReader
 
@@ -29,6 +25,7 @@ from crossmodal_ros.core.readers import read_odometry, read_pointcloud2, read_tr
 from crossmodal_ros.core.run_summary import CycleRecord, summarize_run
 from crossmodal_ros.data.truth_lookup import TruthLookup
 from crossmodal_ros.tools.predict_bag import node_config_from_params_file, run_bag
+from crossmodal_ros.ros.node_process import spin_in_background, start_predictor, stop_predictor
 from crossmodal_ros.ros.recorder import PredictorProbe
 from crossmodal_ros.ros.replay import replay
 from crossmodal_ros.viz.birdseye import plot_birdseye
@@ -62,17 +59,17 @@ def ensure_recording(cache_dir: Path, seed: int, duration_s: float):
     return out, bag
 
 
-def node_command(params_file: Path, extrinsics: dict, checkpoint: str | None) -> list[str]:
-    cmd = [sys.executable, "-m", "crossmodal_ros.ros.node", "--ros-args", "--params-file", str(params_file),
-           "-p", "cycle.diagnostics_period_s:=0.0", "-p", "markers.max_modes:=20"]
+def node_params(extrinsics: dict, checkpoint: str | None) -> list[str]:
+    """The demo's ``-p`` overrides: diagnostics every cycle, all modes drawn, the recording's rig."""
+    params = ["cycle.diagnostics_period_s:=0.0", "markers.max_modes:=20"]
     lidar, cam = extrinsics.get("lidar", {}), extrinsics.get("camera_front", {})
     for name, value in (("extrinsics.lidar_xyz_m", lidar.get("xyz_m")), ("extrinsics.lidar_rpy_rad", lidar.get("rpy_rad")),
                         ("extrinsics.camera_xyz_m", cam.get("body_xyz_m")), ("extrinsics.camera_rpy_rad", cam.get("body_rpy_rad"))):
         if value is not None:
-            cmd += ["-p", f"{name}:=[{', '.join(f'{float(v):.6f}' for v in value)}]"]
+            params.append(f"{name}:=[{', '.join(f'{float(v):.6f}' for v in value)}]")
     if checkpoint:
-        cmd += ["-p", f"model.checkpoint:={checkpoint}"]
-    return cmd
+        params.append(f"model.checkpoint:={checkpoint}")
+    return params
 
 
 def cycles_from_outputs(probe: PredictorProbe) -> list[CycleRecord]:
@@ -226,14 +223,11 @@ def main(argv: list[str] | None = None) -> int:
     node_log = args.out / "node.log"
     logger.info("starting the node (log: %s)", node_log)
     with open(node_log, "w") as log:
-        node_proc = subprocess.Popen(node_command(args.params_file, extrinsics, args.checkpoint), stdout=log,
-                                     stderr=subprocess.STDOUT, env=os.environ.copy())
+        node_proc = start_predictor(args.domain_id, node_params(extrinsics, args.checkpoint), stdout=log,
+                                    params_file=args.params_file)
     rclpy.init(domain_id=args.domain_id)
     probe = PredictorProbe()
-    executor = SingleThreadedExecutor()
-    executor.add_node(probe)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()
+    executor = spin_in_background(probe)
     try:
         if not probe.wait_for_predictor(60.0):
             logger.error("the node did not come up within 60 s; see %s", node_log)
@@ -245,11 +239,7 @@ def main(argv: list[str] | None = None) -> int:
         if node_proc.poll() is not None:
             logger.error("the node exited with code %s during the replay; see %s", node_proc.returncode, node_log)
     finally:
-        node_proc.send_signal(signal.SIGINT)
-        try:
-            node_proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            node_proc.kill()
+        stop_predictor(node_proc)
         executor.shutdown()
         rclpy.try_shutdown()
 

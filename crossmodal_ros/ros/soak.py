@@ -18,8 +18,6 @@ import argparse
 import json
 import math
 import os
-import signal
-import subprocess
 import sys
 import threading
 import time
@@ -57,16 +55,6 @@ def memory_growth(samples: list[tuple[float, float]], warmup_fraction: float = 0
     return {"samples": int(len(m)), "after_warmup_first_quarter_mib": float(np.median(m[:q])),
             "last_quarter_mib": float(np.median(m[-q:])), "max_mib": float(m.max()),
             "growth_mib": float(np.median(m[-q:]) - np.median(m[:q])), "slope_mib_per_hour": slope}
-
-
-def start_node(domain_id: int, params: list[str], log_path: Path) -> subprocess.Popen:
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    cmd = [sys.executable, "-m", "crossmodal_ros.ros.node", "--ros-args", "--params-file",
-           str(REPO / "config/crossmodal_predictor.yaml"), "-p", "cycle.diagnostics_period_s:=0.0"]
-    for p in params:
-        cmd += ["-p", p]
-    log = open(log_path, "w")  # noqa: SIM115 - closed by the caller via the process
-    return subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT, text=True, cwd=REPO)
 
 
 class Monitor:
@@ -134,21 +122,20 @@ def bag_duration_s(bag: Path) -> float:
 def run_soak(bag: Path, recording_minutes: float, rate: float, sample_s: float, domain_id: int,
              params: list[str], log_path: Path) -> dict:
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
 
+    from crossmodal_ros.ros.node_process import spin_in_background, start_predictor, stop_predictor
     from crossmodal_ros.ros.replay import replay
 
     duration = bag_duration_s(bag)
     loops = max(1, math.ceil(recording_minutes * 60.0 / duration))
-    node = start_node(domain_id, params, log_path)
+    with open(log_path, "w") as log:
+        node = start_predictor(domain_id, ["cycle.diagnostics_period_s:=0.0", *params], stdout=log)
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
     monitor = Monitor(ctx)
-    executor = SingleThreadedExecutor(context=ctx)
-    executor.add_node(monitor.node)
-    threading.Thread(target=executor.spin, daemon=True).start()
+    executor = spin_in_background(monitor.node, ctx)
     rss: list[tuple[float, float]] = []
     load: list[float] = []
     stop = threading.Event()
@@ -176,11 +163,7 @@ def run_soak(bag: Path, recording_minutes: float, rate: float, sample_s: float, 
         stop.set()
         wall_s = time.monotonic() - t_start
         alive = node.poll() is None
-        node.send_signal(signal.SIGINT)
-        try:
-            node.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            node.kill()
+        stop_predictor(node)
         executor.shutdown()
         ctx.try_shutdown()
     log_text = log_path.read_text(errors="replace")

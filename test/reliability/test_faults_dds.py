@@ -11,17 +11,11 @@ with staggered faults (degraded clouds written into the bag, mutes by the replay
 | 10.5-11.5  | LiDAR and camera muted             | motion_only                                            |
 """
 
-import os
-import signal
-import subprocess
-import sys
-import threading
 import time
 
 import numpy as np
 import pytest
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rosbags.rosbag2 import StoragePlugin, Writer
@@ -29,6 +23,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from bagbuilders import NS, START_NS, TOPICS, camera_info_msg, cloud_msg, image_msg, odom_msg, tracks_msg
 from crossmodal_ros.core.readers import stamp_to_ns
 from crossmodal_ros.data.rosbags_messages import jazzy_typestore
+from crossmodal_ros.ros.node_process import spin_in_background, start_predictor, stop_predictor
 from crossmodal_ros.ros.recorder import PredictorProbe
 from crossmodal_ros.ros.replay import replay
 
@@ -79,16 +74,10 @@ def statuses_by_stamp(probe):
 
 def test_staggered_faults_over_dds(tmp_path, ros_context, domain_id):
     bag = write_fault_bag(tmp_path / "bag")
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    node = subprocess.Popen(
-        [sys.executable, "-m", "crossmodal_ros.ros.node", "--ros-args", "--params-file", "config/crossmodal_predictor.yaml",
-         "-p", "cycle.diagnostics_period_s:=0.0", "-p", "model.checkpoint:=constant_velocity",
-         "-p", "topics.camera_semantic:=''"],
-        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    node = start_predictor(domain_id, ["cycle.diagnostics_period_s:=0.0", "model.checkpoint:=constant_velocity",
+                                       "topics.camera_semantic:=''"])
     probe = PredictorProbe(context=ros_context)
-    executor = SingleThreadedExecutor(context=ros_context)
-    executor.add_node(probe)
-    threading.Thread(target=executor.spin, daemon=True).start()
+    executor = spin_in_background(probe, ros_context)
     try:
         assert probe.wait_for_predictor(60.0), "node did not come up"
         # stamp time drives every decision, so twice real time changes nothing but the wait
@@ -97,8 +86,7 @@ def test_staggered_faults_over_dds(tmp_path, ros_context, domain_id):
         while time.monotonic() < deadline and len(probe.recording.of("/crossmodal_predictor/markers")) < 105:
             time.sleep(0.1)
     finally:
-        node.send_signal(signal.SIGINT)
-        out, _ = node.communicate(timeout=15)
+        _, out = stop_predictor(node)
         executor.shutdown()
     assert node.returncode == 0 and "Traceback" not in out, out
     st = statuses_by_stamp(probe)

@@ -1,21 +1,15 @@
 """The real node in a subprocess, a tiny bag replayed over loopback DDS with the LiDAR muted."""
 
-import os
-import signal
-import subprocess
-import sys
-import threading
 import time
 
-import numpy as np
 import pytest
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from bagbuilders import NS, START_NS, write_tiny_bag
 from crossmodal_ros.core.readers import stamp_to_ns
+from crossmodal_ros.ros.node_process import spin_in_background, start_predictor, stop_predictor
 from crossmodal_ros.ros.recorder import PredictorProbe
 from crossmodal_ros.ros.replay import replay
 
@@ -33,13 +27,9 @@ def ros_context(domain_id):
 
 
 def start_node(domain_id, *params):
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    cmd = [sys.executable, "-m", "crossmodal_ros.ros.node", "--ros-args", "--params-file", "config/crossmodal_predictor.yaml",
-           "-p", "cycle.diagnostics_period_s:=0.0", "-p", f"health.lidar_timeout_s:={LIDAR_TIMEOUT_S}",
-           "-p", f"branch.hysteresis_s:={HYSTERESIS_S}", "-p", "model.checkpoint:=constant_velocity"]
-    for p in params:
-        cmd += ["-p", p]
-    return subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    return start_predictor(domain_id, ["cycle.diagnostics_period_s:=0.0", f"health.lidar_timeout_s:={LIDAR_TIMEOUT_S}",
+                                       f"branch.hysteresis_s:={HYSTERESIS_S}", "model.checkpoint:=constant_velocity",
+                                       *params])
 
 
 def branch_statuses(probe):
@@ -55,10 +45,7 @@ def test_failover_to_rgb_and_back_over_dds(tmp_path, ros_context, domain_id):
     bag = write_tiny_bag(tmp_path / "bag", duration_s=8.0)
     node = start_node(domain_id)
     probe = PredictorProbe(context=ros_context)
-    executor = SingleThreadedExecutor(context=ros_context)
-    executor.add_node(probe)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()
+    executor = spin_in_background(probe, ros_context)
     try:
         assert probe.wait_for_predictor(60.0), "node did not come up"
         replay(bag, mutes=[f"/sensing/lidar/points@{MUTE[0]}-{MUTE[1]}"], wait_s=15.0,
@@ -67,8 +54,7 @@ def test_failover_to_rgb_and_back_over_dds(tmp_path, ros_context, domain_id):
         while time.monotonic() < deadline and len(probe.recording.of("/crossmodal_predictor/markers")) < 80:
             time.sleep(0.1)
     finally:
-        node.send_signal(signal.SIGINT)
-        out, _ = node.communicate(timeout=15)
+        _, out = stop_predictor(node)
         executor.shutdown()
     markers = probe.recording.decoded("/crossmodal_predictor/markers")
     assert len(markers) >= 75, out  # 80 tracks messages; reliable QoS
