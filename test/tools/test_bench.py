@@ -1,6 +1,8 @@
 """``crossmodal-bench`` smoke tests: tiny settings, the JSON layout of issue 7."""
 
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -10,9 +12,11 @@ from crossmodal_ros.tools import bench
 
 def test_bench_quick_writes_layout(tiny_bag, tmp_path):
     out = tmp_path / "bench.json"
-    rc = bench.main(["--json", str(out), "--quick", "--bag", str(tiny_bag), "--agents", "1", "4",
-                     "--samples", "1", "2", "--cycles", "3", "--warmup", "6", "--seconds", "2.5"])
-    assert rc == 0
+    # in a subprocess: torch/matplotlib global state must not leak into later tests of the session
+    proc = subprocess.run([sys.executable, "-m", "crossmodal_ros.tools.bench", "--json", str(out), "--quick",
+                           "--bag", str(tiny_bag), "--agents", "1", "4", "--samples", "1", "2", "--cycles", "3",
+                           "--warmup", "6", "--seconds", "2.5"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
     r = json.loads(out.read_text())
     assert set(r["cycle"]) == set(bench.VARIANTS)
     for variant, by_k in r["cycle"].items():
@@ -51,9 +55,10 @@ def test_replicated_tracks_and_dense_clouds(tiny_bag):
 @pytest.mark.dds
 def test_bench_dds_part(tiny_bag, tmp_path):
     out = tmp_path / "bench.json"
-    rc = bench.main(["--json", str(out), "--bag", str(tiny_bag), "--skip", "cycle", "train", "--dds-agents", "8",
-                     "--dds-seconds", "4", "--rss-minutes", "0.5", "--rss-rate", "2"])
-    assert rc == 0
+    proc = subprocess.run([sys.executable, "-m", "crossmodal_ros.tools.bench", "--json", str(out), "--bag",
+                           str(tiny_bag), "--skip", "cycle", "train", "--dds-agents", "8", "--dds-seconds", "4",
+                           "--rss-minutes", "0.5", "--rss-rate", "2"], capture_output=True, text=True, timeout=280)
+    assert proc.returncode == 0, proc.stderr[-2000:]
     r = json.loads(out.read_text())
     assert {"p50_ms", "p99_ms", "dropped", "overruns"} <= set(r["dds"])
     assert r["dds"]["markers_received"] > 0
