@@ -28,7 +28,7 @@ from crossmodal_ros.core.readers import (
 from reliability.fuzz_strategies import messages
 
 COUNT = {"adapters": 0, "engine": 0}
-FAST = settings(max_examples=int(os.environ.get("CROSSMODAL_FUZZ_EXAMPLES", "170")), deadline=None, derandomize=True,
+FAST = settings(max_examples=int(os.environ.get("CROSSMODAL_FUZZ_EXAMPLES", "200")), deadline=None, derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large], database=None,
                 phases=[Phase.explicit, Phase.generate, Phase.shrink])  # no "explain": it traces every line
 SLOW = settings(FAST, max_examples=1500, derandomize=False)
