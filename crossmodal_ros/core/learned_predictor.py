@@ -71,6 +71,28 @@ class LearnedPredictor:
         )
 
 
+def warm_up_window(inputs: InputsConfig) -> Window:
+    """A small synthetic window (two moving agents, no sensor data, a KITTI-like camera) used to
+    run each branch once at start-up, so the first real cycle does not pay for lazy allocations."""
+    from crossmodal_ros.core.camera import PinholeCamera, camera_extrinsics
+    from crossmodal_ros.core.types import AgentHistory
+
+    T = inputs.observed_steps
+    xy = np.stack([np.stack([np.linspace(5.0, 9.0, T), np.zeros(T)], axis=1),
+                   np.stack([np.linspace(12.0, 12.0, T), np.linspace(3.0, 1.0, T)], axis=1)])
+    agents = AgentHistory(track_ids=np.array([1, 2]), class_ids=np.array([0, 3]), past_xy_m=xy,
+                          past_yaw_rad=np.zeros((2, T)), past_valid=np.ones((2, T), bool),
+                          extent_m=np.array([[4.0, 1.8, 1.5], [0.6, 0.6, 1.7]]), z_m=np.array([0.75, 0.85]),
+                          neighbor_idx=np.full((2, inputs.num_neighbors), -1, np.int64))
+    camera = PinholeCamera(K=np.array([[360.8, 0.0, 304.8], [0.0, 360.8, 86.5], [0.0, 0.0, 1.0]]), width=621,
+                           height=188, T_ego_from_camera=camera_extrinsics((1.6, 0.0, 1.5), (0.0, 0.0, 0.0)))
+    steps = np.arange(T, dtype=np.int64) * int(round(inputs.dt_s * 1e9))
+    return Window(stamp_ns=int(steps[-1]), step_stamps_ns=steps, dt_s=inputs.dt_s, odom_frame_id="odom",
+                  T_odom_from_window=np.eye(3), ego_xyyaw_in_window=np.zeros((T, 3)), agents=agents,
+                  clouds=(None,) * T, images=(None,) * T, labels=(None,) * T, T_ego_from_lidar=np.eye(4),
+                  camera=camera)
+
+
 def load_learned_predictor(path: Path, num_samples: int) -> tuple[LearnedPredictor, str, InputsConfig]:
     """Load a checkpoint; raises ``PredictorLoadError`` with one line on any problem."""
     from crossmodal_ros.core.predictor_loading import PredictorLoadError
@@ -84,4 +106,8 @@ def load_learned_predictor(path: Path, num_samples: int) -> tuple[LearnedPredict
         first_line = (str(err).strip().splitlines() or [""])[0]
         raise PredictorLoadError(f"cannot load model.checkpoint '{path}': {type(err).__name__}: {first_line}") from None
     name = str(ckpt.get("name") or ckpt.get("variant") or Path(path).stem)
-    return LearnedPredictor(model, inputs, name, num_samples), name, inputs
+    predictor = LearnedPredictor(model, inputs, name, num_samples)
+    window = warm_up_window(inputs)
+    for branch in (BRANCH_LIDAR, BRANCH_RGB):  # first passes are several times slower than the rest
+        predictor.step(window, branch)
+    return predictor, name, inputs
