@@ -16,6 +16,7 @@ from typing import Iterator
 
 from crossmodal_ros.core import readers
 from crossmodal_ros.core.muting import MuteWindow, is_muted
+from crossmodal_ros.core.node_config import TopicsConfig
 
 LOG = logging.getLogger(__name__)
 
@@ -28,16 +29,20 @@ KINDS: dict[str, str] = {
 }
 
 
+#: The node's default topics: offline extraction reads what the node subscribes to.
+_NODE_TOPICS = TopicsConfig()
+
+
 @dataclass(frozen=True)
 class BagTopics:
     """Topic of each input kind (empty string: not read)."""
 
-    cloud: str = "/sensing/lidar/points"
-    image: str = "/sensing/camera/front/image_raw"
-    labels: str = "/sensing/camera/front/semantic"
-    camera_info: str = "/sensing/camera/front/camera_info"
-    tracks: str = "/perception/tracked_objects"
-    odometry: str = "/localization/odometry"
+    cloud: str = _NODE_TOPICS.lidar_points
+    image: str = _NODE_TOPICS.camera_image
+    labels: str = _NODE_TOPICS.camera_semantic
+    camera_info: str = _NODE_TOPICS.camera_info
+    tracks: str = _NODE_TOPICS.tracked_objects
+    odometry: str = _NODE_TOPICS.odometry
 
     def by_topic(self) -> dict[str, str]:
         return {getattr(self, k): k for k in KINDS if getattr(self, k)}

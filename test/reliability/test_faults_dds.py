@@ -15,9 +15,7 @@ import time
 
 import numpy as np
 import pytest
-import rclpy
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from bagbuilders import NS, START_NS, TOPICS, camera_info_msg, cloud_msg, image_msg, odom_msg, tracks_msg
@@ -54,14 +52,6 @@ def write_fault_bag(path, duration_s=12.0):
             for key in ("odom", "lidar", "image", "info", "tracks"):
                 writer.write(conns[key], t, ts.serialize_cdr(msgs[key], TOPICS[key][1]))
     return path
-
-
-@pytest.fixture
-def ros_context(domain_id):
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
-    yield ctx
-    ctx.try_shutdown()
 
 
 def statuses_by_stamp(probe):

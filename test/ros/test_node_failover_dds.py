@@ -3,9 +3,7 @@
 import time
 
 import pytest
-import rclpy
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 
 from bagbuilders import NS, START_NS, write_tiny_bag
 from crossmodal_ros.core.readers import stamp_to_ns
@@ -16,14 +14,6 @@ from crossmodal_ros.ros.replay import replay
 pytestmark = pytest.mark.dds
 LIDAR_TIMEOUT_S, HYSTERESIS_S, PERIOD_S = 0.3, 1.0, 0.1
 MUTE = (3.0, 5.0)
-
-
-@pytest.fixture
-def ros_context(domain_id):
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
-    yield ctx
-    ctx.try_shutdown()
 
 
 def start_node(domain_id, *params):
