@@ -44,6 +44,7 @@ train:
   recon_weight: 1.0
   diversity_weight: 1.0         # 10 spread the 20 samples ~0.9 m already at the first step (ADE >> CV)
   sigma_g: 0.1
+  zero_z_weight: 0.0            # as the ETH/UCY runs of docs/real-data.md were trained
   cross_weight: 1.0
   modality_weights: [1.0, 1.0]
   val_samples: 20

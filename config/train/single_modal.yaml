@@ -43,7 +43,8 @@ train:
   kl_weight: 1.0
   recon_weight: 1.0
   diversity_weight: 10.0
-  sigma_g: 0.1
+  sigma_g: 0.02                 # 0.2 m top-down (bev_scale_m = 10), 0.4 px frontal
+  zero_z_weight: 1.0            # z = 0 (the N = 1 prediction) reconstructs the future too (not in the paper)
   cross_weight: 1.0
   modality_weights: [1.0, 1.0]
   val_samples: 10

@@ -44,6 +44,7 @@ train:
   recon_weight: 1.0
   diversity_weight: 10.0
   sigma_g: 0.1
+  zero_z_weight: 0.0            # the trajectory-only runs so far were trained without it
   cross_weight: 1.0
   modality_weights: [1.0, 1.0]
   val_samples: 10

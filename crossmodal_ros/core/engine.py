@@ -430,8 +430,12 @@ class PredictionEngine:
             note = "predictor error"
         stage.update(predictions.stage_ms)
         latency = (time.perf_counter() - t0) * 1e3
-        if latency > 1e3 * self.config.cycle.timer_period_s:
+        budget_ms = 1e3 * self.config.cycle.timer_period_s
+        if latency > budget_ms:
             self.overruns += 1
+            stages = ", ".join(f"{k} {v:.1f}" for k, v in stage.items())
+            self.record_problem("cycle_overrun", f"cycle {self.cycles} on branch {decision.branch} took {latency:.1f} ms "
+                                f"(> {budget_ms:.0f} ms); stages in ms: {stages}", now_ns)
         return CycleResult(now_ns, predictions, decision, health, predictions.backend, latency, stage,
                            num_agents=predictions.num_agents, note=note)
 

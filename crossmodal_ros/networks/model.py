@@ -231,12 +231,13 @@ class SharedCrossModalModel(nn.Module):
 
     # -- training ---------------------------------------------------------------------------
     def forward(self, batch: dict[str, torch.Tensor], num_samples: int = 1, cross_terms: bool | None = None,
-                generator: torch.Generator | None = None) -> dict:
+                generator: torch.Generator | None = None, zero_z: bool = False) -> dict:
         """Training pass. Returns ``{"views": {m: view}, "cross": {"<dec>|<enc>": view}}`` where a
         view has ``pred`` (B, K, N, T, 2) decoded from N posterior samples and ``target``
         (B, K, T, 2), both normalised offsets from the last observed position minus the
         constant-velocity baseline (differences are those of the trajectories, in normalised units), ``step_mask`` (B, K, T) bool, ``agent_mask`` (B, K) bool, and for
-        "views" also ``mu``/``logvar`` (B, K, latent). Cross entries decode modality ``dec``'s
+        "views" also ``mu``/``logvar`` (B, K, latent) and, with ``zero_z``, ``pred_zero``
+        (B, K, 1, T, 2) decoded from z = 0 (the N = 1 prediction). Cross entries decode modality ``dec``'s
         future from z ~ q_enc (only agents seen in both)."""
         if cross_terms is None:
             cross_terms = self.spec.cross_terms
@@ -259,6 +260,8 @@ class SharedCrossModalModel(nn.Module):
             posteriors[m] = z
             views[m] = {"pred": branch.decoder(z, c), "target": target, "step_mask": step_mask,
                         "agent_mask": mask & step_mask.any(-1), "mu": mu, "logvar": logvar}
+            if zero_z:
+                views[m]["pred_zero"] = branch.decoder(z.new_zeros(*mu.shape[:-1], 1, mu.shape[-1]), c)
         cross = {}
         if cross_terms:
             for m in self.modalities:

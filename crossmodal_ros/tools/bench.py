@@ -355,7 +355,7 @@ def train_benchmark(args, log) -> dict:
                 continue
             if steps == 2:  # two warm-up steps
                 t_wall, t_cpu = time.perf_counter(), cpu_s()
-            out = model(batch, num_samples=cfg.train.train_samples)
+            out = model(batch, num_samples=weights.samples, zero_z=weights.zero_z > 0)
             loss, _ = total_loss(out, weights, model.modalities)
             opt.zero_grad(set_to_none=True)
             loss.backward()
@@ -370,7 +370,7 @@ def train_benchmark(args, log) -> dict:
     wall = time.perf_counter() - t_wall
     cpu = cpu_s() - t_cpu
     r = {"config": "config/train/compact.yaml", "dataset": str(data), "batch_size": cfg.train.batch_size,
-         "train_samples": cfg.train.train_samples, "threads": args.threads, "steps": args.train_steps,
+         "train_samples": weights.samples, "threads": args.threads, "steps": args.train_steps,
          "windows_per_s": round(windows / wall, 2), "agents_per_s": round(agents / wall, 1),
          "s_per_step": round(wall / args.train_steps, 3), "cpu_s_per_step": round(cpu / args.train_steps, 3),
          "windows_per_cpu_s": round(windows / cpu, 2) if cpu > 0 else None,

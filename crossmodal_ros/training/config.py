@@ -75,11 +75,12 @@ class TrainConfig:
     log_every_steps: int = 50
     max_minutes: float = 0.0  # 0 = no wall-clock limit
     # Loss.
-    train_samples: int = 10  # N posterior samples per target (best-of-N + diversity)
+    train_samples: int = 10  # N posterior samples per target (best-of-N + diversity; 1 for no_reg)
     kl_weight: float = 1.0
     recon_weight: float = 1.0
     diversity_weight: float = 10.0  # lambda (paper: 10)
-    sigma_g: float = 0.1  # Gaussian-kernel width, normalised units
+    sigma_g: float = 0.02  # Gaussian-kernel width, normalised units (0.2 m top-down at bev_scale_m = 10)
+    zero_z_weight: float = 1.0  # reconstruction at z = 0, the N = 1 prediction (not in the paper)
     cross_weight: float = 1.0
     modality_weights: tuple[float, ...] = (1.0, 1.0)  # per ModelConfig.modalities
     val_samples: int = 10  # N for the validation minADE used to pick the best checkpoint

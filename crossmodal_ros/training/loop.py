@@ -165,7 +165,7 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
                     break
             if empty:
                 continue  # no agent with a target in this batch
-            outputs = net(batch, num_samples=tc.train_samples)
+            outputs = net(batch, num_samples=weights.samples, zero_z=weights.zero_z > 0)
             loss, parts = total_loss(outputs, weights, model.modalities)
             opt.zero_grad(set_to_none=True)
             loss.backward()
@@ -186,7 +186,8 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
         if not done:
             epoch += 1
         if rank == 0:
-            validate()
+            if not tc.val_every_steps or done or epoch >= tc.epochs:  # step-based runs validate at the end only
+                validate()
             checkpoint(last_path, {**best_metrics, "best_score": best_score}, with_optimizer=True)
     if rank == 0 and not (out_dir / "best.pt").is_file():
         checkpoint(out_dir / "best.pt", {**best_metrics, "best_score": best_score}, with_optimizer=False)

@@ -12,6 +12,11 @@
   over valid steps of the squared L2 distance between samples i != j; K_max is the largest
   over pairs, per target; lambda = 10.
 - Cross terms (shared embedding): decoder m reconstructs y_m from z ~ q_m' (best of N).
+- The regulariser is K_max *with* best-of-N reconstruction (paper Eq. 14 and the sentence after
+  it); without it (variant ``no_reg``) training is a plain CVAE: one posterior sample, no K_max.
+- Not in the paper: the z = 0 term, the squared error of the decoder at the prior's mode z = 0
+  (weight ``zero_z``). N = 1 predictions use z = 0; best-of-N training alone makes z = 0 an
+  arbitrary member of the sample set, this term makes it the conditional-mean guess.
 
 Every term is averaged over the targets that have a valid future in that view.
 """
@@ -74,13 +79,18 @@ class LossWeights:
     sigma_g: float = 0.1
     cross: float = 1.0
     modality: tuple[float, ...] = (1.0, 1.0)
+    zero_z: float = 0.0
+    samples: int = 10  # posterior samples per target in training (1 without the regulariser)
 
     @staticmethod
     def from_config(train_cfg: TrainConfig, diversity_on: bool = True) -> "LossWeights":
+        """The weights of ``train_cfg``; ``diversity_on=False`` (variant ``no_reg``) drops the
+        whole regulariser: K_max (lambda = 0) and best-of-N (one posterior sample)."""
         return LossWeights(kl=train_cfg.kl_weight, recon=train_cfg.recon_weight,
                            diversity=train_cfg.diversity_weight if diversity_on else 0.0,
                            sigma_g=train_cfg.sigma_g, cross=train_cfg.cross_weight,
-                           modality=tuple(train_cfg.modality_weights))
+                           modality=tuple(train_cfg.modality_weights), zero_z=train_cfg.zero_z_weight,
+                           samples=train_cfg.train_samples if diversity_on else 1)
 
 
 def total_loss(outputs: dict, weights: LossWeights, modalities: tuple[str, ...]) -> tuple[torch.Tensor, dict[str, float]]:
@@ -96,6 +106,10 @@ def total_loss(outputs: dict, weights: LossWeights, modalities: tuple[str, ...])
         recon = _masked_mean(best_of_n(sample_errors(v["pred"], v["target"], v["step_mask"]))[0], mask)
         term = weights.kl * kl + weights.recon * recon
         parts[f"{m}/kl"], parts[f"{m}/recon"] = float(kl.detach()), float(recon.detach())
+        if weights.zero_z > 0 and "pred_zero" in v:
+            recon0 = _masked_mean(sample_errors(v["pred_zero"], v["target"], v["step_mask"])[..., 0], mask)
+            term = term + weights.zero_z * recon0
+            parts[f"{m}/recon_z0"] = float(recon0.detach())
         if weights.diversity > 0:
             kmax = _masked_mean(max_pairwise_similarity(v["pred"], v["step_mask"], weights.sigma_g), mask)
             term = term + weights.diversity * kmax

@@ -16,7 +16,9 @@ import pytest
 from bagbuilders import NS, START_NS, camera_info_msg, cloud_msg, header, image_msg, odom_msg, tracks_msg
 from crossmodal_ros.core.diagnostics import cycle_statuses
 from crossmodal_ros.core.engine import PredictionEngine
+from crossmodal_ros.core.predictor import ConstantVelocityPredictor
 from crossmodal_ros.core.health import INVALID, OK
+from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.core.node_config import NodeConfig
 from crossmodal_ros.data.rosbags_messages import default_message, jazzy_typestore
 
@@ -211,6 +213,7 @@ def test_hostile_message_is_reported_and_the_node_keeps_predicting(name, kind, m
     assert inp.state == state_after, (inp.state, inp.reason)
     result = step(engine, INJECT_STEP + 1)  # the next good step
     new = {c for c, p in engine.problems.items() if p.count > before.get(c, 0)}
+    new.discard("cycle_overrun")  # timing, not input: a loaded test machine may stall a cycle
     if code is None:
         assert not new, new
     else:
@@ -349,4 +352,22 @@ def test_zero_stamped_camera_info_is_fine():
     for i in range(INJECT_STEP + 1, INJECT_STEP + 4):
         engine.on_camera_info(camera_info_msg(TS, 0))
         result = step(engine, i)
-    assert result.health["camera_info"].state == OK and not engine.problems
+    assert result.health["camera_info"].state == OK and not set(engine.problems) - {"cycle_overrun"}
+
+
+class SlowPredictor(ConstantVelocityPredictor):
+    """Constant velocity that takes longer than the 100 ms cycle budget."""
+
+    def step(self, window, branch):
+        time.sleep(0.12)
+        return super().step(window, branch)
+
+
+def test_overrun_is_reported_with_its_stages():
+    engine = PredictionEngine(NodeConfig(), predictor=SlowPredictor(InputsConfig().predicted_steps))
+    for i in range(3):
+        result = step(engine, i)
+    assert result.predictions is not None and engine.overruns == 3
+    text = engine.problems["cycle_overrun"].text
+    assert engine.problems["cycle_overrun"].count == 3
+    assert "cycle 3 on branch" in text and "(> 100 ms)" in text and "window " in text
