@@ -40,6 +40,8 @@ from pathlib import Path
 
 import numpy as np
 
+from crossmodal_ros.core.gc_freeze import freeze_startup_objects
+
 REPO = Path(__file__).resolve().parents[2]
 NS = 1_000_000_000
 TRACKS = "/perception/tracked_objects"
@@ -109,6 +111,7 @@ def publish_main(args) -> int:
     if missing:
         print(f"publisher: no subscriber on {missing}", file=sys.stderr, flush=True)
     time.sleep(0.5)  # the node's subscriptions matched; give the reverse matching a moment
+    freeze_startup_objects()  # a full GC pass here would delay publications, not the node
     published: dict[int, int] = {}
     wall0 = time.monotonic()
     for t_rel, topic, raw, stamp in items:
@@ -186,11 +189,15 @@ def end_to_end(bag: Path, domain_id: int, params: list[str], work: Path, warmup_
                 with lock:
                     diag.update(values)
                     diag.setdefault("latency_ms_list", []).append(float(values.get("cycle_latency_ms", "nan")))
+            elif s.name.endswith(": problems"):
+                with lock:
+                    diag["problems"] = {kv.key: kv.value for kv in s.values}
 
     probe.create_subscription(MarkerArray, MARKERS, on_markers, qos, raw=True)
     probe.create_subscription(DiagnosticArray, "/diagnostics", on_diag, qos)
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(probe)
+    freeze_startup_objects()  # the probe's own GC pauses would count as latency
     threading.Thread(target=executor.spin, daemon=True).start()
     stamps_path = work / "published.json"
     pub_proc = None
@@ -239,6 +246,7 @@ def end_to_end(bag: Path, domain_id: int, params: list[str], work: Path, warmup_
         "node_cycle_latency_ms": {"p50": round(float(np.percentile(node_lat, 50)), 2),
                                   "p99": round(float(np.percentile(node_lat, 99)), 2)} if node_lat.size else {},
         "branch": diag.get("branch"), "backend": diag.get("backend"),
+        "overrun_detail": diag.get("problems", {}).get("cycle_overrun"),
         "load_avg_1min": [round(load0, 2), round(load1, 2)],
     }
 

@@ -23,6 +23,7 @@ from visualization_msgs.msg import MarkerArray
 from crossmodal_ros.core.config_loading import ConfigError
 from crossmodal_ros.core.diagnostics import cycle_statuses
 from crossmodal_ros.core.engine import CycleResult, PredictionEngine
+from crossmodal_ros.core.gc_freeze import freeze_startup_objects
 from crossmodal_ros.core.markers import line_strips
 from crossmodal_ros.core.predictor_loading import PredictorLoadError, load_predictor
 from crossmodal_ros.ros.conversions import diagnostic_array, marker_array_cdr
@@ -172,6 +173,8 @@ def main(args=None) -> int:
             raise ConfigError(f"{type(err).__name__}: {_one_line(err)}") from None
         executor = SingleThreadedExecutor()
         executor.add_node(node)
+        frozen, ms = freeze_startup_objects()  # no full GC pass over start-up objects in a cycle
+        node.get_logger().debug(f"froze {frozen} start-up objects for the garbage collector ({ms:.0f} ms)")
         executor.spin()
     except (ConfigError, PredictorLoadError) as err:
         log.fatal(f"error: {err}")
