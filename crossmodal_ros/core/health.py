@@ -89,8 +89,9 @@ def cloud_problem(cloud: PointCloud, min_points: int, max_nonfinite_fraction: fl
     n = cloud.num_points
     if n == 0:
         return "cloud_empty", "cloud has no points"
-    finite = np.isfinite(cloud.points_in_lidar).all(axis=1)
-    n_finite = int(finite.sum())
+    finite = np.isfinite(cloud.points_in_lidar)  # (N, 3) strided view into the message buffer
+    # column-wise AND: 2-4x faster than .all(axis=1) on 100k strided rows (docs/performance.md)
+    n_finite = int(np.count_nonzero(finite[:, 0] & finite[:, 1] & finite[:, 2]))
     bad_fraction = 1.0 - n_finite / n
     if bad_fraction > max_nonfinite_fraction:
         return "cloud_nonfinite", (f"{100 * bad_fraction:.0f}% of points are NaN/Inf "
