@@ -4,6 +4,6 @@ models:
   crossmodal_compact:
     file: crossmodal_compact.pt
     card: crossmodal_compact.md
-    variant: no_reg
+    variant: full
     config: config/train/compact.yaml
-    sha256: c1dfc1824de19d92ff61a2ebd2a96323440df10ad04cc4fd922c8f39288ffa94
+    sha256: 2f5f50710548719cb3eaf424c91bf5f15c37654f16492e7ea7935e99acc703fc
