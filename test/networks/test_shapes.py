@@ -126,3 +126,20 @@ def test_trajectory_only_is_translation_invariant():
     a = model.predict(batch, "bev", 1)[0]
     b = model.predict(shifted, "bev", 1)[0]
     assert torch.allclose(a + torch.tensor([123.0, -45.0]), b, atol=1e-3)
+
+
+def test_trained_z0_prediction_is_the_n1_prediction():
+    """``pred_zero`` (what the z = 0 loss term sees) decodes to exactly what ``predict`` serves at N = 1."""
+    torch.manual_seed(0)
+    model = build_model(tiny_cfg("full"), INPUTS).eval()
+    batch = synthetic_batch(INPUTS, batch_size=2, num_agents=4, modalities=model.modalities)
+    with torch.no_grad():
+        out = model(batch, num_samples=2, zero_z=True)
+    for m, v in out["views"].items():
+        branch = model.branches[m]
+        _, last, _ = branch.condition(batch)
+        served, _ = model.predict(batch, m, num_samples=1)
+        from_training = (v["pred_zero"] + branch.baseline_offsets(batch).unsqueeze(2)) * branch.scale \
+            + last.reshape(2, 4, 1, 1, 2)
+        assert v["pred_zero"].shape == (2, 4, 1, INPUTS.predicted_steps, 2)
+        torch.testing.assert_close(from_training, served)

@@ -4,6 +4,7 @@ import math
 
 import torch
 
+from crossmodal_ros.training.config import TrainConfig
 from crossmodal_ros.training.losses import (
     LossWeights,
     best_of_n,
@@ -67,3 +68,25 @@ def test_total_loss_combines_terms():
     # recon: 3 steps * (1 + 1) = 6; KL 0; identical samples K_max = 1 -> 10
     assert math.isclose(loss.item(), 16.0, rel_tol=1e-6)
     assert parts["bev/recon"] == 6.0 and parts["bev/kmax"] == 1.0
+
+
+def test_zero_z_term_adds_the_error_of_the_z0_prediction():
+    b, k, n, t, zd = 1, 1, 2, 2, 3
+    view = {
+        "pred": torch.ones(b, k, n, t, 2), "target": torch.ones(b, k, t, 2),
+        "pred_zero": torch.full((b, k, 1, t, 2), 3.0),
+        "step_mask": torch.ones(b, k, t, dtype=torch.bool), "agent_mask": torch.ones(b, k, dtype=torch.bool),
+        "mu": torch.zeros(b, k, zd), "logvar": torch.zeros(b, k, zd),
+    }
+    loss, parts = total_loss({"views": {"bev": view}, "cross": {}}, LossWeights(diversity=0.0, zero_z=0.5), ("bev",))
+    # best-of-N recon 0, KL 0; z = 0 error: 2 steps * (2^2 + 2^2) = 16, weighted 0.5 -> 8
+    assert parts["bev/recon_z0"] == 16.0 and math.isclose(loss.item(), 8.0, rel_tol=1e-6)
+
+
+def test_without_the_regulariser_training_is_a_plain_cvae():
+    cfg = TrainConfig(train_samples=10, diversity_weight=10.0, zero_z_weight=1.0)
+    with_reg = LossWeights.from_config(cfg, diversity_on=True)
+    without = LossWeights.from_config(cfg, diversity_on=False)
+    assert (with_reg.samples, with_reg.diversity) == (10, 10.0)
+    assert (without.samples, without.diversity) == (1, 0.0)  # one posterior sample: no best-of-N
+    assert without.zero_z == with_reg.zero_z == 1.0
