@@ -1,7 +1,7 @@
 """Keep Python's full garbage collections out of the prediction cycle.
 
 A process holding torch, rclpy and a model tracks ~190 000 container objects; a generation-2
-collection walks all of them and took 100-300 ms on the 2-core development VM (the one
+collection walks all of them and took 280-480 ms on the 2-core development VM under load (the one
 100 ms overrun per DDS benchmark run, docs/performance.md). Almost all of those objects are
 created at start-up and live until exit, so after start-up (model loaded and warmed up) they
 are moved to the permanent generation with :func:`gc.freeze`; later collections only walk

@@ -76,7 +76,7 @@ class LossWeights:
     kl: float = 1.0
     recon: float = 1.0
     diversity: float = 10.0
-    sigma_g: float = 0.1
+    sigma_g: float = 0.02
     cross: float = 1.0
     modality: tuple[float, ...] = (1.0, 1.0)
     zero_z: float = 0.0
