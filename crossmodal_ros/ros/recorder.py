@@ -75,6 +75,15 @@ class PredictorProbe(Node):
             time.sleep(0.05)
         return False
 
+    def wait_for_count(self, topic: str, count: int, timeout_s: float) -> bool:
+        """True once ``count`` messages of ``topic`` have been received (the tail of a replay)."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if len(self.recording.of(topic)) >= count:
+                return True
+            time.sleep(0.1)
+        return False
+
     def write_bag(self, path: Path) -> None:
         """Write everything received to an MCAP bag at receipt time."""
         ts = jazzy_typestore()

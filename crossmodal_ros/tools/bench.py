@@ -493,30 +493,21 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+#: ``--quick`` settings, applied to the options not given on the command line.
+QUICK_DEFAULTS = {
+    "--agents": [1, 8], "--samples": [1, 2], "--cycles": 10, "--warmup": 6, "--seconds": 4.0,
+    "--cloud-points": 30_000, "--skip": ["dds", "rss", "train"], "--train-steps": 2,
+    "--dds-seconds": 5.0, "--rss-minutes": 0.5,
+}
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.quick:
-        argv = argv if argv is not None else sys.argv[1:]
-        if "--agents" not in argv:
-            args.agents = [1, 8]
-        if "--samples" not in argv:
-            args.samples = [1, 2]
-        if "--cycles" not in argv:
-            args.cycles = 10
-        if "--warmup" not in argv:
-            args.warmup = 6
-        if "--seconds" not in argv:
-            args.seconds = 4.0
-        if "--cloud-points" not in argv:
-            args.cloud_points = 30_000
-        if "--skip" not in argv:
-            args.skip = ["dds", "rss", "train"]
-        if "--train-steps" not in argv:
-            args.train_steps = 2
-        if "--dds-seconds" not in argv:
-            args.dds_seconds = 5.0
-        if "--rss-minutes" not in argv:
-            args.rss_minutes = 0.5
+        given = argv if argv is not None else sys.argv[1:]
+        for flag, value in QUICK_DEFAULTS.items():
+            if flag not in given:
+                setattr(args, flag[2:].replace("-", "_"), value)
     args.skip_rss = "rss" in args.skip
 
     def log(text: str) -> None:

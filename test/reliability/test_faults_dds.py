@@ -11,7 +11,6 @@ with staggered faults (degraded clouds written into the bag, mutes by the replay
 | 10.5-11.5  | LiDAR and camera muted             | motion_only                                            |
 """
 
-import time
 
 import numpy as np
 import pytest
@@ -72,9 +71,7 @@ def test_staggered_faults_over_dds(tmp_path, ros_context, domain_id):
         assert probe.wait_for_predictor(60.0), "node did not come up"
         # stamp time drives every decision, so twice real time changes nothing but the wait
         replay(bag, rate=2.0, mutes=MUTES, wait_s=15.0, node=Node("test_fault_replay", context=ros_context))
-        deadline = time.monotonic() + 5
-        while time.monotonic() < deadline and len(probe.recording.of("/crossmodal_predictor/markers")) < 105:
-            time.sleep(0.1)
+        probe.wait_for_count("/crossmodal_predictor/markers", 105, timeout_s=5.0)
     finally:
         _, out = stop_predictor(node)
         executor.shutdown()

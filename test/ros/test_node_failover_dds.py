@@ -1,6 +1,5 @@
 """The real node in a subprocess, a tiny bag replayed over loopback DDS with the LiDAR muted."""
 
-import time
 
 import pytest
 from rclpy.node import Node
@@ -40,9 +39,7 @@ def test_failover_to_rgb_and_back_over_dds(tmp_path, ros_context, domain_id):
         assert probe.wait_for_predictor(60.0), "node did not come up"
         replay(bag, mutes=[f"/sensing/lidar/points@{MUTE[0]}-{MUTE[1]}"], wait_s=15.0,
                node=Node("test_replay", context=ros_context))
-        deadline = time.monotonic() + 5
-        while time.monotonic() < deadline and len(probe.recording.of("/crossmodal_predictor/markers")) < 80:
-            time.sleep(0.1)
+        probe.wait_for_count("/crossmodal_predictor/markers", 80, timeout_s=5.0)
     finally:
         _, out = stop_predictor(node)
         executor.shutdown()
