@@ -30,7 +30,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import signal
 import subprocess
 import sys
 import tempfile
@@ -135,26 +134,16 @@ NODE_SRC: Path | None = None
 
 
 def start_node(domain_id: int, params: list[str], log_path: Path) -> subprocess.Popen:
-    cmd = [sys.executable, "-m", "crossmodal_ros.ros.node", "--ros-args", "--params-file",
-           str(REPO / "config/crossmodal_predictor.yaml"), "-p", "cycle.diagnostics_period_s:=0.0"]
-    for p in params:
-        cmd += ["-p", p]
-    env = dict(_env(), ROS_DOMAIN_ID=str(domain_id))
+    """The node (``ros/node_process.start_predictor``) with one diagnostics message per cycle,
+    its output in ``log_path``, run from ``NODE_SRC`` when set."""
+    from crossmodal_ros.ros.node_process import start_predictor
+
+    env = _env()
     if NODE_SRC is not None:
         env["PYTHONPATH"] = str(NODE_SRC) + os.pathsep + env.get("PYTHONPATH", "")
     log = open(log_path, "w")  # noqa: SIM115 - lives as long as the process
-    return subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT, text=True,
-                            cwd=NODE_SRC or REPO)
-
-
-def stop(proc: subprocess.Popen) -> None:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+    return start_predictor(domain_id, ["cycle.diagnostics_period_s:=0.0", *params], stdout=log, env=env,
+                           cwd=NODE_SRC or REPO)
 
 
 def end_to_end(bag: Path, domain_id: int, params: list[str], work: Path, warmup_s: float, log) -> dict:
@@ -167,6 +156,7 @@ def end_to_end(bag: Path, domain_id: int, params: list[str], work: Path, warmup_
     from visualization_msgs.msg import MarkerArray
 
     from crossmodal_ros.data.rosbags_messages import jazzy_typestore
+    from crossmodal_ros.ros.node_process import stop_predictor
 
     node_proc = start_node(domain_id, params, work / "node.log")
     ctx = rclpy.Context()
@@ -220,7 +210,7 @@ def end_to_end(bag: Path, domain_id: int, params: list[str], work: Path, warmup_
     finally:
         if pub_proc is not None and pub_proc.poll() is None:
             pub_proc.kill()
-        stop(node_proc)
+        stop_predictor(node_proc)
         executor.shutdown()
         ctx.try_shutdown()
     published = {int(k): v for k, v in json.loads(stamps_path.read_text()).items()}
