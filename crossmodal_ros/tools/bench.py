@@ -329,7 +329,8 @@ def train_benchmark(args, log) -> dict:
     from crossmodal_ros.networks.registry import build_model, resolve_model_config
     from crossmodal_ros.tools.train import dataset_fields
     from crossmodal_ros.training.config import load_experiment_config
-    from crossmodal_ros.training.losses import LossWeights, total_loss
+    from crossmodal_ros.training.loop import training_step
+    from crossmodal_ros.training.losses import LossWeights
 
     torch.set_num_threads(args.threads)
     cfg = load_experiment_config(str(REPO / "config/train/compact.yaml"))
@@ -355,12 +356,7 @@ def train_benchmark(args, log) -> dict:
                 continue
             if steps == 2:  # two warm-up steps
                 t_wall, t_cpu = time.perf_counter(), cpu_s()
-            out = model(batch, num_samples=weights.samples, zero_z=weights.zero_z > 0)
-            loss, _ = total_loss(out, weights, model.modalities)
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.train.grad_clip)
-            opt.step()
+            training_step(model, model.modalities, batch, opt, weights, cfg.train.grad_clip)
             steps += 1
             if steps > 2:
                 windows += int(batch["past_valid"].shape[0])

@@ -89,6 +89,20 @@ def validation_metrics(model: torch.nn.Module, loader: DataLoader, cfg: Experime
     return score, flat
 
 
+def training_step(net: torch.nn.Module, modalities: tuple[str, ...], batch: dict[str, torch.Tensor],
+                  opt: torch.optim.Optimizer, weights: LossWeights, grad_clip: float) -> dict[str, float]:
+    """One optimisation step (forward with ``weights.samples`` posterior samples and the z = 0
+    pass when weighted, loss, backward, optional clipping, ``opt.step()``); returns the loss parts."""
+    outputs = net(batch, num_samples=weights.samples, zero_z=weights.zero_z > 0)
+    loss, parts = total_loss(outputs, weights, modalities)
+    opt.zero_grad(set_to_none=True)
+    loss.backward()
+    if grad_clip > 0:
+        torch.nn.utils.clip_grad_norm_(net.parameters(), grad_clip)
+    opt.step()
+    return parts
+
+
 def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, val_set: Dataset | None,
           collate_fn: Callable, flow_method: str | None = None) -> TrainResult:
     """Train ``cfg.model`` on ``train_set``; checkpoints in ``cfg.train.out_dir``."""
@@ -165,13 +179,7 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
                     break
             if empty:
                 continue  # no agent with a target in this batch
-            outputs = net(batch, num_samples=weights.samples, zero_z=weights.zero_z > 0)
-            loss, parts = total_loss(outputs, weights, model.modalities)
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            if tc.grad_clip > 0:
-                torch.nn.utils.clip_grad_norm_(model.parameters(), tc.grad_clip)
-            opt.step()
+            parts = training_step(net, model.modalities, batch, opt, weights, tc.grad_clip)
             step += 1
             if rank == 0:
                 bar.set_postfix(loss=f"{parts['total']:.3f}")
