@@ -5,7 +5,7 @@ timestamp, 10 Hz) and ``city_SE3_egovehicle.feather`` (ego poses); optional
 ``sensors/lidar/<ts>.feather`` sweeps and ``map/log_map_archive_*.json`` (vector map).
 
 Output (the layout ``crossmodal-predict-bag`` / ``crossmodal-dataset`` read, like
-``crossmodal_ros.sim.recorder``)::
+``crossmodal_ros.sim.recording``)::
 
     OUT/bag/                rosbag2 (mcap): /perception/tracked_objects (MarkerArray, odom),
                             /localization/odometry (Odometry odom -> base_link),
@@ -147,7 +147,7 @@ class Poses:
 
 
 @dataclass
-class Tracks:
+class Av2Tracks:
     """Annotated agents in odom, one row per (stamp, track)."""
 
     stamp_ns: np.ndarray
@@ -178,7 +178,7 @@ class Tracks:
         return vx, vy
 
 
-def load_tracks(annotations: str | Path, poses: Poses, origin_city_m: np.ndarray) -> Tracks:
+def load_tracks(annotations: str | Path, poses: Poses, origin_city_m: np.ndarray) -> Av2Tracks:
     """Cuboids (ego frame) -> odom (city - origin) with stable integer ids; scenery dropped."""
     d = read_feather(annotations)
     stamps = d["timestamp_ns"].astype(np.int64)
@@ -200,7 +200,7 @@ def load_tracks(annotations: str | Path, poses: Poses, origin_city_m: np.ndarray
         T = poses.nearest(int(s))
         xyz[rows] = p_ego[rows] @ T[:3, :3].T + T[:3, 3] - origin_city_m
         yaw[rows] = yaw_of(T[:3, :3] @ R_obj[rows])
-    return Tracks(
+    return Av2Tracks(
         stamp_ns=stamps[order], track_id=np.array([ids[str(u)] for u in uuid_col[order]], np.int64),
         class_id=np.array([CLASS_ID[class_of(str(c))] for c in cats[order]], np.int64),
         x_m=xyz[:, 0], y_m=xyz[:, 1], z_m=xyz[:, 2], yaw_rad=yaw,
@@ -295,8 +295,8 @@ def import_log(log_dir: str | Path, out_dir: str | Path, max_points: int = 30000
     from rosbags.rosbag2 import StoragePlugin, Writer
     import yaml
 
-    from crossmodal_ros.sim import messages as msgs
-    from crossmodal_ros.sim.sensors_config import BASE_FRAME, LIDAR_FRAME, ODOM_FRAME, SensorRig
+    from crossmodal_ros.data import bag_messages as msgs
+    from crossmodal_ros.data.sensor_rig import BASE_FRAME, LIDAR_FRAME, ODOM_FRAME, SensorRig
 
     log_dir, out_dir = Path(log_dir), Path(out_dir)
     ann, pose_file = log_dir / "annotations.feather", log_dir / "city_SE3_egovehicle.feather"

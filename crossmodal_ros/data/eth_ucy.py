@@ -73,7 +73,7 @@ def frame_step(frames: np.ndarray) -> float:
 
 
 @dataclass
-class Window:
+class SceneWindow:
     """One window: K agents (targets first), positions in metres relative to ``origin``."""
 
     past: np.ndarray          # (K, obs, 2) float32, invalid steps filled with the nearest valid one
@@ -110,7 +110,7 @@ def _fill_invalid(xy: np.ndarray, valid: np.ndarray) -> np.ndarray:
 
 
 def windows_from_table(data: np.ndarray, obs: int, pred: int, stride: int = 1, max_agents: int = 64,
-                       source: str = "", require_target: bool = True) -> list[Window]:
+                       source: str = "", require_target: bool = True) -> list[SceneWindow]:
     """All windows of ``obs + pred`` consecutive frames of one file (see module docstring).
 
     ``stride`` in frames (1 = 0.4 s). Windows without a target are dropped when
@@ -122,7 +122,7 @@ def windows_from_table(data: np.ndarray, obs: int, pred: int, stride: int = 1, m
     step = frame_step(data[:, 0])
     seq = obs + pred
     by_frame = [data[data[:, 0] == f] for f in frames]
-    out: list[Window] = []
+    out: list[SceneWindow] = []
     for start in range(0, len(frames) - seq + 1, stride):
         fr = frames[start:start + seq]
         if not np.allclose(np.diff(fr), step):
@@ -156,7 +156,7 @@ def windows_from_table(data: np.ndarray, obs: int, pred: int, stride: int = 1, m
         origin = last_obs[past_v[:, -1]].mean(0) if past_v[:, -1].any() else last_obs.mean(0)
         fut_v = valid[:, obs:]
         fut = np.where(fut_v[..., None], xy[:, obs:] - origin, 0.0)
-        out.append(Window(past=(past - origin).astype(np.float32), past_valid=past_v,
+        out.append(SceneWindow(past=(past - origin).astype(np.float32), past_valid=past_v,
                           future=fut.astype(np.float32), future_valid=fut_v, ped_ids=ids.astype(np.int64),
                           origin=origin, frame=float(fr[0]), source=source))
     return out
@@ -179,25 +179,25 @@ def folder_files(folder: str | Path) -> list[Path]:
     return files
 
 
-def load_windows(files: list[Path], obs: int, pred: int, stride: int = 1, max_agents: int = 64) -> list[Window]:
+def load_windows(files: list[Path], obs: int, pred: int, stride: int = 1, max_agents: int = 64) -> list[SceneWindow]:
     out = []
     for f in files:
         out.extend(windows_from_table(read_file(f), obs, pred, stride, max_agents, source=Path(f).stem))
     return out
 
 
-def rotate_window(w: Window, angle_rad: float, flip: bool = False) -> Window:
+def rotate_window(w: SceneWindow, angle_rad: float, flip: bool = False) -> SceneWindow:
     """The window rotated about its origin (and mirrored in y first when ``flip``): augmentation."""
     c, s = np.cos(angle_rad), np.sin(angle_rad)
     R = np.array([[c, -s], [s, c]], np.float32)
     if flip:
         R = R @ np.diag([1.0, -1.0]).astype(np.float32)
     fut = np.where(w.future_valid[..., None], w.future @ R.T, 0.0).astype(np.float32)
-    return Window(past=(w.past @ R.T).astype(np.float32), past_valid=w.past_valid, future=fut,
+    return SceneWindow(past=(w.past @ R.T).astype(np.float32), past_valid=w.past_valid, future=fut,
                   future_valid=w.future_valid, ped_ids=w.ped_ids, origin=w.origin, frame=w.frame, source=w.source)
 
 
-def sample_from_window(w: Window, num_neighbors: int) -> dict[str, np.ndarray]:
+def sample_from_window(w: SceneWindow, num_neighbors: int) -> dict[str, np.ndarray]:
     """Dataset sample (decoded dtypes) of one window."""
     k = w.ped_ids.size
     return {
@@ -214,7 +214,7 @@ def inputs_config(obs: int, pred: int, max_agents: int = 64, num_neighbors: int 
                         num_neighbors=num_neighbors)
 
 
-def write_dataset(windows: list[Window], out_dir: str | Path, config: InputsConfig, name: str = "eth_ucy",
+def write_dataset(windows: list[SceneWindow], out_dir: str | Path, config: InputsConfig, name: str = "eth_ucy",
                   shard_size: int = 512, augment_rotations: int = 0, seed: int = 0) -> dict:
     """Write windows as a ``TrajectoryDataset`` directory (``dataset.json`` + ``shards/``).
 
@@ -255,7 +255,7 @@ def write_dataset(windows: list[Window], out_dir: str | Path, config: InputsConf
     return desc
 
 
-def batch_windows(windows: list[Window], num_neighbors: int) -> dict:
+def batch_windows(windows: list[SceneWindow], num_neighbors: int) -> dict:
     """``collate_samples`` batch of windows (torch tensors)."""
     from crossmodal_ros.data.dataset import collate_samples
 

@@ -1,6 +1,6 @@
 """Synthetic driving world that writes rosbag2 recordings (see ``sim.recorder`` for the layout)."""
 
-from crossmodal_ros.sim.recorder import RecordingPaths, Scenario, generate_recording
-from crossmodal_ros.sim.sensors_config import SensorRig
+from crossmodal_ros.sim.recording import RecordingPaths, Scenario, generate_recording
+from crossmodal_ros.data.sensor_rig import SensorRig
 
 __all__ = ["RecordingPaths", "Scenario", "SensorRig", "generate_recording"]

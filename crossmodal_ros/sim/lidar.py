@@ -11,7 +11,7 @@ import numpy as np
 from crossmodal_ros.core.geometry import invert_se3, transform_points
 from crossmodal_ros.sim.boxes import BoxSet
 from crossmodal_ros.sim.raycast import cast_box_into, cast_ground, hit_normals
-from crossmodal_ros.sim.sensors_config import SensorRig
+from crossmodal_ros.data.sensor_rig import SensorRig
 from crossmodal_ros.sim.world import GroundRaster
 
 

@@ -26,7 +26,7 @@ class TrackerConfig:
 
 
 @dataclass
-class Tracks:
+class TrackerOutput:
     """One tracker output: arrays (N,) / (N, 3) in odom."""
 
     track_id: np.ndarray
@@ -46,7 +46,7 @@ class Tracker:
         self.track_of_agent: dict[int, int] = {}
         self.missed: dict[int, int] = {}
 
-    def update(self, states: dict[str, np.ndarray], ego_xy_m: np.ndarray) -> Tracks:
+    def update(self, states: dict[str, np.ndarray], ego_xy_m: np.ndarray) -> TrackerOutput:
         cfg = self.config
         rng = self.rng
         n = len(states["agent_id"])
@@ -80,7 +80,7 @@ class Tracker:
         idx = np.array(out_idx, dtype=np.int64)
         nz = noise[idx] if len(idx) else np.zeros((0, 6))
         ext = np.stack([states["length_m"], states["width_m"], states["height_m"]], axis=1)[idx]
-        return Tracks(
+        return TrackerOutput(
             track_id=np.array(out_tid, dtype=np.int64),
             agent_id=states["agent_id"][idx].copy(),
             class_id=states["class_id"][idx].copy(),

@@ -1,4 +1,4 @@
-"""``crossmodal-sim``: write synthetic rosbag2 recordings (see ``crossmodal_ros.sim.recorder``).
+"""``crossmodal-sim``: write synthetic rosbag2 recordings (see ``crossmodal_ros.sim.recording``).
 
 Examples::
 
@@ -41,7 +41,7 @@ def main(argv=None) -> int:
     logging.basicConfig(level=logging.INFO if a.verbose else logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
 
     if a.bench:
-        from crossmodal_ros.sim.bench import run_bench
+        from crossmodal_ros.tools.bench_sim import run_bench
         r = run_bench(a.duration_s, a.seed, a.storage, a.layout or "four_way", a.beams, not a.no_camera)
         print(f"sim bench: {a.duration_s:.0f} s recording, wall {r['wall_s']:.1f} s, cpu {r['cpu_s']:.1f} s")
         return 0
@@ -49,12 +49,12 @@ def main(argv=None) -> int:
         ap.error("--out is required")
     if a.preview:
         from crossmodal_ros.sim.preview import write_previews
-        from crossmodal_ros.sim.recorder import Scenario
+        from crossmodal_ros.sim.recording import Scenario
         sc = Scenario(a.seed, layout=a.layout, num_agents=a.agents, beams=a.beams, camera=not a.no_camera)
         for p in write_previews(sc, a.out):
             print(p)
         return 0
-    from crossmodal_ros.sim.recorder import generate_recording
+    from crossmodal_ros.sim.recording import generate_recording
     if a.suite is not None:
         from tqdm import tqdm
         for i in tqdm(range(a.suite), desc=f"sim {a.split}"):

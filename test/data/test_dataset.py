@@ -241,7 +241,7 @@ def test_online_window_equals_dataset_sample(bag, tmp_path):
 
 def test_simulator_recording_parity(tmp_path):
     """Same parity on a simulator recording (noisy tracker, ray-cast LiDAR, rendered labels)."""
-    sim = pytest.importorskip("crossmodal_ros.sim.recorder")
+    sim = pytest.importorskip("crossmodal_ros.sim.recording")
     rec = sim.generate_recording(tmp_path / "rec", seed=3, duration_s=6.6)
     config = InputsConfig()
     stats = extract_bag(rec.bag_path, tmp_path / "ds", config, stride_s=0.4)

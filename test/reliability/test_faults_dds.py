@@ -21,7 +21,7 @@ from bagbuilders import NS, START_NS, TOPICS, camera_info_msg, cloud_msg, image_
 from crossmodal_ros.core.readers import stamp_to_ns
 from crossmodal_ros.data.rosbags_messages import jazzy_typestore
 from crossmodal_ros.ros.node_process import spin_in_background, start_predictor, stop_predictor
-from crossmodal_ros.ros.recorder import PredictorProbe
+from crossmodal_ros.ros.probe import PredictorProbe
 from crossmodal_ros.ros.replay import replay
 
 pytestmark = pytest.mark.dds

@@ -7,7 +7,7 @@ from rclpy.node import Node
 from bagbuilders import NS, START_NS, write_tiny_bag
 from crossmodal_ros.core.readers import stamp_to_ns
 from crossmodal_ros.ros.node_process import spin_in_background, start_predictor, stop_predictor
-from crossmodal_ros.ros.recorder import PredictorProbe
+from crossmodal_ros.ros.probe import PredictorProbe
 from crossmodal_ros.ros.replay import replay
 
 pytestmark = pytest.mark.dds

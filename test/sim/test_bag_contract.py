@@ -10,8 +10,8 @@ from rosbags.highlevel import AnyReader
 
 from crossmodal_ros.core.types import AGENT_CLASSES
 from crossmodal_ros.sim import generate_recording
-from crossmodal_ros.sim.messages import TYPESTORE
-from crossmodal_ros.sim.recorder import EPOCH_NS, TOPIC_TYPES
+from crossmodal_ros.data.bag_messages import TYPESTORE
+from crossmodal_ros.sim.recording import EPOCH_NS, TOPIC_TYPES
 
 FRAMES = {
     "/sensing/lidar/points": "lidar",

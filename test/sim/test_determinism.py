@@ -5,7 +5,7 @@ from __future__ import annotations
 from rosbags.highlevel import AnyReader
 
 from crossmodal_ros.sim import generate_recording
-from crossmodal_ros.sim.messages import TYPESTORE
+from crossmodal_ros.data.bag_messages import TYPESTORE
 
 
 def _raw(bag_path):

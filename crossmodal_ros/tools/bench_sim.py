@@ -1,4 +1,4 @@
-"""Benchmark: seconds to generate a recording (``python -m crossmodal_ros.sim.bench``)."""
+"""Benchmark: seconds to generate a recording (``python -m crossmodal_ros.tools.bench_sim``)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from crossmodal_ros.sim.recorder import generate_recording
+from crossmodal_ros.sim.recording import generate_recording
 
 
 def run_bench(duration_s: float = 20.0, seed: int = 0, storage: str = "mcap", layout: str | None = "four_way",

@@ -36,12 +36,12 @@ import yaml
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from crossmodal_ros.core.geometry import se3_from_xyz_rpy
-from crossmodal_ros.sim import messages as msgs
+from crossmodal_ros.data import bag_messages as msgs
 from crossmodal_ros.sim.agents import Traffic
 from crossmodal_ros.sim.boxes import BoxSet
 from crossmodal_ros.sim.camera_render import CameraRenderer
 from crossmodal_ros.sim.lidar import Lidar
-from crossmodal_ros.sim.sensors_config import BASE_FRAME, CAMERA_FRAME, LIDAR_FRAME, ODOM_FRAME, SensorRig
+from crossmodal_ros.data.sensor_rig import BASE_FRAME, CAMERA_FRAME, LIDAR_FRAME, ODOM_FRAME, SensorRig
 from crossmodal_ros.sim.tracker import Tracker
 from crossmodal_ros.sim.world import LAYOUTS, build_world
 
