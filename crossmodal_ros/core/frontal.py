@@ -113,3 +113,18 @@ def render_frontal_static(labels: tuple, images: tuple, config: FrontalConfig) -
     if config.static_source == "labels":
         return labels_one_hot(item.pixels, config)
     return image_static(item.pixels, config)
+
+
+#: Frontal target steps farther than this fraction of the image size outside the image are
+#: not used as targets (training and evaluation): agents passing close to the camera project
+#: to pixel coordinates of 10^4 px that no image-space model can (or should) fit.
+FRONTAL_TARGET_MARGIN = 0.5
+
+
+def frontal_target_in_range(future_px, width_px: int, height_px: int,
+                            margin: float = FRONTAL_TARGET_MARGIN):
+    """(..., T, 2) pixel targets (numpy array or torch tensor) -> (..., T) bool of the same kind:
+    within the image grown by ``margin`` (a fraction of its size) on every side."""
+    u, v = future_px[..., 0], future_px[..., 1]
+    return ((u >= -margin * width_px) & (u <= (1 + margin) * width_px)
+            & (v >= -margin * height_px) & (v <= (1 + margin) * height_px))

@@ -10,8 +10,9 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
-from crossmodal_ros.core.config_loading import ConfigError
+from crossmodal_ros.core.config_loading import ConfigError, config_from_dict
 
 
 @dataclass(frozen=True)
@@ -69,7 +70,7 @@ class ExtrinsicsConfig:
 
 
 @dataclass(frozen=True)
-class ModelConfig:
+class ModelSelectionConfig:
     checkpoint: str = ""
     num_samples: int = 20
 
@@ -82,7 +83,7 @@ class NodeConfig:
     branch: BranchConfig = field(default_factory=BranchConfig)
     markers: MarkersConfig = field(default_factory=MarkersConfig)
     extrinsics: ExtrinsicsConfig = field(default_factory=ExtrinsicsConfig)
-    model: ModelConfig = field(default_factory=ModelConfig)
+    model: ModelSelectionConfig = field(default_factory=ModelSelectionConfig)
 
 
 PARAMETER_DESCRIPTIONS: dict[str, str] = {
@@ -184,3 +185,29 @@ def validate(config: NodeConfig) -> NodeConfig:
         v = flat[name]
         need(len(v) == 3 and all(math.isfinite(float(x)) for x in v), name, "must be three finite numbers")
     return config
+
+
+def node_config_from_params_file(path: Path | None, overrides: dict | None = None) -> NodeConfig:
+    """NodeConfig from a ros__parameters YAML (the node's params file), plus dotted overrides."""
+    import yaml
+
+    flat: dict = {}
+    if path is not None:
+        data = yaml.safe_load(Path(path).read_text()) or {}
+        for section in data.values():
+            params = dict((section or {}).get("ros__parameters", {}))
+            params.pop("use_sim_time", None)
+            flat.update(_flatten_dict(params))
+    flat.update(overrides or {})
+    return validate(config_from_dict(NodeConfig, unflatten({k: tuple(v) if isinstance(v, list) else v
+                                                            for k, v in flat.items()}), where="parameters"))
+
+
+def _flatten_dict(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flatten_dict(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out

@@ -23,7 +23,7 @@ import torch
 
 from crossmodal_ros.core.config_loading import config_from_dict, config_to_dict
 from crossmodal_ros.core.model_inputs import InputsConfig
-from crossmodal_ros.training.config import ModelConfig, model_config_from_dict
+from crossmodal_ros.networks.config import ModelConfig, model_config_from_dict
 
 LOG = logging.getLogger(__name__)
 

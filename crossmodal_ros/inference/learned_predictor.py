@@ -95,8 +95,8 @@ def warm_up_window(inputs: InputsConfig) -> Window:
 
 def load_learned_predictor(path: Path, num_samples: int) -> tuple[LearnedPredictor, str, InputsConfig]:
     """Load a checkpoint; raises ``PredictorLoadError`` with one line on any problem."""
-    from crossmodal_ros.core.predictor_loading import PredictorLoadError
-    from crossmodal_ros.training.checkpoint import inputs_config_of, load_checkpoint, model_from_checkpoint
+    from crossmodal_ros.inference.predictor_loading import PredictorLoadError
+    from crossmodal_ros.inference.checkpoint import inputs_config_of, load_checkpoint, model_from_checkpoint
 
     try:
         ckpt = load_checkpoint(path)

@@ -6,7 +6,7 @@ import logging
 from pathlib import Path
 
 from crossmodal_ros.core.model_inputs import InputsConfig
-from crossmodal_ros.core.node_config import ModelConfig
+from crossmodal_ros.core.node_config import ModelSelectionConfig
 from crossmodal_ros.core.predictor import CONSTANT_VELOCITY, ConstantVelocityPredictor, Predictor
 
 logger = logging.getLogger(__name__)
@@ -46,7 +46,7 @@ def default_checkpoint() -> Path | None:
     return path if entry.get("file") and path.is_file() else None
 
 
-def load_predictor(model: ModelConfig) -> tuple[Predictor, str, InputsConfig]:
+def load_predictor(model: ModelSelectionConfig) -> tuple[Predictor, str, InputsConfig]:
     """(predictor, model name for diagnostics, the inputs config it needs)."""
     spec = model.checkpoint.strip()
     if spec == CONSTANT_VELOCITY:
@@ -57,6 +57,6 @@ def load_predictor(model: ModelConfig) -> tuple[Predictor, str, InputsConfig]:
         return ConstantVelocityPredictor(), CONSTANT_VELOCITY, InputsConfig()
     if not path.is_file():
         raise PredictorLoadError(f"model.checkpoint '{path}' does not exist")
-    from crossmodal_ros.core.learned_predictor import load_learned_predictor
+    from crossmodal_ros.inference.learned_predictor import load_learned_predictor
 
     return load_learned_predictor(path, num_samples=model.num_samples)

@@ -16,10 +16,10 @@ import torch
 from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.core.types import AGENT_CLASSES
 from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
+from crossmodal_ros.core.frontal import frontal_target_in_range
 from crossmodal_ros.metrics.displacement import best_of_n, displacement_errors
 from crossmodal_ros.metrics.success_rate import success_rate_curve
 from crossmodal_ros.metrics.tables import summarize
-from crossmodal_ros.networks.model import frontal_target_in_range
 
 LOG = logging.getLogger(__name__)
 

@@ -10,7 +10,7 @@ field names with a leading batch dimension B and K padded across the batch (opti
 ``agent_mask`` (B, K) bool marks real agents; otherwise an agent is real when any past step
 is valid). The dataset extra ``frontal_future_in_front`` (B, K, T_pred), when present, masks
 frontal target steps whose pixel position is meaningless; frontal steps far outside the
-image (:data:`FRONTAL_TARGET_MARGIN`) are not targets either. Every agent with a valid past is a target; all targets of all windows go
+image (:data:`crossmodal_ros.core.frontal.FRONTAL_TARGET_MARGIN`) are not targets either. Every agent with a valid past is a target; all targets of all windows go
 through one batched pass.
 
 Output parameterisation: the decoder predicts, per future step, the offset from the
@@ -28,6 +28,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from crossmodal_ros.core.frontal import frontal_target_in_range
 from crossmodal_ros.core.model_inputs import InputsConfig, ModelInputs
 from crossmodal_ros.networks.cvae import PosteriorEncoder, TrajectoryDecoder
 from crossmodal_ros.networks.encoders import ExternalEncoder, bev_metres_to_raster_px, frontal_px_to_raster_px
@@ -39,7 +40,7 @@ from crossmodal_ros.networks.node_encoders import (
     target_step_features,
 )
 from crossmodal_ros.networks.variants import VariantSpec
-from crossmodal_ros.training.config import ModelConfig
+from crossmodal_ros.networks.config import ModelConfig
 
 LOG = logging.getLogger(__name__)
 
@@ -48,20 +49,6 @@ MODALITY_KEYS: dict[str, tuple[str, str, str, str]] = {
     "bev": ("bev_past_m", "bev_static", "bev_flow", "bev_future_m"),
     "frontal": ("frontal_past_px", "frontal_static", "frontal_flow", "frontal_future_px"),
 }
-
-
-#: Frontal target steps farther than this fraction of the image size outside the image are
-#: not used as targets (training and evaluation): agents passing close to the camera project
-#: to pixel coordinates of 10^4 px that no image-space model can (or should) fit.
-FRONTAL_TARGET_MARGIN = 0.5
-
-
-def frontal_target_in_range(future_px: torch.Tensor, width_px: int, height_px: int,
-                            margin: float = FRONTAL_TARGET_MARGIN) -> torch.Tensor:
-    """(..., T, 2) pixel targets -> (..., T) bool: within the image grown by ``margin`` on every side."""
-    u, v = future_px[..., 0], future_px[..., 1]
-    return ((u >= -margin * width_px) & (u <= (1 + margin) * width_px)
-            & (v >= -margin * height_px) & (v <= (1 + margin) * height_px))
 
 
 def fill_invalid_steps(past: torch.Tensor, valid: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

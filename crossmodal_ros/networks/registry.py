@@ -16,7 +16,7 @@ from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.core.types import STATIC_LABELS
 from crossmodal_ros.networks.model import SharedCrossModalModel, TrajectoryOnlyModel
 from crossmodal_ros.networks.variants import variant_spec
-from crossmodal_ros.training.config import MODALITIES, ModelConfig
+from crossmodal_ros.networks.config import MODALITIES, ModelConfig
 
 LOG = logging.getLogger(__name__)
 

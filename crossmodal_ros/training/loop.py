@@ -24,7 +24,7 @@ from tqdm import tqdm
 from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.metrics.evaluation import evaluate, results_from_errors
 from crossmodal_ros.networks.registry import build_model, resolve_model_config
-from crossmodal_ros.training.checkpoint import load_checkpoint, make_checkpoint, save_checkpoint
+from crossmodal_ros.inference.checkpoint import load_checkpoint, make_checkpoint, save_checkpoint
 from crossmodal_ros.training.config import ExperimentConfig
 from crossmodal_ros.training.losses import LossWeights, total_loss
 

@@ -8,14 +8,14 @@ import torch
 from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.networks.registry import build_model
 from crossmodal_ros.networks.registry import resolve_model_config
-from crossmodal_ros.training.checkpoint import (
+from crossmodal_ros.inference.checkpoint import (
     PreprocessingMismatchError,
     check_preprocessing,
     make_checkpoint,
     model_from_checkpoint,
     save_checkpoint,
 )
-from crossmodal_ros.training.config import ModelConfig
+from crossmodal_ros.networks.config import ModelConfig
 from crossmodal_ros.training.synthetic_batch import synthetic_batch
 
 INPUTS = InputsConfig()

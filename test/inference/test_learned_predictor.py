@@ -7,11 +7,11 @@ import pytest
 import torch
 
 from crossmodal_ros.core.model_inputs import InputsConfig
-from crossmodal_ros.core.node_config import ModelConfig
-from crossmodal_ros.core.predictor_loading import PredictorLoadError, load_predictor
+from crossmodal_ros.core.node_config import ModelSelectionConfig
+from crossmodal_ros.inference.predictor_loading import PredictorLoadError, load_predictor
 from crossmodal_ros.networks.registry import build_model
 from crossmodal_ros.tools.predict_bag import main as predict_bag
-from crossmodal_ros.training.checkpoint import make_checkpoint, save_checkpoint
+from crossmodal_ros.inference.checkpoint import make_checkpoint, save_checkpoint
 from crossmodal_ros.training.config import load_experiment_config
 
 
@@ -40,9 +40,9 @@ def test_node_runs_the_checkpoint_on_both_branches(tiny_bag, tmp_path, untrained
 
 def test_missing_and_corrupt_checkpoints_fail_in_one_line(tmp_path):
     with pytest.raises(PredictorLoadError, match="does not exist"):
-        load_predictor(ModelConfig(checkpoint=str(tmp_path / "nope.pt")))
+        load_predictor(ModelSelectionConfig(checkpoint=str(tmp_path / "nope.pt")))
     bad = tmp_path / "bad.pt"
     bad.write_bytes(b"not a checkpoint")
     with pytest.raises(PredictorLoadError, match="cannot load model.checkpoint") as err:
-        load_predictor(ModelConfig(checkpoint=str(bad)))
+        load_predictor(ModelSelectionConfig(checkpoint=str(bad)))
     assert "\n" not in str(err.value)

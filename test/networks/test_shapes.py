@@ -8,7 +8,7 @@ import torch
 from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.networks.registry import build_model
 from crossmodal_ros.networks.variants import VARIANTS
-from crossmodal_ros.training.config import ModelConfig
+from crossmodal_ros.networks.config import ModelConfig
 from crossmodal_ros.training.synthetic_batch import synthetic_batch
 
 TINY = dict(cnn_channels=(4, 8, 8, 16), node_dim=16, gnn_dim=16, cond_dim=16, latent_dim=4,

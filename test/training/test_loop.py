@@ -5,8 +5,9 @@ import torch
 
 from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.metrics.evaluation import evaluate, results_from_errors
-from crossmodal_ros.training.checkpoint import load_checkpoint, model_from_checkpoint
-from crossmodal_ros.training.config import ExperimentConfig, ModelConfig, TrainConfig
+from crossmodal_ros.inference.checkpoint import load_checkpoint, model_from_checkpoint
+from crossmodal_ros.networks.config import ModelConfig
+from crossmodal_ros.training.config import ExperimentConfig, TrainConfig
 from crossmodal_ros.training.loop import train
 from crossmodal_ros.training.synthetic_batch import synthetic_batch
 

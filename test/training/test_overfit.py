@@ -4,7 +4,8 @@ import torch
 
 from crossmodal_ros.core.model_inputs import BevConfig, FrontalConfig, InputsConfig
 from crossmodal_ros.networks.registry import build_model
-from crossmodal_ros.training.config import ModelConfig, TrainConfig
+from crossmodal_ros.networks.config import ModelConfig
+from crossmodal_ros.training.config import TrainConfig
 from crossmodal_ros.training.losses import LossWeights, total_loss
 from crossmodal_ros.training.synthetic_batch import synthetic_batch
 
