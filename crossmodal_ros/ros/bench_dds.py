@@ -62,7 +62,7 @@ def prepare_bag(src: Path, out: Path, agents: int, cloud_mb: float, seconds: flo
     from rosbags.rosbag2 import StoragePlugin, Writer
 
     from crossmodal_ros.data.rosbags_messages import jazzy_typestore
-    from crossmodal_ros.tools.bench import densify_cloud, replicate_tracks
+    from crossmodal_ros.offline.workloads import densify_cloud, replicate_tracks
 
     ts = jazzy_typestore()
     sizes = []

@@ -24,9 +24,10 @@ from crossmodal_ros.core.muting import MuteWindow
 from crossmodal_ros.core.readers import read_odometry, read_pointcloud2, read_tracks_marker_array, stamp_to_ns
 from crossmodal_ros.core.run_summary import CycleRecord, summarize_run
 from crossmodal_ros.data.truth_lookup import TruthLookup
-from crossmodal_ros.tools.predict_bag import node_config_from_params_file, run_bag
+from crossmodal_ros.core.node_config import node_config_from_params_file
+from crossmodal_ros.offline.bag_run import run_bag
 from crossmodal_ros.ros.node_process import spin_in_background, start_predictor, stop_predictor
-from crossmodal_ros.ros.recorder import PredictorProbe
+from crossmodal_ros.ros.probe import PredictorProbe
 from crossmodal_ros.ros.replay import replay
 from crossmodal_ros.viz.birdseye import plot_birdseye
 from crossmodal_ros.viz.timeline import plot_timeline

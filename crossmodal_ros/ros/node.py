@@ -25,7 +25,7 @@ from crossmodal_ros.core.diagnostics import cycle_statuses
 from crossmodal_ros.core.engine import CycleResult, PredictionEngine
 from crossmodal_ros.core.gc_freeze import freeze_startup_objects
 from crossmodal_ros.core.markers import line_strips
-from crossmodal_ros.core.predictor_loading import PredictorLoadError, load_predictor
+from crossmodal_ros.inference.predictor_loading import PredictorLoadError, load_predictor
 from crossmodal_ros.ros.conversions import diagnostic_array, marker_array_cdr
 from crossmodal_ros.ros.params import declare_node_parameters
 

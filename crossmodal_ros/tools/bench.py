@@ -38,6 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
+from crossmodal_ros.offline.workloads import densify_cloud, replicate_tracks
+
 REPO = Path(__file__).resolve().parents[2]
 DEFAULT_BAG = REPO / ".cache/demo_seed7_30s/bag"
 VARIANTS = ("lidar", "rgb", "fusion", "single_modal", "constant_velocity")
@@ -71,64 +73,6 @@ def percentiles(values) -> dict:
 def cpu_s() -> float:
     r = resource.getrusage(resource.RUSAGE_SELF)
     return r.ru_utime + r.ru_stime
-
-
-# ------------------------------------------------------------------ input messages
-def densify_cloud(msg, target_points: int, seed: int = 0):
-    """A copy of a PointCloud2 (rosbags object) with ``target_points`` points: the cloud tiled,
-    each extra copy jittered by 5 cm (x, y, z float32 at offsets 0/4/8)."""
-    n = int(msg.width) * int(msg.height)
-    step = int(msg.point_step)
-    if target_points <= n or n == 0:
-        return msg
-    raw = np.asarray(msg.data, dtype=np.uint8).reshape(n, step)
-    reps = -(-target_points // n)
-    out = np.tile(raw, (reps, 1))[:target_points].copy()
-    fields = {f.name: f for f in msg.fields}
-    if all(k in fields and fields[k].datatype == 7 for k in "xyz") and not msg.is_bigendian:
-        rng = np.random.default_rng(seed)
-        for k in "xyz":
-            off = fields[k].offset
-            col = out[n:, off:off + 4].copy().view(np.float32)[:, 0]
-            col += rng.normal(0.0, 0.05, col.shape).astype(np.float32)
-            out[n:, off:off + 4] = col.astype(np.float32).view(np.uint8).reshape(-1, 4)
-    return dataclasses.replace(msg, height=1, width=target_points, row_step=target_points * step,
-                               data=out.reshape(-1))
-
-
-def replica_offsets(copies: int) -> list[tuple[float, float]]:
-    """(dx, dy) metres for copy c of the tracks: copy 0 is the original, the others on a grid of
-    8 m x 3.5 m cells around it (stable per copy so every replica is a consistent track)."""
-    offsets = [(0.0, 0.0)]
-    ring = 1
-    while len(offsets) < copies:
-        for ix in range(-ring, ring + 1):
-            for iy in range(-ring, ring + 1):
-                if max(abs(ix), abs(iy)) == ring and len(offsets) < copies:
-                    offsets.append((8.0 * ix, 3.5 * iy))
-        ring += 1
-    return offsets
-
-
-def replicate_tracks(msg, agents: int):
-    """A MarkerArray (rosbags object) with ``agents`` markers: the original objects and jittered
-    copies (ids + 100000 x copy, fixed offset per copy), cut to ``agents``."""
-    src = [m for m in msg.markers]
-    if not src:
-        return msg
-    copies = -(-agents // len(src))
-    out = []
-    for c, (dx, dy) in enumerate(replica_offsets(copies)):
-        for m in src:
-            if len(out) >= agents:
-                break
-            if c == 0:
-                out.append(m)
-                continue
-            p = m.pose.position
-            pose = dataclasses.replace(m.pose, position=dataclasses.replace(p, x=p.x + dx, y=p.y + dy))
-            out.append(dataclasses.replace(m, id=int(m.id) + 100000 * c, pose=pose))
-    return dataclasses.replace(msg, markers=out)
 
 
 def load_messages(bag: Path, seconds: float | None = None) -> list[tuple[str, object]]:
@@ -174,7 +118,7 @@ def random_checkpoint(config_path: str, out_dir: Path, inputs_cfg=None) -> Path:
 
     from crossmodal_ros.core.model_inputs import InputsConfig
     from crossmodal_ros.networks.registry import build_model, resolve_model_config
-    from crossmodal_ros.training.checkpoint import make_checkpoint, save_checkpoint
+    from crossmodal_ros.inference.checkpoint import make_checkpoint, save_checkpoint
     from crossmodal_ros.training.config import load_experiment_config
 
     torch.manual_seed(0)
@@ -187,7 +131,7 @@ def random_checkpoint(config_path: str, out_dir: Path, inputs_cfg=None) -> Path:
 
 
 def shipped_checkpoint() -> Path | None:
-    from crossmodal_ros.core.predictor_loading import default_checkpoint
+    from crossmodal_ros.inference.predictor_loading import default_checkpoint
 
     return default_checkpoint()
 
@@ -199,7 +143,7 @@ def make_predictor(variant: str, checkpoints: dict[str, Path], num_samples: int)
 
     if variant == "constant_velocity":
         return ConstantVelocityPredictor(), InputsConfig(), "constant_velocity"
-    from crossmodal_ros.core.learned_predictor import load_learned_predictor
+    from crossmodal_ros.inference.learned_predictor import load_learned_predictor
 
     pred, name, inputs = load_learned_predictor(checkpoints[variant], num_samples)
     return pred, inputs, name

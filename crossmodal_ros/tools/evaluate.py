@@ -17,7 +17,7 @@ from torch.utils.data import DataLoader
 from crossmodal_ros.metrics.evaluation import evaluate, results_from_errors, success_curves
 from crossmodal_ros.metrics.plots import plot_success_rate_curves
 from crossmodal_ros.metrics.tables import results_to_markdown, write_json, write_markdown
-from crossmodal_ros.training.checkpoint import check_preprocessing, inputs_config_of, load_checkpoint, model_from_checkpoint
+from crossmodal_ros.inference.checkpoint import check_preprocessing, inputs_config_of, load_checkpoint, model_from_checkpoint
 
 LOG = logging.getLogger("crossmodal_ros.tools.evaluate")
 SR_CURVE_MAX = {"bev": 5.0, "frontal": 50.0}

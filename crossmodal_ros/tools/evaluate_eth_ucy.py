@@ -102,7 +102,7 @@ def evaluate_sets(sets: dict[str, list[Path]], checkpoint: str | None, obs: int,
         if checkpoint:
             path = checkpoint.format(scene=name)
             if path not in models:
-                from crossmodal_ros.training.checkpoint import load_checkpoint, model_from_checkpoint
+                from crossmodal_ros.inference.checkpoint import load_checkpoint, model_from_checkpoint
 
                 ckpt = load_checkpoint(path)
                 ic = ckpt["inputs_config"]
@@ -172,7 +172,7 @@ def plot_window(checkpoint: str, files: list[Path], out_png: str, obs: int, pred
 
     from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
     from crossmodal_ros.data.eth_ucy import DT_S, batch_windows as make_batch, load_windows
-    from crossmodal_ros.training.checkpoint import model_from_checkpoint
+    from crossmodal_ros.inference.checkpoint import model_from_checkpoint
 
     windows = load_windows(files, obs, pred)
     if window_index is None:  # a busy window with some non-straight motion
@@ -230,7 +230,7 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(args.threads)
     obs, pred = args.obs, args.pred
     if args.checkpoint:
-        from crossmodal_ros.training.checkpoint import load_checkpoint
+        from crossmodal_ros.inference.checkpoint import load_checkpoint
 
         first = args.checkpoint.format(scene=args.scenes[0] if not args.split_dir else "x")
         if "{scene}" in args.checkpoint and args.split_dir:

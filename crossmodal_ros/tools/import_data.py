@@ -97,7 +97,8 @@ def av2_markdown(results: dict) -> str:
 
 
 def _cmd_av2_score(args) -> int:
-    from crossmodal_ros.tools.predict_bag import node_config_from_params_file, run_bag
+    from crossmodal_ros.core.node_config import node_config_from_params_file
+    from crossmodal_ros.offline.bag_run import run_bag
 
     rec = Path(args.recording)
     bag = rec / "bag" if (rec / "bag").is_dir() else rec

@@ -18,7 +18,7 @@ import yaml
 
 from crossmodal_ros.core.config_loading import config_to_dict
 from crossmodal_ros.networks.variants import variant_spec
-from crossmodal_ros.training.checkpoint import check_preprocessing
+from crossmodal_ros.inference.checkpoint import check_preprocessing
 from crossmodal_ros.training.config import ExperimentConfig, load_experiment_config
 
 LOG = logging.getLogger("crossmodal_ros.tools.train")

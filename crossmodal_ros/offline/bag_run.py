@@ -1,0 +1,91 @@
+"""The node's engine over a recorded bag, offline and without DDS (``crossmodal-predict-bag``,
+the demo's constant-velocity comparison, ``crossmodal-import av2-score``).
+
+Messages are fed to the same ``PredictionEngine`` the node runs, in bag order; the cycles and a
+run summary (see ``core.run_summary``) come back, and markers/branch/diagnostics optionally go
+to a new bag.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from rosbags.highlevel import AnyReader
+from tqdm import tqdm
+
+from crossmodal_ros.core.diagnostics import cycle_statuses
+from crossmodal_ros.core.engine import PredictionEngine
+from crossmodal_ros.core.markers import line_strips
+from crossmodal_ros.core.muting import MuteWindow, is_muted
+from crossmodal_ros.core.node_config import NodeConfig
+from crossmodal_ros.core.readers import header_stamp_ns
+from crossmodal_ros.core.run_summary import CycleRecord, summarize_run
+from crossmodal_ros.data.prediction_bag import PredictionBagWriter
+from crossmodal_ros.data.truth_lookup import TruthLookup
+from crossmodal_ros.inference.predictor_loading import load_predictor
+
+NS = 1_000_000_000
+
+
+@dataclass
+class BagRun:
+    summary: dict
+    cycles: list[CycleRecord]
+
+
+def find_ground_truth(bag: Path) -> Path | None:
+    """``ground_truth.npz`` beside the bag folder or inside it (synthetic recordings)."""
+    for candidate in (bag / "ground_truth.npz", bag.parent / "ground_truth.npz"):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def run_bag(bag: Path, config: NodeConfig, mutes: list[MuteWindow], out_bag: Path | None = None,
+            truth_path: Path | None = None, progress: bool = True) -> BagRun:
+    """Run the engine over ``bag`` (muting as given) and return the summary and cycle records."""
+    predictor, model_name, inputs = load_predictor(config.model)
+    engine = PredictionEngine(config, predictor, inputs)
+    t = config.topics
+    handlers = {t.lidar_points: engine.on_cloud, t.camera_image: engine.on_image, t.camera_info: engine.on_camera_info,
+                t.odometry: engine.on_odometry}
+    if t.camera_semantic:
+        handlers[t.camera_semantic] = engine.on_semantic
+    cycles: list[CycleRecord] = []
+    tracks_stamps, lidar_stamps = [], []
+    writer = PredictionBagWriter(out_bag) if out_bag is not None else None
+    with AnyReader([bag]) as reader:
+        start_ns = reader.start_time
+        conns = [c for c in reader.connections if c.topic in handlers or c.topic == t.tracked_objects]
+        total = sum(c.msgcount for c in conns)
+        for conn, t_ns, raw in tqdm(reader.messages(connections=conns), total=total, disable=not progress,
+                                    desc=f"predict {bag.name}", unit="msg"):
+            if is_muted(mutes, conn.topic, (t_ns - start_ns) / NS):
+                continue
+            msg = reader.deserialize(raw, conn.msgtype)
+            if conn.topic != t.tracked_objects:
+                handlers[conn.topic](msg)
+                if conn.topic == t.lidar_points:
+                    lidar_stamps.append(header_stamp_ns(msg) or t_ns)
+                continue
+            result = engine.on_tracks(msg)
+            if result is None:
+                continue
+            tracks_stamps.append(result.stamp_ns)
+            pred = result.predictions
+            if pred is None:
+                continue
+            cycles.append(CycleRecord(result.stamp_ns, result.decision.branch, result.backend, result.latency_ms,
+                                      pred.track_ids, pred.trajectories))
+            if writer is not None:
+                strips = line_strips(pred, config.markers.max_modes, config.markers.height_m)
+                writer.write_cycle(pred.stamp_ns, pred.frame_id, strips, config.markers, result.decision.branch,
+                                   cycle_statuses(result, engine.problems, engine.cycles, engine.overruns, model_name))
+    if writer is not None:
+        writer.close()
+    truth = TruthLookup(truth_path, inputs.predicted_steps, inputs.dt_s) if truth_path is not None else None
+    summary = summarize_run(cycles, tracks_stamps, lidar_stamps, mutes, t.lidar_points, start_ns, truth)
+    summary["model"] = model_name
+    summary["problems"] = {p.code: p.count for p in engine.problems.values()}
+    return BagRun(summary, cycles)
