@@ -4,9 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import BRANCH_LIDAR, BRANCH_MOTION_ONLY, BRANCH_RGB, BRANCHES
-
-NS = 1_000_000_000
 
 
 @dataclass(frozen=True)
@@ -30,7 +29,7 @@ class BranchSelector:
     def __init__(self, hysteresis_s: float, initial: str = BRANCH_MOTION_ONLY):
         if hysteresis_s < 0:
             raise ValueError("hysteresis_s must be >= 0")
-        self.hysteresis_ns = int(hysteresis_s * NS)
+        self.hysteresis_ns = int(hysteresis_s * NS_PER_S)
         self.branch = initial
         self._available_since: dict[str, int | None] = {b: None for b in BRANCHES}
         self._last_now: int | None = None

@@ -10,9 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import CameraImage, CameraIntrinsics, PointCloud
 
-NS = 1_000_000_000
 OK, STALE, INVALID = "OK", "STALE", "INVALID"
 
 
@@ -73,7 +73,7 @@ class HealthMonitor:
             if last is None:
                 s.state, s.reason = STALE, "no message yet"
                 continue
-            age_s = (now_ns - last) / NS
+            age_s = (now_ns - last) / NS_PER_S
             if age_s > s.timeout_s:
                 s.state = STALE
                 s.reason = f"no message for {age_s:.2f} s (timeout {s.timeout_s:.2f} s)"

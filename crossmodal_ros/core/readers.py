@@ -15,6 +15,7 @@ import hashlib
 import numpy as np
 
 from crossmodal_ros.core.geometry import yaw_from_quaternion
+from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import (
     CLASS_ID,
     CameraImage,
@@ -56,7 +57,7 @@ class MessageError(ValueError):
 
 def stamp_to_ns(stamp) -> int:
     """builtin_interfaces/Time -> integer nanoseconds."""
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+    return int(stamp.sec) * NS_PER_S + int(stamp.nanosec)
 
 
 def header_stamp_ns(msg) -> int | None:

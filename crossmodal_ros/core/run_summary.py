@@ -16,8 +16,8 @@ from typing import Callable
 import numpy as np
 
 from crossmodal_ros.core.muting import MuteWindow
+from crossmodal_ros.core.stamps import NS_PER_S
 
-NS = 1_000_000_000
 #: (track_id, stamp_ns) -> true future (T_pred, 2) in the predictions' frame, or None.
 TruthLookup = Callable[[int, int], "np.ndarray | None"]
 
@@ -46,7 +46,7 @@ def branch_timeline(cycles: list[CycleRecord], start_ns: int) -> list[list]:
     timeline, last = [], None
     for c in cycles:
         if c.branch != last:
-            timeline.append([round((c.stamp_ns - start_ns) / NS, 3), c.branch])
+            timeline.append([round((c.stamp_ns - start_ns) / NS_PER_S, 3), c.branch])
             last = c.branch
     return timeline
 
@@ -60,14 +60,14 @@ def failover_delays(cycles: list[CycleRecord], lidar_stamps_ns: list[int], mutes
     for m in mutes:
         if m.topic != lidar_topic:
             continue
-        mute_start_ns = start_ns + int(m.start_s * NS)
+        mute_start_ns = start_ns + int(m.start_s * NS_PER_S)
         before = lidar[lidar < mute_start_ns]
         if before.size == 0:
             continue
         last_lidar = int(before[-1])
         after = [c for c in cycles if c.stamp_ns > last_lidar and c.branch != "lidar"]
         if after:
-            delays.append(round((after[0].stamp_ns - last_lidar) / NS, 3))
+            delays.append(round((after[0].stamp_ns - last_lidar) / NS_PER_S, 3))
     return delays
 
 

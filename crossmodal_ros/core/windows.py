@@ -16,6 +16,7 @@ from crossmodal_ros.core.buffers import StampedBuffer
 from crossmodal_ros.core.camera import PinholeCamera
 from crossmodal_ros.core.geometry import invert_se2, se2_matrix, transform_points_2d, wrap_angle
 from crossmodal_ros.core.model_inputs import InputsConfig
+from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import (
     AgentHistory,
     CameraImage,
@@ -27,7 +28,6 @@ from crossmodal_ros.core.types import (
 )
 
 logger = logging.getLogger(__name__)
-NS = 1_000_000_000
 
 
 @dataclass(frozen=True)
@@ -77,7 +77,7 @@ class InputPipeline:
         self.buffers = buffers or BufferConfig()
         self.T_ego_from_lidar = np.asarray(T_ego_from_lidar, dtype=np.float64)
         self.T_ego_from_camera = np.asarray(T_ego_from_camera, dtype=np.float64)
-        horizon_ns = int(self.buffers.horizon_s * NS)
+        horizon_ns = int(self.buffers.horizon_s * NS_PER_S)
         n = self.buffers.max_items
         self.tracks: StampedBuffer[TrackedObjects] = StampedBuffer(horizon_ns, n)
         self.odometry: StampedBuffer[EgoPose] = StampedBuffer(horizon_ns, 4 * n)
@@ -97,8 +97,8 @@ class InputPipeline:
 
     def _check_jump(self, buf: StampedBuffer, stamp_ns: int, name: str) -> bool:
         latest = buf.latest_stamp_ns
-        if latest is not None and stamp_ns < latest - int(self.buffers.clock_jump_back_s * NS):
-            self.reset(f"{name} stamp went back {(latest - stamp_ns) / NS:.2f} s")
+        if latest is not None and stamp_ns < latest - int(self.buffers.clock_jump_back_s * NS_PER_S):
+            self.reset(f"{name} stamp went back {(latest - stamp_ns) / NS_PER_S:.2f} s")
             return True
         return False
 
@@ -120,7 +120,7 @@ class InputPipeline:
         if latest is None or pose.stamp_ns <= latest.stamp_ns:
             return None
         b = self.buffers
-        dt_s = (pose.stamp_ns - latest.stamp_ns) / NS
+        dt_s = (pose.stamp_ns - latest.stamp_ns) / NS_PER_S
         dist = float(np.hypot(*(pose.xy_m - latest.xy_m)))
         dyaw = abs(float(wrap_angle(pose.yaw_rad - latest.yaw_rad)))
         if dist > b.teleport_min_m + b.teleport_speed_mps * dt_s or dyaw > b.teleport_min_rad + b.teleport_yaw_rate_radps * dt_s:
@@ -172,7 +172,7 @@ class InputPipeline:
         if ref is None:
             return None
         t_ref, p = ref
-        dt_s = (stamp_ns - t_ref) / NS
+        dt_s = (stamp_ns - t_ref) / NS_PER_S
         if abs(dt_s) > self.buffers.odometry_extrapolation_s:
             return None
         yaw = p.yaw_rad + p.yaw_rate_radps * dt_s
@@ -186,12 +186,12 @@ class InputPipeline:
         Returns None when no tracks message lies within tolerance of ``stamp_ns``.
         """
         cfg, bcfg = self.inputs, self.buffers
-        track_tol = int(bcfg.track_tolerance_s * NS)
+        track_tol = int(bcfg.track_tolerance_s * NS_PER_S)
         current = self.tracks.nearest(stamp_ns, track_tol)
         if current is None:
             return None
         T_obs = cfg.observed_steps
-        dt_ns = int(round(cfg.dt_s * NS))
+        dt_ns = int(round(cfg.dt_s * NS_PER_S))
         steps = np.array([stamp_ns - (T_obs - 1 - k) * dt_ns for k in range(T_obs)], dtype=np.int64)
 
         ego = [self.ego_pose_at(int(t)) for t in steps]
@@ -253,7 +253,7 @@ class InputPipeline:
             extent_m=current.extent_m[keep].copy(), z_m=current.z_m[keep].copy(),
             neighbor_idx=nearest_neighbors(xy[keep, -1], cfg.num_neighbors),
         )
-        sensor_tol = int(bcfg.sensor_tolerance_s * NS)
+        sensor_tol = int(bcfg.sensor_tolerance_s * NS_PER_S)
         self.counters.windows += 1
         return Window(
             stamp_ns=int(stamp_ns), step_stamps_ns=steps, dt_s=cfg.dt_s, odom_frame_id=odom_frame,

@@ -48,9 +48,9 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import CLASS_ID
 
-NS = 1_000_000_000
 TOPIC_LIDAR = "/sensing/lidar/points"
 TOPIC_TRACKS = "/perception/tracked_objects"
 TOPIC_ODOM = "/localization/odometry"
@@ -172,7 +172,7 @@ class Av2Tracks:
             idx = idx[np.argsort(self.stamp_ns[idx])]
             if idx.size < 2:
                 continue
-            t = self.stamp_ns[idx].astype(np.float64) / NS
+            t = self.stamp_ns[idx].astype(np.float64) / NS_PER_S
             vx[idx] = np.gradient(self.x_m[idx], t)
             vy[idx] = np.gradient(self.y_m[idx], t)
         return vx, vy
@@ -344,7 +344,7 @@ def import_log(log_dir: str | Path, out_dir: str | Path, max_points: int = 30000
             x, y = T[0, 3] - origin[0], T[1, 3] - origin[1]
             yaw = float(yaw_of(T[:3, :3]))
             if k + 1 < len(stamps):
-                Tn, dt = poses.nearest(int(stamps[k + 1])), (int(stamps[k + 1]) - st) / NS
+                Tn, dt = poses.nearest(int(stamps[k + 1])), (int(stamps[k + 1]) - st) / NS_PER_S
             else:
                 Tn, dt = T, 1.0
             if k + 1 >= len(stamps) and prev is not None:
@@ -391,7 +391,7 @@ def import_log(log_dir: str | Path, out_dir: str | Path, max_points: int = 30000
         classes[AGENT_CLASSES[int(c)]] = int(len(np.unique(tracks.track_id[tracks.class_id == c])))
     summary = {
         "source": str(log_dir), "log_id": log_dir.name, "frames": int(len(stamps)),
-        "duration_s": float((stamps[-1] - stamps[0]) / NS), "origin_city_m": origin.tolist(),
+        "duration_s": float((stamps[-1] - stamps[0]) / NS_PER_S), "origin_city_m": origin.tolist(),
         "tracks": len(tracks.uuids), "track_rows": int(tracks.track_id.size), "tracks_per_class": classes,
         "sweeps": [int(s[0]) for s in sweeps], "points_per_sweep": max_points if sweeps else 0,
         "map": str(map_file) if map_file else None, "topics": topics,

@@ -6,6 +6,7 @@ import numpy as np
 from rosbags.typesys import Stores, get_typestore
 
 from crossmodal_ros.core.geometry import quaternion_from_yaw
+from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import AGENT_CLASSES
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -23,8 +24,8 @@ CLASS_RGBA = {
 
 
 def header(stamp_ns: int, frame_id: str):
-    return T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=int(stamp_ns // 1_000_000_000),
-                                                                            nanosec=int(stamp_ns % 1_000_000_000)),
+    return T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=int(stamp_ns // NS_PER_S),
+                                                                            nanosec=int(stamp_ns % NS_PER_S)),
                                     frame_id=frame_id)
 
 

@@ -17,10 +17,10 @@ from typing import Iterator
 from crossmodal_ros.core import readers
 from crossmodal_ros.core.muting import MuteWindow, is_muted
 from crossmodal_ros.core.node_config import TopicsConfig
+from crossmodal_ros.core.stamps import NS_PER_S
 
 LOG = logging.getLogger(__name__)
 
-NS = 1_000_000_000
 
 #: Kinds of core objects yielded, with the InputPipeline method that takes each.
 KINDS: dict[str, str] = {
@@ -98,7 +98,7 @@ def read_bag(bag_path: str | Path, topics: BagTopics | None = None, mute: tuple[
         start_ns = reader.start_time
         for conn, log_ns, raw in reader.messages(connections=conns):
             kind = by_topic[conn.topic]
-            rel_s = (log_ns - start_ns) / NS
+            rel_s = (log_ns - start_ns) / NS_PER_S
             if mute and is_muted(list(mute), conn.topic, rel_s):
                 stats.muted[kind] += 1
                 continue

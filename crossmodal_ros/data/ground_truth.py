@@ -21,18 +21,18 @@ from pathlib import Path
 import numpy as np
 
 from crossmodal_ros.core.geometry import invert_se2, transform_points_2d
+from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import Window
 
 LOG = logging.getLogger(__name__)
-NS = 1_000_000_000
 
 
 class GroundTruth:
     """Random access to a recording's ground truth; see the module docstring."""
 
     def __init__(self, arrays: dict[str, np.ndarray], assoc_tolerance_s: float = 0.05, max_gap_s: float = 0.15):
-        self.assoc_tolerance_ns = int(assoc_tolerance_s * NS)
-        self.max_gap_ns = int(max_gap_s * NS)
+        self.assoc_tolerance_ns = int(assoc_tolerance_s * NS_PER_S)
+        self.max_gap_ns = int(max_gap_s * NS_PER_S)
         stamp = np.asarray(arrays["stamp_ns"], dtype=np.int64)
         agent = np.asarray(arrays["agent_id"], dtype=np.int64)
         order = np.lexsort((stamp, agent))
@@ -105,7 +105,7 @@ def future_targets(gt: GroundTruth, window: Window, predicted_steps: int,
     (K, T_pred) bool and ``agent_ids`` (K,) (-1 where the track had no association)."""
     ids = window.agents.track_ids if track_ids is None else np.asarray(track_ids)
     k = len(ids)
-    dt_ns = int(round(window.dt_s * NS))
+    dt_ns = int(round(window.dt_s * NS_PER_S))
     stamps = window.stamp_ns + dt_ns * np.arange(1, predicted_steps + 1, dtype=np.int64)
     T_window_from_odom = invert_se2(np.asarray(window.T_odom_from_window, dtype=np.float64))
     fut = np.zeros((k, predicted_steps, 2), np.float32)

@@ -9,6 +9,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from crossmodal_ros.core.diagnostics import Status
 from crossmodal_ros.core.markers import LineStrip
 from crossmodal_ros.core.node_config import MarkersConfig
+from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.data.rosbags_messages import default_message, jazzy_typestore
 
 MARKERS_TOPIC = "/crossmodal_predictor/markers"
@@ -18,7 +19,7 @@ LINE_STRIP, ADD, DELETEALL = 4, 0, 3
 
 
 def _time(ts, stamp_ns: int):
-    return default_message(ts, "builtin_interfaces/msg/Time", sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000)
+    return default_message(ts, "builtin_interfaces/msg/Time", sec=stamp_ns // NS_PER_S, nanosec=stamp_ns % NS_PER_S)
 
 
 class PredictionBagWriter:
@@ -43,9 +44,9 @@ class PredictionBagWriter:
                     statuses: list[Status]) -> None:
         ts = self.ts
         header = default_message(ts, "std_msgs/msg/Header", stamp=_time(ts, stamp_ns), frame_id=frame_id)
-        life_ns = int(round(cfg.lifetime_s * 1e9))
-        lifetime = default_message(ts, "builtin_interfaces/msg/Duration", sec=life_ns // 1_000_000_000,
-                                   nanosec=life_ns % 1_000_000_000)
+        life_ns = int(round(cfg.lifetime_s * NS_PER_S))
+        lifetime = default_message(ts, "builtin_interfaces/msg/Duration", sec=life_ns // NS_PER_S,
+                                   nanosec=life_ns % NS_PER_S)
         markers = [default_message(ts, "visualization_msgs/msg/Marker", header=header, action=DELETEALL)]
         for s in strips:
             pose = default_message(ts, "geometry_msgs/msg/Pose")

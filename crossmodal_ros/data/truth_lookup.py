@@ -5,8 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-
-NS = 1_000_000_000
+from crossmodal_ros.core.stamps import NS_PER_S
 
 
 class TruthLookup:
@@ -16,7 +15,7 @@ class TruthLookup:
 
     def __init__(self, path: str | Path, steps: int = 10, dt_s: float = 0.4, tolerance_s: float = 0.02):
         gt = np.load(path)
-        self.steps, self.dt_ns, self.tol_ns = steps, int(round(dt_s * NS)), int(tolerance_s * NS)
+        self.steps, self.dt_ns, self.tol_ns = steps, int(round(dt_s * NS_PER_S)), int(tolerance_s * NS_PER_S)
         self._assoc = {(int(t), int(k)): int(a) for t, k, a in
                        zip(gt["assoc_stamp_ns"], gt["assoc_track_id"], gt["assoc_agent_id"])}
         order = np.lexsort((gt["stamp_ns"], gt["agent_id"]))

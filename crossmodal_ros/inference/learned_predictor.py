@@ -18,6 +18,7 @@ from crossmodal_ros.core.frontal import frontal_camera, frontal_xy_from_px
 from crossmodal_ros.core.inputs import build_model_inputs
 from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.core.predictor import CONSTANT_VELOCITY, current_positions, to_output_frame
+from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import BRANCH_LIDAR, BRANCH_MOTION_ONLY, BRANCH_RGB, Predictions, Window
 
 MODALITY_OF_BRANCH = {BRANCH_LIDAR: "bev", BRANCH_RGB: "frontal"}
@@ -86,7 +87,7 @@ def warm_up_window(inputs: InputsConfig) -> Window:
                           neighbor_idx=np.full((2, inputs.num_neighbors), -1, np.int64))
     camera = PinholeCamera(K=np.array([[360.8, 0.0, 304.8], [0.0, 360.8, 86.5], [0.0, 0.0, 1.0]]), width=621,
                            height=188, T_ego_from_camera=camera_extrinsics((1.6, 0.0, 1.5), (0.0, 0.0, 0.0)))
-    steps = np.arange(T, dtype=np.int64) * int(round(inputs.dt_s * 1e9))
+    steps = np.arange(T, dtype=np.int64) * int(round(inputs.dt_s * NS_PER_S))
     return Window(stamp_ns=int(steps[-1]), step_stamps_ns=steps, dt_s=inputs.dt_s, odom_frame_id="odom",
                   T_odom_from_window=np.eye(3), ego_xyyaw_in_window=np.zeros((T, 3)), agents=agents,
                   clouds=(None,) * T, images=(None,) * T, labels=(None,) * T, T_ego_from_lidar=np.eye(4),

@@ -21,11 +21,10 @@ from crossmodal_ros.core.muting import MuteWindow, is_muted
 from crossmodal_ros.core.node_config import NodeConfig
 from crossmodal_ros.core.readers import header_stamp_ns
 from crossmodal_ros.core.run_summary import CycleRecord, summarize_run
+from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.data.prediction_bag import PredictionBagWriter
 from crossmodal_ros.data.truth_lookup import TruthLookup
 from crossmodal_ros.inference.predictor_loading import load_predictor
-
-NS = 1_000_000_000
 
 
 @dataclass
@@ -61,7 +60,7 @@ def run_bag(bag: Path, config: NodeConfig, mutes: list[MuteWindow], out_bag: Pat
         total = sum(c.msgcount for c in conns)
         for conn, t_ns, raw in tqdm(reader.messages(connections=conns), total=total, disable=not progress,
                                     desc=f"predict {bag.name}", unit="msg"):
-            if is_muted(mutes, conn.topic, (t_ns - start_ns) / NS):
+            if is_muted(mutes, conn.topic, (t_ns - start_ns) / NS_PER_S):
                 continue
             msg = reader.deserialize(raw, conn.msgtype)
             if conn.topic != t.tracked_objects:

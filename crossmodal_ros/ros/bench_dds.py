@@ -40,9 +40,9 @@ from pathlib import Path
 import numpy as np
 
 from crossmodal_ros.core.gc_freeze import freeze_startup_objects
+from crossmodal_ros.core.stamps import NS_PER_S
 
 REPO = Path(__file__).resolve().parents[2]
-NS = 1_000_000_000
 TRACKS = "/perception/tracked_objects"
 LIDAR = "/sensing/lidar/points"
 MARKERS = "/crossmodal_predictor/markers"
@@ -70,7 +70,7 @@ def prepare_bag(src: Path, out: Path, agents: int, cloud_mb: float, seconds: flo
         conns = {c.topic: writer.add_connection(c.topic, c.msgtype, typestore=ts) for c in reader.connections}
         t0 = reader.start_time
         for i, (conn, t_ns, raw) in enumerate(reader.messages()):
-            if seconds is not None and (t_ns - t0) / NS > seconds:
+            if seconds is not None and (t_ns - t0) / NS_PER_S > seconds:
                 break
             if conn.topic == LIDAR:
                 msg = reader.deserialize(raw, conn.msgtype)
@@ -103,8 +103,8 @@ def publish_main(args) -> int:
             if conn.topic == TRACKS:
                 m = reader.deserialize(raw, conn.msgtype)
                 if m.markers:
-                    stamp = int(m.markers[0].header.stamp.sec) * NS + int(m.markers[0].header.stamp.nanosec)
-            items.append(((t_ns - t0) / NS, conn.topic, bytes(raw), stamp))
+                    stamp = int(m.markers[0].header.stamp.sec) * NS_PER_S + int(m.markers[0].header.stamp.nanosec)
+            items.append(((t_ns - t0) / NS_PER_S, conn.topic, bytes(raw), stamp))
     pubs = {t: node.create_publisher(message_class(mt), t, PUB_QOS) for t, mt in types.items()}
     missing = wait_for_subscribers(node, pubs, 20.0)
     if missing:
@@ -220,9 +220,9 @@ def end_to_end(bag: Path, domain_id: int, params: list[str], work: Path, warmup_
         m = ts.deserialize_cdr(raw, "visualization_msgs/msg/MarkerArray")
         if m.markers:
             h = m.markers[0].header.stamp
-            got.setdefault(int(h.sec) * NS + int(h.nanosec), t)
+            got.setdefault(int(h.sec) * NS_PER_S + int(h.nanosec), t)
     first = min(published) if published else 0
-    lat = [(got[s] - published[s]) / 1e6 for s in sorted(published) if s in got and s - first >= warmup_s * NS]
+    lat = [(got[s] - published[s]) / 1e6 for s in sorted(published) if s in got and s - first >= warmup_s * NS_PER_S]
     lat_arr = np.asarray(lat) if lat else np.zeros(1)
     node_lat = np.asarray([x for x in diag.get("latency_ms_list", []) if x == x]) if diag else np.zeros(1)
     return {

@@ -13,15 +13,16 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from crossmodal_ros.core.diagnostics import Status
 from crossmodal_ros.core.markers import LineStrip
+from crossmodal_ros.core.stamps import NS_PER_S
 
 
 def time_msg(stamp_ns: int) -> Time:
-    return Time(sec=int(stamp_ns // 1_000_000_000), nanosec=int(stamp_ns % 1_000_000_000))
+    return Time(sec=int(stamp_ns // NS_PER_S), nanosec=int(stamp_ns % NS_PER_S))
 
 
 def duration_msg(seconds: float) -> Duration:
-    ns = int(round(seconds * 1e9))
-    return Duration(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    ns = int(round(seconds * NS_PER_S))
+    return Duration(sec=ns // NS_PER_S, nanosec=ns % NS_PER_S)
 
 
 def marker_array(strips: list[LineStrip], stamp_ns: int, frame_id: str, lifetime_s: float, width_m: float) -> MarkerArray:

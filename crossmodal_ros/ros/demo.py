@@ -23,6 +23,7 @@ from crossmodal_ros.core.geometry import se2_matrix, transform_points, transform
 from crossmodal_ros.core.muting import MuteWindow
 from crossmodal_ros.core.readers import read_odometry, read_pointcloud2, read_tracks_marker_array, stamp_to_ns
 from crossmodal_ros.core.run_summary import CycleRecord, summarize_run
+from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.data.truth_lookup import TruthLookup
 from crossmodal_ros.core.node_config import node_config_from_params_file
 from crossmodal_ros.offline.bag_run import run_bag
@@ -33,7 +34,6 @@ from crossmodal_ros.viz.birdseye import plot_birdseye
 from crossmodal_ros.viz.timeline import plot_timeline
 
 logger = logging.getLogger("crossmodal-demo")
-NS = 1_000_000_000
 REPO = Path(__file__).resolve().parents[2]
 LIDAR_TOPIC = "/sensing/lidar/points"
 TRACKS_TOPIC = "/perception/tracked_objects"
@@ -117,7 +117,7 @@ def read_inputs(bag: Path, mute: MuteWindow):
         conns = [c for c in reader.connections if c.topic in (LIDAR_TOPIC, TRACKS_TOPIC, ODOM_TOPIC)]
         for conn, t_ns, raw in reader.messages(connections=conns):
             if conn.topic == LIDAR_TOPIC:
-                if not mute.covers(LIDAR_TOPIC, (t_ns - start) / NS):
+                if not mute.covers(LIDAR_TOPIC, (t_ns - start) / NS_PER_S):
                     lidar_stamps.append(t_ns)
                 continue
             msg = reader.deserialize(raw, conn.msgtype)
@@ -135,7 +135,7 @@ def read_inputs(bag: Path, mute: MuteWindow):
 def cloud_in_odom(bag: Path, stamp_ns: int, ego_pose, T_ego_from_lidar: np.ndarray) -> np.ndarray:
     with AnyReader([bag]) as reader:
         conns = [c for c in reader.connections if c.topic == LIDAR_TOPIC]
-        for conn, t_ns, raw in reader.messages(connections=conns, start=stamp_ns - NS // 20, stop=stamp_ns + NS // 20):
+        for conn, t_ns, raw in reader.messages(connections=conns, start=stamp_ns - NS_PER_S // 20, stop=stamp_ns + NS_PER_S // 20):
             cloud = read_pointcloud2(reader.deserialize(raw, conn.msgtype))
             pts = transform_points(T_ego_from_lidar, cloud.points_in_lidar.astype(np.float64))
             pts = pts[np.isfinite(pts).all(axis=1) & (pts[:, 2] > 0.3)]
@@ -147,7 +147,7 @@ def birdseye_panel(title, cycle, tracks, ego, truth, bag, T_ego_from_lidar):
     stamps = np.array(sorted(tracks))
     ego_stamps = np.array(sorted(ego))
     pose = ego[int(ego_stamps[np.argmin(np.abs(ego_stamps - cycle.stamp_ns))])]
-    past_stamps = stamps[(stamps <= cycle.stamp_ns) & (stamps > cycle.stamp_ns - 2 * NS)]
+    past_stamps = stamps[(stamps <= cycle.stamp_ns) & (stamps > cycle.stamp_ns - 2 * NS_PER_S)]
     past, predicted, true = {}, {}, {}
     for k, tid in enumerate(cycle.track_ids):
         pts = []
@@ -263,7 +263,7 @@ def main(argv: list[str] | None = None) -> int:
         shutil.rmtree(outputs_bag)
     probe.write_bag(outputs_bag)
 
-    t_s = np.array([(c.stamp_ns - start_ns) / NS for c in cycles])
+    t_s = np.array([(c.stamp_ns - start_ns) / NS_PER_S for c in cycles])
     timeline_png = plot_timeline(args.out / "timeline.png", t_s, [c.branch for c in cycles],
                                  np.array([c.latency_ms if c.latency_ms is not None else np.nan for c in cycles]),
                                  [(mute.start_s, mute.end_s)], "active branch and cycle latency (LiDAR muted in orange)")
@@ -273,8 +273,8 @@ def main(argv: list[str] | None = None) -> int:
     for branch, t_pick in (("lidar", mute.start_s - 2.0), ("rgb", (mute.start_s + mute.end_s) / 2)):
         candidates = [c for c in cycles if c.branch == branch and c.track_ids is not None and len(c.track_ids)]
         if candidates:
-            c = min(candidates, key=lambda c: abs((c.stamp_ns - start_ns) / NS - t_pick))
-            panels.append(birdseye_panel(f"{branch} branch at t = {(c.stamp_ns - start_ns) / NS:.1f} s ({c.backend})",
+            c = min(candidates, key=lambda c: abs((c.stamp_ns - start_ns) / NS_PER_S - t_pick))
+            panels.append(birdseye_panel(f"{branch} branch at t = {(c.stamp_ns - start_ns) / NS_PER_S:.1f} s ({c.backend})",
                                          c, tracks, ego, truth, bag, T_ego_from_lidar))
     paths = {"summary JSON": summary_path, "timeline PNG": timeline_png, "outputs bag": outputs_bag, "node log": node_log}
     if panels:

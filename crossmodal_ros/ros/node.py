@@ -25,6 +25,7 @@ from crossmodal_ros.core.diagnostics import cycle_statuses
 from crossmodal_ros.core.engine import CycleResult, PredictionEngine
 from crossmodal_ros.core.gc_freeze import freeze_startup_objects
 from crossmodal_ros.core.markers import line_strips
+from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.inference.predictor_loading import PredictorLoadError, load_predictor
 from crossmodal_ros.ros.conversions import diagnostic_array, marker_array_cdr
 from crossmodal_ros.ros.params import declare_node_parameters
@@ -123,7 +124,7 @@ class PredictorNode(Node):
                 self.get_logger().warning(text)
             self._last_branch = branch
             self._last_diag_ns = None  # report the transition at once
-        if self._last_diag_ns is None or result.stamp_ns - self._last_diag_ns >= self.config.cycle.diagnostics_period_s * 1e9 \
+        if self._last_diag_ns is None or result.stamp_ns - self._last_diag_ns >= self.config.cycle.diagnostics_period_s * NS_PER_S \
                 or result.stamp_ns < self._last_diag_ns:
             statuses = cycle_statuses(result, self.engine.problems, self.engine.cycles, self.engine.overruns, self.model_name)
             self.diag_pub.publish(diagnostic_array(statuses, result.stamp_ns, self.get_name()))

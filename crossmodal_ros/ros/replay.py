@@ -21,9 +21,9 @@ from rosbags.highlevel import AnyReader
 from rosgraph_msgs.msg import Clock
 
 from crossmodal_ros.core.muting import is_muted, parse_mute
+from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.ros.conversions import time_msg
 
-NS = 1_000_000_000
 PUB_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
 logger = logging.getLogger("crossmodal-replay")
 
@@ -66,13 +66,13 @@ def replay(bag: Path, rate: float = 1.0, loop: bool = False, mutes: list[str] | 
         if missing:
             logger.warning("no subscriber after %.1f s on: %s (publishing anyway)", wait_s, ", ".join(missing))
         t0_bag = reader.start_time
-        duration_s = (reader.end_time - reader.start_time) / NS
+        duration_s = (reader.end_time - reader.start_time) / NS_PER_S
         logger.info("replaying %s: %.1f s, %d topics, rate %.2f%s", bag, duration_s, len(publishers), rate,
                     ", looping" if loop else "")
         while True:
             wall0 = time.monotonic()
             for conn, t_ns, raw in reader.messages(connections=connections):
-                t_rel_s = (t_ns - t0_bag) / NS
+                t_rel_s = (t_ns - t0_bag) / NS_PER_S
                 delay = wall0 + t_rel_s / rate - time.monotonic()
                 if delay > 0:
                     time.sleep(delay)

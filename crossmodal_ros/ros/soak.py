@@ -24,8 +24,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+from crossmodal_ros.core.stamps import NS_PER_S
 
-NS = 1_000_000_000
 REPO = Path(__file__).resolve().parents[2]
 #: Problem codes that a looping replay causes by design.
 EXPECTED_CODES = {"clock_jump_back"}
@@ -116,7 +116,7 @@ def bag_duration_s(bag: Path) -> float:
     from rosbags.highlevel import AnyReader
 
     with AnyReader([bag]) as reader:
-        return (reader.end_time - reader.start_time) / NS + 0.1
+        return (reader.end_time - reader.start_time) / NS_PER_S + 0.1
 
 
 def run_soak(bag: Path, recording_minutes: float, rate: float, sample_s: float, domain_id: int,

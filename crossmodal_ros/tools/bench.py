@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.offline.workloads import densify_cloud, replicate_tracks
 
 REPO = Path(__file__).resolve().parents[2]
@@ -83,7 +84,7 @@ def load_messages(bag: Path, seconds: float | None = None) -> list[tuple[str, ob
     with AnyReader([Path(bag)]) as reader:
         t0 = reader.start_time
         for conn, t_ns, raw in reader.messages():
-            if seconds is not None and (t_ns - t0) / 1e9 > seconds:
+            if seconds is not None and (t_ns - t0) / NS_PER_S > seconds:
                 break
             out.append((conn.topic, reader.deserialize(raw, conn.msgtype)))
     return out

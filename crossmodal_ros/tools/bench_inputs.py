@@ -24,6 +24,7 @@ from crossmodal_ros.core.flow import flow_method_label
 from crossmodal_ros.core.geometry import se3_from_xyz_rpy
 from crossmodal_ros.core.inputs import build_model_inputs
 from crossmodal_ros.core.model_inputs import InputsConfig
+from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import AgentHistory, CameraImage, PointCloud, Window
 
 
@@ -50,14 +51,14 @@ def synthetic_window(config: InputsConfig, num_agents: int = 32, num_points: int
     r = rng.uniform(2, 70, num_points)
     a = rng.uniform(-np.pi, np.pi, num_points)
     pts = np.column_stack([r * np.cos(a), r * np.sin(a), rng.uniform(-1.9, 3.0, num_points)]).astype(np.float32)
-    clouds = tuple(PointCloud(int(s * 1e9), "lidar", pts, np.zeros(0, np.float32), np.zeros(0, np.uint16)) for s in steps)
+    clouds = tuple(PointCloud(int(s * NS_PER_S), "lidar", pts, np.zeros(0, np.float32), np.zeros(0, np.uint16)) for s in steps)
     rgb = rng.integers(0, 255, (188, 621, 3), dtype=np.uint8)
     lab = rng.integers(0, 19, (188, 621), dtype=np.uint8)
-    images = tuple(CameraImage(int(s * 1e9), "cam", rgb) for s in steps)
-    labels = tuple(CameraImage(int(s * 1e9), "cam", lab) for s in steps)
+    images = tuple(CameraImage(int(s * NS_PER_S), "cam", rgb) for s in steps)
+    labels = tuple(CameraImage(int(s * NS_PER_S), "cam", lab) for s in steps)
     K = np.array([[360.0, 0.0, 310.5], [0.0, 360.0, 94.0], [0.0, 0.0, 1.0]])
     camera = PinholeCamera(K, 621, 188, camera_extrinsics([1.5, 0.0, 1.6], [0, 0, 0]))
-    return Window(stamp_ns=int(steps[-1] * 1e9), step_stamps_ns=(steps * 1e9).astype(np.int64), dt_s=dt,
+    return Window(stamp_ns=int(steps[-1] * NS_PER_S), step_stamps_ns=(steps * NS_PER_S).astype(np.int64), dt_s=dt,
                   odom_frame_id="odom", T_odom_from_window=np.eye(3), ego_xyyaw_in_window=ego,
                   agents=agents, clouds=clouds, images=images, labels=labels,
                   T_ego_from_lidar=T_ego_from_lidar, camera=camera)

@@ -17,9 +17,9 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from crossmodal_ros.core.stamps import NS_PER_S
 
 LOG = logging.getLogger("crossmodal-import")
-NS = 1_000_000_000
 #: An agent is "moving" when its true position 4 s ahead is at least this far from its current one.
 MOVING_MIN_DISPLACEMENT_M = 1.0
 SCORED_CLASSES = {"vehicle": ("car", "truck", "bus"), "pedestrian": ("pedestrian",), "cyclist": ("cyclist",)}
@@ -140,7 +140,7 @@ def plot_cycle(cycles, gt_path: Path, out_png: str, title: str, at_s: float = 6.
     gt = np.load(gt_path)
     cyc = [c for c in cycles if c.trajectories is not None and c.track_ids is not None]
     t0 = cyc[0].stamp_ns
-    c = min(cyc, key=lambda c: abs((c.stamp_ns - t0) / NS - at_s))
+    c = min(cyc, key=lambda c: abs((c.stamp_ns - t0) / NS_PER_S - at_s))
     e = int(np.argmin(np.abs(gt["ego_stamp_ns"] - c.stamp_ns)))
     ex, ey = gt["ego_x_m"][e], gt["ego_y_m"][e]
     fig, ax = plt.subplots(figsize=(6.5, 6.5), dpi=80)
@@ -150,8 +150,8 @@ def plot_cycle(cycles, gt_path: Path, out_png: str, title: str, at_s: float = 6.
         o = np.argsort(st)
         st, x, y = st[o], x[o], y[o]
         ax.plot(x, y, color="0.8", lw=0.8)
-        past = (st <= c.stamp_ns) & (st >= c.stamp_ns - 2 * NS)
-        fut = (st >= c.stamp_ns) & (st <= c.stamp_ns + 4 * NS)
+        past = (st <= c.stamp_ns) & (st >= c.stamp_ns - 2 * NS_PER_S)
+        fut = (st >= c.stamp_ns) & (st <= c.stamp_ns + 4 * NS_PER_S)
         ax.plot(x[past], y[past], "k-", lw=1.5)
         ax.plot(x[fut], y[fut], color="tab:green", lw=1.5)
     for k, tid in enumerate(c.track_ids):
@@ -164,7 +164,7 @@ def plot_cycle(cycles, gt_path: Path, out_png: str, title: str, at_s: float = 6.
     ax.set_xlim(ex - radius_m, ex + radius_m)
     ax.set_ylim(ey - radius_m, ey + radius_m)
     ax.set_aspect("equal")
-    ax.set_title(f"{title} at t = {(c.stamp_ns - t0) / NS:.1f} s\nblack: past 2 s, green: true 4 s, "
+    ax.set_title(f"{title} at t = {(c.stamp_ns - t0) / NS_PER_S:.1f} s\nblack: past 2 s, green: true 4 s, "
                  "blue: predicted modes, red: ego", fontsize=9)
     ax.set_xlabel("odom x (m)")
     ax.set_ylabel("odom y (m)")
