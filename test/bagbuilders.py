@@ -8,9 +8,9 @@ import numpy as np
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from crossmodal_ros.core.geometry import quaternion_from_yaw
+from crossmodal_ros.core.stamps import NS_PER_S as NS
 from crossmodal_ros.data.rosbags_messages import default_message, jazzy_typestore
 
-NS = 1_000_000_000
 START_NS = 1_700_000_000 * NS
 TOPICS = {
     "lidar": ("/sensing/lidar/points", "sensor_msgs/msg/PointCloud2"),

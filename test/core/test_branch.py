@@ -1,8 +1,8 @@
 import pytest
 
 from crossmodal_ros.core.branch import BranchSelector
+from crossmodal_ros.core.stamps import NS_PER_S as NS
 
-NS = 1_000_000_000
 L, R, M = "lidar", "rgb", "motion_only"
 
 

@@ -1,8 +1,7 @@
 import pytest
 
 from crossmodal_ros.core.buffers import StampedBuffer
-
-NS = 1_000_000_000
+from crossmodal_ros.core.stamps import NS_PER_S as NS
 
 
 @pytest.mark.parametrize("stamps, expected", [

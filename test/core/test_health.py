@@ -2,9 +2,8 @@ import numpy as np
 import pytest
 
 from crossmodal_ros.core.health import INVALID, OK, STALE, HealthMonitor, check_cloud, check_image
+from crossmodal_ros.core.stamps import NS_PER_S as NS
 from crossmodal_ros.core.types import CameraImage, CameraIntrinsics, PointCloud
-
-NS = 1_000_000_000
 
 
 def cloud(points):

@@ -8,6 +8,7 @@ from crossmodal_ros.core.camera import PinholeCamera, camera_extrinsics
 from crossmodal_ros.core.geometry import se2_matrix, se3_from_xyz_rpy, transform_points_2d, invert_se2
 from crossmodal_ros.core.inputs import build_model_inputs, fill_targets, frontal_future_px
 from crossmodal_ros.core.model_inputs import InputsConfig
+from crossmodal_ros.core.stamps import NS_PER_S as NS
 from crossmodal_ros.core.types import (
     AgentHistory, CameraImage, CameraIntrinsics, EgoPose, PointCloud, TrackedObjects, Window,
 )
@@ -17,7 +18,6 @@ CFG = InputsConfig()
 K_CAM = np.array([[360.0, 0.0, 310.5], [0.0, 360.0, 94.0], [0.0, 0.0, 1.0]])
 T_EGO_FROM_CAMERA = camera_extrinsics([1.5, 0.0, 1.6], [0.0, 0.0, 0.0])
 T_EGO_FROM_LIDAR = se3_from_xyz_rpy([1.0, 0.0, 1.8], [0.0, 0.0, 0.0])
-NS = 1_000_000_000
 
 
 def hand_window(k=3, with_sensors=True, camera=True):

@@ -2,10 +2,10 @@ import numpy as np
 import pytest
 
 from crossmodal_ros.core.model_inputs import InputsConfig
+from crossmodal_ros.core.stamps import NS_PER_S as NS
 from crossmodal_ros.core.types import EgoPose, TrackedObjects
 from crossmodal_ros.core.windows import InputPipeline, nearest_neighbors
 
-NS = 1_000_000_000
 DT = NS // 10
 
 

@@ -12,10 +12,10 @@ import numpy as np
 from hypothesis import strategies as st
 
 from bagbuilders import START_NS, camera_info_msg, cloud_msg, image_msg, odom_msg, tracks_msg
+from crossmodal_ros.core.stamps import NS_PER_S as NS
 from crossmodal_ros.data.rosbags_messages import default_message, jazzy_typestore
 
 TS = jazzy_typestore()
-NS = 1_000_000_000
 SPECIALS = np.array([np.nan, np.inf, -np.inf, 0.0, 1e30, -1e-30], np.float64)
 stamps = st.one_of(st.integers(START_NS, START_NS + 20 * NS), st.integers(START_NS, START_NS + 20 * NS),
                    st.integers(START_NS, START_NS + 20 * NS), st.just(0), st.integers(0, 2**62),
