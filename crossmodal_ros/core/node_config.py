@@ -59,6 +59,7 @@ class MarkersConfig:
     line_width_m: float = 0.2
     height_m: float = 0.3
     max_modes: int = 6
+    text: bool = False
 
 
 @dataclass(frozen=True)
@@ -73,6 +74,8 @@ class ExtrinsicsConfig:
 class ModelSelectionConfig:
     checkpoint: str = ""
     num_samples: int = 20
+    num_modes: int = 6
+    mode_temperature: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -114,13 +117,18 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
     "markers.lifetime_s": "Marker lifetime, seconds (0 = forever).",
     "markers.line_width_m": "LINE_STRIP width, metres.",
     "markers.height_m": "Height of the drawn trajectories above the ground, metres.",
-    "markers.max_modes": "At most this many modes per agent are drawn (highest score first).",
+    "markers.max_modes": "At most this many modes per agent are drawn (most probable first; alpha and width by probability).",
+    "markers.text": "Also one text marker per agent (ns <branch>/label): track id, class, top mode probability.",
     "extrinsics.lidar_xyz_m": "LiDAR position in base_link [x, y, z], metres.",
     "extrinsics.lidar_rpy_rad": "LiDAR orientation in base_link [roll, pitch, yaw], radians.",
     "extrinsics.camera_xyz_m": "Camera body position in base_link [x, y, z], metres.",
     "extrinsics.camera_rpy_rad": "Camera body orientation in base_link [roll, pitch, yaw], radians (body frame x forward).",
-    "model.checkpoint": "Model checkpoint (.pt); empty = the shipped default model; 'constant_velocity' = no model.",
+    "model.checkpoint": "Model checkpoint (.pt); empty = the shipped default model; 'constant_velocity', 'kalman_cv' or 'kalman_ctrv' = that kinematic baseline, no model.",
     "model.num_samples": "Trajectory samples per agent (1 = z=0 mode; 20 as the paper).",
+    "model.num_modes": "Published modes per agent: the samples are clustered into at most this many, "
+                       "probability = share of samples (>= 1).",
+    "model.mode_temperature": "Calibration temperature on the cluster share: p ~ share^(1/T), "
+                              "1 = plain share (> 0; fitted on validation data, docs/results.md).",
 }
 
 TRACK_TYPES = (
@@ -177,6 +185,9 @@ def validate(config: NodeConfig) -> NodeConfig:
     need(config.markers.lifetime_s >= 0, "markers.lifetime_s", "must be >= 0")
     need(config.markers.max_modes >= 1, "markers.max_modes", "must be >= 1")
     need(config.model.num_samples >= 1, "model.num_samples", "must be >= 1")
+    need(config.model.num_modes >= 1, "model.num_modes", "must be >= 1")
+    need(isinstance(config.model.mode_temperature, (int, float)) and math.isfinite(config.model.mode_temperature)
+         and config.model.mode_temperature > 0, "model.mode_temperature", "must be a positive number")
     need(config.topics.tracked_objects_type in TRACK_TYPES, "topics.tracked_objects_type", f"must be one of {TRACK_TYPES}")
     for name in ("topics.lidar_points", "topics.camera_image", "topics.camera_info", "topics.tracked_objects",
                  "topics.odometry", "topics.markers", "topics.active_branch"):

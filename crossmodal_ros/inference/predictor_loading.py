@@ -7,7 +7,8 @@ from pathlib import Path
 
 from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.core.node_config import ModelSelectionConfig
-from crossmodal_ros.core.predictor import CONSTANT_VELOCITY, ConstantVelocityPredictor, Predictor
+from crossmodal_ros.core.predictor import (BASELINE_PREDICTORS, CONSTANT_VELOCITY, ConstantVelocityPredictor, Predictor,
+                                           baseline_predictor)
 
 logger = logging.getLogger(__name__)
 
@@ -49,8 +50,8 @@ def default_checkpoint() -> Path | None:
 def load_predictor(model: ModelSelectionConfig) -> tuple[Predictor, str, InputsConfig]:
     """(predictor, model name for diagnostics, the inputs config it needs)."""
     spec = model.checkpoint.strip()
-    if spec == CONSTANT_VELOCITY:
-        return ConstantVelocityPredictor(), CONSTANT_VELOCITY, InputsConfig()
+    if spec in BASELINE_PREDICTORS:  # a kinematic baseline by name (constant_velocity, kalman_cv, kalman_ctrv)
+        return baseline_predictor(spec), spec, InputsConfig()
     path = Path(spec) if spec else default_checkpoint()
     if path is None:
         logger.warning("no shipped checkpoint in %s: every branch is served by constant velocity", models_dir())
@@ -59,4 +60,5 @@ def load_predictor(model: ModelSelectionConfig) -> tuple[Predictor, str, InputsC
         raise PredictorLoadError(f"model.checkpoint '{path}' does not exist")
     from crossmodal_ros.inference.learned_predictor import load_learned_predictor
 
-    return load_learned_predictor(path, num_samples=model.num_samples)
+    return load_learned_predictor(path, num_samples=model.num_samples, num_modes=model.num_modes,
+                                  mode_temperature=model.mode_temperature)
