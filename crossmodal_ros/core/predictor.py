@@ -7,8 +7,9 @@ Backends produce trajectories in the window frame (ego frame at the first observ
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from functools import partial
-from typing import Callable, Protocol
+from typing import Protocol
 
 import numpy as np
 

@@ -5,8 +5,15 @@ import pytest
 
 from crossmodal_ros.core.kalman_ctrv import kalman_ctrv_forecast
 from crossmodal_ros.core.kalman_cv import kalman_cv_forecast
-from crossmodal_ros.core.kalman_noise import (CtrvNoise, CtrvNoiseByClass, CvNoise, CvNoiseByClass,
-                                              KalmanNoiseConfig, load_kalman_noise, noise_table)
+from crossmodal_ros.core.kalman_noise import (
+    CtrvNoise,
+    CtrvNoiseByClass,
+    CvNoise,
+    CvNoiseByClass,
+    KalmanNoiseConfig,
+    load_kalman_noise,
+    noise_table,
+)
 from crossmodal_ros.core.predictor import BASELINE_PREDICTORS, baseline_predictor
 
 DT = 0.4
