@@ -1,19 +1,22 @@
 """``crossmodal-replay BAG``: publish a rosbag2 recording over DDS with its original timing.
 
 Publishes every topic's serialised CDR bytes as recorded (no re-serialisation), ``/clock``
-for ``use_sim_time``, waits for subscribers first, loops, and mutes topics in time windows
-(``--mute /sensing/lidar/points@8-14``) for failover tests.
+for ``use_sim_time``, waits for subscribers first, loops, mutes topics in time windows
+(``--mute /sensing/lidar/points@8-14``) and drops a fraction of a topic's messages at random
+(``--drop /sensing/lidar/points:0.5``, seeded by ``--seed``) for failover tests.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import json
 import logging
 import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -34,6 +37,21 @@ def message_class(type_name: str):
     return getattr(importlib.import_module(f"{package}.msg"), name)
 
 
+def parse_drop(spec: str) -> tuple[str, float]:
+    """Parse ``TOPIC:FRACTION`` (fraction of that topic's messages dropped, 0 <= FRACTION <= 1).
+    Raises ValueError."""
+    topic, sep, fraction = spec.rpartition(":")
+    if not sep or not topic:
+        raise ValueError(f"drop spec {spec!r}: expected TOPIC:FRACTION")
+    try:
+        value = float(fraction)
+    except ValueError:
+        raise ValueError(f"drop spec {spec!r}: FRACTION must be a number") from None
+    if not 0.0 <= value <= 1.0:
+        raise ValueError(f"drop spec {spec!r}: need 0 <= FRACTION <= 1")
+    return topic, value
+
+
 def wait_for_subscribers(node: Node, publishers: dict, timeout_s: float) -> list[str]:
     """Spin until every publisher has a subscriber or ``timeout_s`` passes; returns the topics
     still without one."""
@@ -49,12 +67,20 @@ def wait_for_subscribers(node: Node, publishers: dict, timeout_s: float) -> list
 
 def replay(bag: Path, rate: float = 1.0, loop: bool = False, mutes: list[str] | None = None,
            wait_s: float = 10.0, clock: bool = True, topics: list[str] | None = None,
-           node: Node | None = None, max_loops: int | None = None) -> dict:
-    """Replay ``bag``; returns counts {published, muted, loops}. Uses ``node`` or creates one."""
+           node: Node | None = None, max_loops: int | None = None, drops: list[str] | None = None,
+           seed: int = 0) -> dict:
+    """Replay ``bag``; returns counts {published, muted, dropped, loops, published_by_topic,
+    sent_s_by_topic (bag-relative seconds of what was published, for topics in ``drops`` and
+    ``mutes``)}. ``drops``: ``TOPIC:FRACTION`` specs, drawn with ``numpy.random.default_rng(seed)``
+    in bag order, so a seed drops the same messages every run. Uses ``node`` or creates one."""
     windows = [parse_mute(m) for m in (mutes or [])]
+    drop_fraction = dict(parse_drop(d) for d in (drops or []))
+    rng = np.random.default_rng(seed)
+    watched = set(drop_fraction) | {w.topic for w in windows}
     own_node = node is None
     node = node or Node("crossmodal_replay")
-    counts = {"published": 0, "muted": 0, "loops": 0}
+    counts: dict = {"published": 0, "muted": 0, "dropped": 0, "loops": 0, "published_by_topic": {},
+                    "sent_s_by_topic": {t: [] for t in sorted(watched)}}
     with AnyReader([Path(bag)]) as reader:
         connections = [c for c in reader.connections if topics is None or c.topic in topics]
         publishers = {}
@@ -81,8 +107,16 @@ def replay(bag: Path, rate: float = 1.0, loop: bool = False, mutes: list[str] | 
                 if is_muted(windows, conn.topic, t_rel_s):
                     counts["muted"] += 1
                     continue
+                fraction = drop_fraction.get(conn.topic)
+                if fraction is not None and rng.random() < fraction:
+                    counts["dropped"] += 1
+                    continue
                 publishers[conn.topic].publish(bytes(raw))
                 counts["published"] += 1
+                by_topic = counts["published_by_topic"]
+                by_topic[conn.topic] = by_topic.get(conn.topic, 0) + 1
+                if conn.topic in watched:
+                    counts["sent_s_by_topic"][conn.topic].append(round(t_rel_s, 4))
             counts["loops"] += 1
             if not loop or (max_loops is not None and counts["loops"] >= max_loops):
                 break
@@ -98,6 +132,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--loop", action="store_true", help="start again at the end (stamps jump back)")
     p.add_argument("--mute", action="append", default=[], metavar="TOPIC[@START-END]",
                    help="drop TOPIC between START and END seconds from bag start (END may be empty); repeatable")
+    p.add_argument("--drop", action="append", default=[], metavar="TOPIC:FRACTION",
+                   help="drop this fraction of TOPIC's messages at random (seeded by --seed); repeatable")
+    p.add_argument("--seed", type=int, default=0, help="seed of --drop (default 0)")
+    p.add_argument("--report", type=Path, help="write the counts (and the publication times of muted or "
+                                               "dropped topics) to this JSON file")
     p.add_argument("--wait-subscribers-s", type=float, default=10.0,
                    help="wait this long for subscribers on every topic before starting (default 10)")
     p.add_argument("--no-clock", action="store_true", help="do not publish /clock")
@@ -117,6 +156,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         for m in args.mute:
             parse_mute(m)
+        for d in args.drop:
+            parse_drop(d)
     except ValueError as err:
         logger.error("%s", err)
         return 2
@@ -125,8 +166,12 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     rclpy.init(args=None)
     try:
-        counts = replay(args.bag, args.rate, args.loop, args.mute, args.wait_subscribers_s, not args.no_clock, args.topics)
-        logger.info("done: %d published, %d muted, %d loop(s)", counts["published"], counts["muted"], counts["loops"])
+        counts = replay(args.bag, args.rate, args.loop, args.mute, args.wait_subscribers_s, not args.no_clock, args.topics,
+                        drops=args.drop, seed=args.seed)
+        logger.info("done: %d published, %d muted, %d dropped, %d loop(s)", counts["published"], counts["muted"],
+                    counts["dropped"], counts["loops"])
+        if args.report is not None:
+            args.report.write_text(json.dumps(counts))
     except KeyboardInterrupt:
         pass
     finally:
