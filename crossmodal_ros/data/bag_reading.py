@@ -16,36 +16,18 @@ from typing import Iterator
 
 from crossmodal_ros.core import readers
 from crossmodal_ros.core.muting import MuteWindow, is_muted
+from crossmodal_ros.core.input_kinds import CAMERA, CAMERA_INFO, LIDAR, ODOMETRY, SEMANTIC, TRACKS, input_topics
 from crossmodal_ros.core.node_config import TopicsConfig
 from crossmodal_ros.core.stamps import NS_PER_S
 
 LOG = logging.getLogger(__name__)
 
 
-#: Kinds of core objects yielded, with the InputPipeline method that takes each.
+#: Input kinds (``core.input_kinds``) yielded, with the InputPipeline method that takes each.
 KINDS: dict[str, str] = {
-    "cloud": "add_cloud", "image": "add_image", "labels": "add_labels",
-    "camera_info": "add_camera_info", "tracks": "add_tracks", "odometry": "add_odometry",
+    LIDAR: "add_cloud", CAMERA: "add_image", SEMANTIC: "add_labels",
+    CAMERA_INFO: "add_camera_info", TRACKS: "add_tracks", ODOMETRY: "add_odometry",
 }
-
-
-#: The node's default topics: offline extraction reads what the node subscribes to.
-_NODE_TOPICS = TopicsConfig()
-
-
-@dataclass(frozen=True)
-class BagTopics:
-    """Topic of each input kind (empty string: not read)."""
-
-    cloud: str = _NODE_TOPICS.lidar_points
-    image: str = _NODE_TOPICS.camera_image
-    labels: str = _NODE_TOPICS.camera_semantic
-    camera_info: str = _NODE_TOPICS.camera_info
-    tracks: str = _NODE_TOPICS.tracked_objects
-    odometry: str = _NODE_TOPICS.odometry
-
-    def by_topic(self) -> dict[str, str]:
-        return {getattr(self, k): k for k in KINDS if getattr(self, k)}
 
 
 @dataclass
@@ -58,24 +40,27 @@ class ReadStats:
 
 
 def _convert(kind: str, msg):
-    if kind == "cloud":
+    if kind == LIDAR:
         return readers.read_pointcloud2(msg)
-    if kind == "image":
+    if kind == CAMERA:
         return readers.read_image(msg)
-    if kind == "labels":
+    if kind == SEMANTIC:
         return readers.read_image(msg, expect_mono=True)
-    if kind == "camera_info":
+    if kind == CAMERA_INFO:
         return readers.read_camera_info(msg)
-    if kind == "tracks":
+    if kind == TRACKS:
         return readers.read_tracks(msg)
-    if kind == "odometry":
+    if kind == ODOMETRY:
         return readers.read_odometry(msg)
     raise ValueError(kind)
 
 
-def read_bag(bag_path: str | Path, topics: BagTopics | None = None, mute: tuple[MuteWindow, ...] = (),
+def read_bag(bag_path: str | Path, topics: TopicsConfig | None = None, mute: tuple[MuteWindow, ...] = (),
              kinds: tuple[str, ...] | None = None, stats: ReadStats | None = None) -> Iterator[tuple[str, object]]:
     """Yield ``(kind, core_object)`` for the bag's input messages in log-time order.
+
+    ``kind`` is one of ``core.input_kinds.INPUT_KINDS``; ``topics`` (default: the node's default
+    topics) names the topic of each input, an empty topic is not read.
 
     ``kinds`` restricts what is deserialised (e.g. skip images to save time); ``stats``, when
     given, is filled with counts; ``mute`` (``core.muting.MuteWindow``s, seconds from the bag's first message) drops
@@ -84,8 +69,7 @@ def read_bag(bag_path: str | Path, topics: BagTopics | None = None, mute: tuple[
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
 
-    topics = topics or BagTopics()
-    by_topic = topics.by_topic()
+    by_topic = {topic: kind for kind, topic in input_topics(topics).items() if topic}
     if kinds is not None:
         by_topic = {t: k for t, k in by_topic.items() if k in kinds}
     stats = stats if stats is not None else ReadStats()

@@ -38,8 +38,9 @@ from crossmodal_ros.core.config_loading import config_from_dict, config_to_dict
 from crossmodal_ros.core.flow import flow_method_label
 from crossmodal_ros.core.inputs import MODALITIES, build_model_inputs, fill_targets, frontal_future_px
 from crossmodal_ros.core.model_inputs import InputsConfig, ModelInputs
+from crossmodal_ros.core.node_config import TopicsConfig
 from crossmodal_ros.core.windows import InputPipeline
-from crossmodal_ros.data.bag_reading import BagTopics, ReadStats, feed, read_bag
+from crossmodal_ros.data.bag_reading import ReadStats, feed, read_bag
 from crossmodal_ros.data.ground_truth import GroundTruth, future_targets
 
 LOG = logging.getLogger(__name__)
@@ -180,7 +181,7 @@ class ExtractionStats:
 
 
 def iter_bag_windows(bag_path: str | Path, config: InputsConfig, T_ego_from_lidar: np.ndarray,
-                     T_ego_from_camera: np.ndarray, stride_s: float = 0.4, topics: BagTopics | None = None,
+                     T_ego_from_camera: np.ndarray, stride_s: float = 0.4, topics: TopicsConfig | None = None,
                      read_stats: ReadStats | None = None):
     """Replay a bag through an ``InputPipeline``; yield ``(stamp_ns, window_or_None, reason)`` at
     the first tracks message whose stamp is a full observed span (T_obs - 1) x dt after the
@@ -219,7 +220,7 @@ def iter_bag_windows(bag_path: str | Path, config: InputsConfig, T_ego_from_lida
 def extract_bag(bag_path: str | Path, out_dir: str | Path, config: InputsConfig | None = None,
                 stride_s: float = 0.4, modalities=MODALITIES, ground_truth_path: str | Path | None = None,
                 extrinsics_path: str | Path | None = None, shard_size: int = 256,
-                topics: BagTopics | None = None, progress_position: int | None = None) -> ExtractionStats:
+                topics: TopicsConfig | None = None, progress_position: int | None = None) -> ExtractionStats:
     """Extract one bag's samples into ``<out_dir>/shards/`` and write ``<out_dir>/parts/<bag>.json``
     (its stats + sample index; ``build_dataset`` merges parts into ``dataset.json``).
 

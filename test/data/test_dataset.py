@@ -10,8 +10,10 @@ import yaml
 
 from crossmodal_ros.core.camera import camera_extrinsics
 from crossmodal_ros.core.geometry import quaternion_from_yaw, se3_from_xyz_rpy, invert_se2, se2_matrix, transform_points_2d
+from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS, INPUT_KINDS, MESSAGE_TYPE
 from crossmodal_ros.core.inputs import build_model_inputs, fill_targets
 from crossmodal_ros.core.model_inputs import InputsConfig
+from crossmodal_ros.core.stamps import NS_PER_S as NS
 from crossmodal_ros.core.windows import InputPipeline
 from crossmodal_ros.data.bag_reading import read_bag, feed, ReadStats
 from crossmodal_ros.data.dataset import (
@@ -20,7 +22,6 @@ from crossmodal_ros.data.dataset import (
 from crossmodal_ros.data.ground_truth import GroundTruth, future_targets
 from crossmodal_ros.core.muting import MuteWindow
 
-NS = 1_000_000_000
 K_CAM = np.array([[360.8, 0.0, 304.8], [0.0, 360.8, 86.5], [0.0, 0.0, 1.0]])
 T_LIDAR = se3_from_xyz_rpy([1.0, 0.0, 1.8], [0, 0, 0])
 T_CAM = camera_extrinsics([1.6, 0.0, 1.5], [0, 0, 0])
@@ -89,13 +90,7 @@ def write_bag(root: Path) -> Path:
     assoc = {"assoc_stamp_ns": [], "assoc_track_id": [], "assoc_agent_id": []}
     ego = {"ego_stamp_ns": [], "ego_x_m": [], "ego_y_m": [], "ego_yaw_rad": []}
     with Writer(bag, version=9) as w:
-        c = {name: w.add_connection(topic, typ, typestore=ts) for name, topic, typ in [
-            ("cloud", "/sensing/lidar/points", "sensor_msgs/msg/PointCloud2"),
-            ("image", "/sensing/camera/front/image_raw", "sensor_msgs/msg/Image"),
-            ("labels", "/sensing/camera/front/semantic", "sensor_msgs/msg/Image"),
-            ("info", "/sensing/camera/front/camera_info", "sensor_msgs/msg/CameraInfo"),
-            ("tracks", "/perception/tracked_objects", "visualization_msgs/msg/MarkerArray"),
-            ("odom", "/localization/odometry", "nav_msgs/msg/Odometry")]}
+        c = {kind: w.add_connection(DEFAULT_TOPICS[kind], MESSAGE_TYPE[kind], typestore=ts) for kind in INPUT_KINDS}
 
         def put(name, stamp, msg):
             w.write(c[name], stamp, ts.serialize_cdr(msg, c[name].msgtype))
@@ -104,7 +99,7 @@ def write_bag(root: Path) -> Path:
             stamp = i * NS // 10
             t = i / 10
             exy, eyaw = ego_pose(t)
-            put("odom", stamp, T["nav_msgs/msg/Odometry"](
+            put("odometry", stamp, T["nav_msgs/msg/Odometry"](
                 header=header(stamp, "odom"), child_frame_id="base_link",
                 pose=PoseCov(pose=pose(exy[0], exy[1], 0.0, eyaw), covariance=np.zeros(36)),
                 twist=TwistCov(twist=Twist(linear=Vec3(x=EGO_SPEED, y=0.0, z=0.0), angular=Vec3(x=0.0, y=0.0, z=EGO_YAW_RATE)),
@@ -112,16 +107,16 @@ def write_bag(root: Path) -> Path:
             T_ego_from_odom = invert_se2(se2_matrix(exy[0], exy[1], eyaw))
             wall_ego = np.column_stack([transform_points_2d(T_ego_from_odom, wall[:, :2]), wall[:, 2]])
             pts = (wall_ego - T_LIDAR[:3, 3]).astype(np.float32)
-            put("cloud", stamp, T["sensor_msgs/msg/PointCloud2"](
+            put("lidar", stamp, T["sensor_msgs/msg/PointCloud2"](
                 header=header(stamp, "lidar"), height=1, width=len(pts), fields=fields, is_bigendian=False,
                 point_step=12, row_step=12 * len(pts), data=pts.tobytes() and np.frombuffer(pts.tobytes(), np.uint8),
                 is_dense=True))
-            for name, img, enc, ch in (("image", rgb, "rgb8", 3), ("labels", labels_img, "mono8", 1)):
+            for name, img, enc, ch in (("camera", rgb, "rgb8", 3), ("semantic", labels_img, "mono8", 1)):
                 put(name, stamp, T["sensor_msgs/msg/Image"](
                     header=header(stamp, "camera_front_optical"), height=188, width=621, encoding=enc,
                     is_bigendian=0, step=621 * ch, data=np.ascontiguousarray(img).reshape(-1)))
             if i % 10 == 0:
-                put("info", stamp, T["sensor_msgs/msg/CameraInfo"](
+                put("camera_info", stamp, T["sensor_msgs/msg/CameraInfo"](
                     header=header(stamp, "camera_front_optical"), height=188, width=621, distortion_model="plumb_bob",
                     d=np.zeros(5), k=K_CAM.reshape(-1), r=np.eye(3).reshape(-1),
                     p=np.concatenate([K_CAM, np.zeros((3, 1))], axis=1).reshape(-1), binning_x=0, binning_y=0,
@@ -152,12 +147,12 @@ def bag(tmp_path_factory):
 def test_read_bag_converts_and_mutes(bag):
     stats = ReadStats()
     kinds = [k for k, _ in read_bag(bag, stats=stats)]
-    assert stats.yielded["tracks"] == 81 and stats.yielded["cloud"] == 81 and stats.yielded["camera_info"] == 9
+    assert stats.yielded["tracks"] == 81 and stats.yielded["lidar"] == 81 and stats.yielded["camera_info"] == 9
     assert not stats.errors
     stats2 = ReadStats()
-    list(read_bag(bag, mute=(MuteWindow("/sensing/lidar/points", 2.0, 4.0),), stats=stats2))
-    assert stats2.muted["cloud"] == 20 and stats2.yielded["cloud"] == 61
-    assert set(kinds) == {"cloud", "image", "labels", "camera_info", "tracks", "odometry"}
+    list(read_bag(bag, mute=(MuteWindow(DEFAULT_TOPICS["lidar"], 2.0, 4.0),), stats=stats2))
+    assert stats2.muted["lidar"] == 20 and stats2.yielded["lidar"] == 61
+    assert set(kinds) == set(INPUT_KINDS)
 
 
 def test_ground_truth_interpolation_and_targets(bag):
