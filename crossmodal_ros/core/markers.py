@@ -1,9 +1,11 @@
 """Marker specifications for predicted trajectories, independent of any message library.
 
-``ros/markers.py`` turns these into rclpy messages; the offline bag writer turns them into
+``ros/conversions.py`` turns these into messages (CDR bytes); the offline bag writer into
 ``rosbags`` messages. One LINE_STRIP per agent and mode; namespace ``<branch>/mode_<rank>``
-(so the namespace tells which branch produced it), id = track id folded into int32; alpha
-falls with rank.
+(so the namespace tells which branch produced it; rank 0 = the most probable mode), id = track
+id folded into int32; alpha and line width grow with the mode's probability (not its rank), so
+a 0.9 mode is drawn solid and wide, a 0.05 one faint and thin. Optionally one TEXT_VIEW_FACING
+marker per agent (ns ``<branch>/label``: track id, class, top probability).
 """
 
 from __future__ import annotations
@@ -23,12 +25,42 @@ CLASS_COLORS = {
 
 @dataclass(frozen=True)
 class LineStrip:
-    """One trajectory to draw: ``points_xyz_m`` (T, 3) in ``frame_id``; ``rgba`` in [0, 1]."""
+    """One trajectory to draw: ``points_xyz_m`` (T, 3) in ``frame_id``; ``rgba`` in [0, 1];
+    ``width_scale`` multiplies ``markers.line_width_m``."""
 
     ns: str
     marker_id: int
     points_xyz_m: np.ndarray
     rgba: tuple[float, float, float, float]
+    width_scale: float = 1.0
+
+
+@dataclass(frozen=True)
+class TextLabel:
+    """A TEXT_VIEW_FACING marker: ``text`` at ``position_xyz_m`` in ``frame_id``, ``height_m`` tall."""
+
+    ns: str
+    marker_id: int
+    position_xyz_m: tuple[float, float, float]
+    text: str
+    rgba: tuple[float, float, float, float]
+    height_m: float = 0.8
+
+
+#: Lowest alpha / width share drawn (a mode of probability 0+).
+MIN_ALPHA = 0.15
+MIN_WIDTH_SCALE = 0.5
+
+
+def probability_alpha(probability: float) -> float:
+    """Alpha of a mode of ``probability``: 0.15 + 0.85 sqrt(p) (1 at p = 1, 0.62 at 0.3, 0.34 at 0.05;
+    the square root keeps the many small modes of a spread-out agent visible)."""
+    return float(MIN_ALPHA + (1.0 - MIN_ALPHA) * np.sqrt(np.clip(probability, 0.0, 1.0)))
+
+
+def probability_width_scale(probability: float) -> float:
+    """Line width share of a mode of ``probability``: 0.5 + 0.5 sqrt(p)."""
+    return float(MIN_WIDTH_SCALE + (1.0 - MIN_WIDTH_SCALE) * np.sqrt(np.clip(probability, 0.0, 1.0)))
 
 
 def marker_id(track_id: int) -> int:
@@ -43,33 +75,66 @@ def rank_alpha(rank: int, num_modes: int) -> float:
     return float(1.0 - 0.75 * rank / (num_modes - 1))
 
 
+def _order_and_probabilities(predictions: Predictions) -> tuple[np.ndarray, np.ndarray]:
+    """(A, K) mode order (most probable first) and the probabilities in that order."""
+    p = np.asarray(predictions.probabilities, dtype=np.float64)
+    A = predictions.num_agents
+    p = p.reshape(A, -1) if p.size else np.zeros((A, 1))
+    order = np.argsort(-p, axis=1, kind="stable")
+    return order, np.take_along_axis(p, order, axis=1)
+
+
 def line_strips(predictions: Predictions, max_modes: int, height_m: float) -> list[LineStrip]:
-    """LINE_STRIPs for every agent and its ``max_modes`` best modes (by score).
+    """LINE_STRIPs for every agent and its ``max_modes`` most probable modes; modes of
+    probability 0 (empty clusters) are not drawn.
 
     Vectorised: the selected modes of all agents are gathered and the points (start + T steps,
     float64 x/y/z) built in one array; only the ``LineStrip`` objects are made per strip."""
-    K, N = predictions.scores.shape[:2] if predictions.scores.ndim == 2 else (predictions.num_agents, 1)
-    if K == 0:
+    traj = np.asarray(predictions.trajectories)
+    A = predictions.num_agents
+    if A == 0:
         return []
-    order = np.argsort(-predictions.scores, axis=1, kind="stable") if predictions.scores.ndim == 2 \
-        else np.zeros((K, N), int)
-    shown = min(max_modes, N)
+    if traj.ndim == 3:
+        traj = traj[:, None]
+    order, probs = _order_and_probabilities(predictions)
+    shown = min(max_modes, order.shape[1], traj.shape[1])
     sel = order[:, :shown]
-    xy = np.asarray(predictions.trajectories)[np.arange(K)[:, None], sel]  # (K, shown, T, 2)
+    xy = traj[np.arange(A)[:, None], sel]  # (A, shown, T, 2)
     if predictions.current_xy is not None:
-        start = np.broadcast_to(np.asarray(predictions.current_xy)[:, None, None, :], (K, shown, 1, 2))
+        start = np.broadcast_to(np.asarray(predictions.current_xy)[:, None, None, :], (A, shown, 1, 2))
         xy = np.concatenate([start.astype(xy.dtype, copy=False), xy], axis=2)
     pts = np.empty(xy.shape[:-1] + (3,), np.float64)
     pts[..., :2] = xy
     pts[..., 2] = height_m
     names = [f"{predictions.branch}/mode_{rank}" for rank in range(shown)]
-    alphas = [rank_alpha(rank, shown) for rank in range(shown)]
     strips = []
-    for k in range(K):
+    for k in range(A):
         c = int(predictions.class_ids[k])
         r, g, b = CLASS_COLORS[AGENT_CLASSES[c] if 0 <= c < len(AGENT_CLASSES) else "unknown"]
         mid = marker_id(predictions.track_ids[k])
         pk = pts[k]
-        strips.extend(LineStrip(ns=names[rank], marker_id=mid, points_xyz_m=pk[rank], rgba=(r, g, b, alphas[rank]))
-                      for rank in range(shown))
+        for rank in range(shown):
+            p = float(probs[k, rank])
+            if p <= 0.0:
+                continue
+            strips.append(LineStrip(ns=names[rank], marker_id=mid, points_xyz_m=pk[rank],
+                                    rgba=(r, g, b, probability_alpha(p)), width_scale=probability_width_scale(p)))
     return strips
+
+
+def text_labels(predictions: Predictions, height_m: float, above_m: float = 2.0) -> list[TextLabel]:
+    """One label per agent at its current position, ``above_m`` over the strips: ``"<track id>
+    <class> <top probability>"`` (e.g. ``"17 car 0.62"``); white, ns ``<branch>/label``."""
+    if predictions.num_agents == 0 or predictions.current_xy is None:
+        return []
+    _, probs = _order_and_probabilities(predictions)
+    xy = np.asarray(predictions.current_xy, dtype=np.float64)
+    out = []
+    for k in range(predictions.num_agents):
+        c = int(predictions.class_ids[k])
+        name = AGENT_CLASSES[c] if 0 <= c < len(AGENT_CLASSES) else "unknown"
+        out.append(TextLabel(ns=f"{predictions.branch}/label", marker_id=marker_id(predictions.track_ids[k]),
+                             position_xyz_m=(float(xy[k, 0]), float(xy[k, 1]), float(height_m + above_m)),
+                             text=f"{int(predictions.track_ids[k])} {name} {probs[k, 0]:.2f}",
+                             rgba=(1.0, 1.0, 1.0, 1.0)))
+    return out

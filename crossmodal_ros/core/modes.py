@@ -150,3 +150,17 @@ def single_mode(trajectories: np.ndarray) -> Modes:
     A = trajectories.shape[0]
     return Modes(trajectories=trajectories[:, :1], probabilities=np.ones((A, 1), np.float32),
                  assignment=np.zeros((A, trajectories.shape[1]), np.int64), mass=np.ones((A, 1), np.float32))
+
+
+def mode_means(samples: np.ndarray, assignment: np.ndarray, num_modes: int) -> np.ndarray:
+    """Per-mode means of other coordinates of the same samples (e.g. the frontal pixels of samples
+    clustered in metres): ``samples`` (A, N, T, 2), ``assignment`` (A, N) ranks -> (A, K, T, 2)
+    float32; a mode without samples is NaN."""
+    samples = np.asarray(samples, dtype=np.float64)
+    A, N, T, _ = samples.shape
+    onehot = (assignment[:, :, None] == np.arange(num_modes)[None, None, :]).astype(np.float64)
+    counts = onehot.sum(axis=1)  # (A, K)
+    sums = np.einsum("ank,and->akd", onehot, samples.reshape(A, N, T * 2))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        means = sums / counts[:, :, None]
+    return means.reshape(A, num_modes, T, 2).astype(np.float32)

@@ -138,14 +138,20 @@ class EgoPose:
 
 @dataclass
 class Predictions:
-    """What a ``Predictor.step`` returns for one window.
+    """What a ``Predictor.step`` returns for one window: A agents, K published modes each.
 
-    ``trajectories`` (K, N, T_pred, 2) float32 in ``frame_id`` metres (``T_pred`` = 10 at 0.4 s),
-    ``scores`` (K, N) in [0, 1] (rank/confidence; higher first), ``track_ids`` (K,) int64,
-    ``class_ids`` (K,) int64. ``stamp_ns`` is the tracks' stamp that triggered the cycle.
-    ``branch`` is one of ``BRANCHES``; ``backend`` names what produced them
-    (e.g. ``constant_velocity`` or a model id) so diagnostics can say so.
-    ``frontal_px`` optionally holds the frontal-view pixel trajectories (K, N, T_pred, 2).
+    ``trajectories`` (A, K, T_pred, 2) float32 in ``frame_id`` metres (``T_pred`` = 10 at 0.4 s),
+    the modes sorted by probability (mode 0 the most probable; ``core.modes``);
+    ``probabilities`` (A, K) float32 in [0, 1], each row summing to 1 (a kinematic baseline: K = 1,
+    probability 1); ``scores`` is the same array (kept for older callers). ``samples``
+    optionally holds the model's N raw draws (A, N, T_pred, 2) in ``frame_id`` metres, for the
+    best-of-N metrics. ``track_ids`` (A,) int64, ``class_ids`` (A,) int64. ``stamp_ns`` is the
+    tracks' stamp that triggered the cycle. ``branch`` is one of ``BRANCHES``; ``backend`` names
+    what produced them (e.g. ``constant_velocity`` or a model id) so diagnostics can say so.
+    ``frontal_px`` optionally holds the frontal-view pixel modes (A, K, T_pred, 2) as the rgb
+    branch's model made them (NaN rows for agents it did not serve). ``kinematic`` (A,) bool marks
+    agents served by a kinematic predictor instead of the model (beyond ``max_agents``, a
+    skipped class, or the whole branch); ``None`` = none.
     """
 
     stamp_ns: int
@@ -158,12 +164,26 @@ class Predictions:
     backend: str
     dt_s: float = 0.4
     frontal_px: np.ndarray | None = None
-    current_xy: np.ndarray | None = None  # (K, 2) last observed positions in frame_id
+    current_xy: np.ndarray | None = None  # (A, 2) last observed positions in frame_id
     stage_ms: dict[str, float] = field(default_factory=dict)
+    probabilities: np.ndarray | None = None
+    samples: np.ndarray | None = None
+    kinematic: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.probabilities is None:  # older callers give scores only: normalise them per agent
+            s = np.asarray(self.scores, dtype=np.float32)
+            s = s[:, None] if s.ndim == 1 else s
+            total = s.sum(axis=1, keepdims=True)
+            self.probabilities = np.where(total > 0, s / np.where(total > 0, total, 1.0), 1.0 / max(s.shape[1], 1))
 
     @property
     def num_agents(self) -> int:
         return int(self.track_ids.shape[0])
+
+    @property
+    def num_modes(self) -> int:
+        return int(self.trajectories.shape[1]) if self.trajectories.ndim == 4 else 1
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
 from crossmodal_ros.core.frontal import frontal_camera, frontal_xy_from_px
 from crossmodal_ros.core.inputs import build_model_inputs
 from crossmodal_ros.core.model_inputs import InputsConfig
+from crossmodal_ros.core.modes import DEFAULT_NUM_MODES, mode_means, select_modes
 from crossmodal_ros.core.predictor import CONSTANT_VELOCITY, current_positions, to_output_frame
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import BRANCH_LIDAR, BRANCH_MOTION_ONLY, BRANCH_RGB, Predictions, Window
@@ -27,8 +28,10 @@ MODALITY_OF_BRANCH = {BRANCH_LIDAR: "bev", BRANCH_RGB: "frontal"}
 class LearnedPredictor:
     """``model`` is a ``SharedCrossModalModel`` in eval mode; ``name`` is reported in diagnostics."""
 
-    def __init__(self, model, inputs: InputsConfig, name: str, num_samples: int, seed: int = 0):
+    def __init__(self, model, inputs: InputsConfig, name: str, num_samples: int, seed: int = 0,
+                 num_modes: int = DEFAULT_NUM_MODES, mode_temperature: float = 1.0):
         self.model, self.inputs, self.name, self.num_samples = model, inputs, name, num_samples
+        self.num_modes, self.mode_temperature = num_modes, mode_temperature
         self.generator = torch.Generator().manual_seed(seed)
 
     def backend_name(self, branch: str) -> str:
@@ -41,6 +44,7 @@ class LearnedPredictor:
         stage: dict[str, float] = {}
         cv = constant_velocity_forecast(a.past_xy_m, a.past_valid, window.dt_s, self.inputs.predicted_steps)
         backend = self.backend_name(branch)
+        frontal_px = None
         if backend == CONSTANT_VELOCITY or a.num_agents == 0 or (branch == BRANCH_RGB and window.camera is None):
             traj_window = cv
             backend = CONSTANT_VELOCITY
@@ -62,13 +66,18 @@ class LearnedPredictor:
                 usable = ok.all(axis=(1, 2)) & inputs.frontal_valid.astype(bool)
                 fallback = np.broadcast_to(cv, out.shape)
                 traj_window = np.where(usable[:, None, None, None], xy, fallback).astype(np.float32)
-        n = traj_window.shape[1]
-        scores = np.tile(np.linspace(1.0, 0.5, n, dtype=np.float32), (a.num_agents, 1)) if n > 1 else \
-            np.ones((a.num_agents, 1), np.float32)
+                frontal_px = np.where(usable[:, None, None, None], out, np.nan).astype(np.float32)
+        t0 = time.perf_counter()
+        modes = select_modes(traj_window, self.num_modes, self.mode_temperature)
+        if frontal_px is not None:  # the pixel modes: the same clusters, averaged in the image
+            frontal_px = mode_means(frontal_px, modes.assignment, modes.num_modes)
+        stage["modes"] = (time.perf_counter() - t0) * 1e3
+        samples = to_output_frame(traj_window, window) if traj_window.shape[1] > 1 else None
         return Predictions(
             stamp_ns=window.stamp_ns, frame_id=window.odom_frame_id, track_ids=a.track_ids, class_ids=a.class_ids,
-            trajectories=to_output_frame(traj_window, window), scores=scores, branch=branch, backend=backend,
-            dt_s=window.dt_s, current_xy=current_positions(window), stage_ms=stage,
+            trajectories=to_output_frame(modes.trajectories, window), scores=modes.probabilities, branch=branch,
+            backend=backend, dt_s=window.dt_s, frontal_px=frontal_px, current_xy=current_positions(window),
+            stage_ms=stage, probabilities=modes.probabilities, samples=samples,
         )
 
 
@@ -94,7 +103,8 @@ def warm_up_window(inputs: InputsConfig) -> Window:
                   camera=camera)
 
 
-def load_learned_predictor(path: Path, num_samples: int) -> tuple[LearnedPredictor, str, InputsConfig]:
+def load_learned_predictor(path: Path, num_samples: int, num_modes: int = DEFAULT_NUM_MODES,
+                           mode_temperature: float = 1.0) -> tuple[LearnedPredictor, str, InputsConfig]:
     """Load a checkpoint; raises ``PredictorLoadError`` with one line on any problem."""
     from crossmodal_ros.inference.predictor_loading import PredictorLoadError
     from crossmodal_ros.inference.checkpoint import inputs_config_of, load_checkpoint, model_from_checkpoint
@@ -107,7 +117,8 @@ def load_learned_predictor(path: Path, num_samples: int) -> tuple[LearnedPredict
         first_line = (str(err).strip().splitlines() or [""])[0]
         raise PredictorLoadError(f"cannot load model.checkpoint '{path}': {type(err).__name__}: {first_line}") from None
     name = str(ckpt.get("name") or ckpt.get("variant") or Path(path).stem)
-    predictor = LearnedPredictor(model, inputs, name, num_samples)
+    predictor = LearnedPredictor(model, inputs, name, num_samples, num_modes=num_modes,
+                                 mode_temperature=mode_temperature)
     window = warm_up_window(inputs)
     for branch in (BRANCH_LIDAR, BRANCH_RGB):  # first passes are several times slower than the rest
         predictor.step(window, branch)

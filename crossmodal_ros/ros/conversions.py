@@ -12,7 +12,7 @@ from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from crossmodal_ros.core.diagnostics import Status
-from crossmodal_ros.core.markers import LineStrip
+from crossmodal_ros.core.markers import LineStrip, TextLabel
 from crossmodal_ros.core.stamps import NS_PER_S
 
 
@@ -25,8 +25,10 @@ def duration_msg(seconds: float) -> Duration:
     return Duration(sec=ns // NS_PER_S, nanosec=ns % NS_PER_S)
 
 
-def marker_array(strips: list[LineStrip], stamp_ns: int, frame_id: str, lifetime_s: float, width_m: float) -> MarkerArray:
-    """DELETEALL first, then one LINE_STRIP per strip, stamped with the tracks' stamp."""
+def marker_array(strips: list[LineStrip], stamp_ns: int, frame_id: str, lifetime_s: float, width_m: float,
+                 labels: list[TextLabel] = ()) -> MarkerArray:
+    """DELETEALL first, then one LINE_STRIP per strip (width ``width_m`` x its ``width_scale``),
+    then one TEXT_VIEW_FACING per label, stamped with the tracks' stamp."""
     stamp = time_msg(stamp_ns)
     out = MarkerArray()
     clear = Marker()
@@ -40,15 +42,27 @@ def marker_array(strips: list[LineStrip], stamp_ns: int, frame_id: str, lifetime
         m.ns, m.id = s.ns, s.marker_id
         m.type, m.action = Marker.LINE_STRIP, Marker.ADD
         m.pose.orientation.w = 1.0
-        m.scale.x = float(width_m)
+        m.scale.x = float(width_m) * float(s.width_scale)
         m.color = ColorRGBA(r=s.rgba[0], g=s.rgba[1], b=s.rgba[2], a=s.rgba[3])
         m.lifetime = lifetime
         m.points = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in s.points_xyz_m]
         out.markers.append(m)
+    for t in labels:
+        m = Marker()
+        m.header.stamp, m.header.frame_id = stamp, frame_id
+        m.ns, m.id = t.ns, t.marker_id
+        m.type, m.action = Marker.TEXT_VIEW_FACING, Marker.ADD
+        m.pose.position.x, m.pose.position.y, m.pose.position.z = (float(v) for v in t.position_xyz_m)
+        m.pose.orientation.w = 1.0
+        m.scale.z = float(t.height_m)
+        m.color = ColorRGBA(r=t.rgba[0], g=t.rgba[1], b=t.rgba[2], a=t.rgba[3])
+        m.lifetime = lifetime
+        m.text = t.text
+        out.markers.append(m)
     return out
 
 
-_LINE_STRIP, _ADD, _DELETEALL = Marker.LINE_STRIP, Marker.ADD, Marker.DELETEALL
+_LINE_STRIP, _ADD, _DELETEALL, _TEXT = Marker.LINE_STRIP, Marker.ADD, Marker.DELETEALL, Marker.TEXT_VIEW_FACING
 _I_I = struct.Struct("<iI")
 _3I = struct.Struct("<iii")
 _POSE_SCALE = struct.Struct("<10d")
@@ -81,8 +95,10 @@ class _CdrWriter:
 
 
 def _marker_cdr(w: _CdrWriter, sec: int, nanosec: int, frame: bytes, ns: bytes, marker_id: int, mtype: int,
-                action: int, scale_x: float, rgba, lifetime: tuple[int, int], points: np.ndarray | None) -> None:
-    """One visualization_msgs/Marker (identity pose, empty colors/texture/uv/text/mesh)."""
+                action: int, scale_x: float, rgba, lifetime: tuple[int, int], points: np.ndarray | None,
+                position=(0.0, 0.0, 0.0), scale_z: float = 0.0, text: bytes = b"\x00") -> None:
+    """One visualization_msgs/Marker (unrotated pose at ``position``, empty colors/texture/uv/mesh;
+    ``text`` = UTF-8 + NUL)."""
     w.align(4)
     w.buf += _I_I.pack(sec, nanosec)
     w.string(frame)
@@ -90,7 +106,8 @@ def _marker_cdr(w: _CdrWriter, sec: int, nanosec: int, frame: bytes, ns: bytes, 
     w.align(4)
     w.buf += _3I.pack(marker_id, mtype, action)
     w.align(8)
-    w.buf += _POSE_SCALE.pack(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, scale_x, 0.0, 0.0)
+    w.buf += _POSE_SCALE.pack(float(position[0]), float(position[1]), float(position[2]), 0.0, 0.0, 0.0, 1.0,
+                              scale_x, 0.0, scale_z)
     w.buf += _COLOR_LIFE.pack(rgba[0], rgba[1], rgba[2], rgba[3], lifetime[0], lifetime[1])
     w.buf += b"\x00"  # frame_locked
     n = 0 if points is None else len(points)
@@ -106,7 +123,7 @@ def _marker_cdr(w: _CdrWriter, sec: int, nanosec: int, frame: bytes, ns: bytes, 
     w.string(b"\x00")  # texture.format
     w.u32(0)  # texture.data
     w.u32(0)  # uv_coordinates
-    w.string(b"\x00")  # text
+    w.string(text)
     w.string(b"\x00")  # mesh_resource
     w.string(b"\x00")  # mesh_file.filename
     w.u32(0)  # mesh_file.data
@@ -130,7 +147,8 @@ def _cdr_string_padded(text: str) -> bytes:
     return out + bytes(-len(out) % 4)
 
 
-def marker_array_cdr(strips: list[LineStrip], stamp_ns: int, frame_id: str, lifetime_s: float, width_m: float) -> bytes:
+def marker_array_cdr(strips: list[LineStrip], stamp_ns: int, frame_id: str, lifetime_s: float, width_m: float,
+                     labels: list[TextLabel] = ()) -> bytes:
     """The serialised (CDR) bytes of ``marker_array(...)``, built directly: what the node publishes
     (``Publisher.publish(bytes)``). Building rclpy Marker/Point objects and serialising them costs
     ~25 ms for 32 agents x 6 modes on the development VM; this takes about 1 ms. Decodes to the
@@ -142,7 +160,7 @@ def marker_array_cdr(strips: list[LineStrip], stamp_ns: int, frame_id: str, life
     lifetime = (int(life.sec), int(life.nanosec))
     frame = frame_id.encode() + b"\x00"
     w = _CdrWriter()
-    w.u32(len(strips) + 1)
+    w.u32(len(strips) + len(labels) + 1)
     _marker_cdr(w, sec, nanosec, frame, b"\x00", 0, 0, _DELETEALL, 0.0, (0.0, 0.0, 0.0, 0.0), (0, 0), None)
     buf = w.buf
     stamp_frame = _I_I.pack(sec, nanosec) + _cdr_string_padded(frame_id)
@@ -162,11 +180,15 @@ def marker_array_cdr(strips: list[LineStrip], stamp_ns: int, frame_id: str, life
             buf += bytes(pad)
         pts = s.points_xyz_m
         r = s.rgba
-        buf += _BODY.pack(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, width, 0.0, 0.0, r[0], r[1], r[2], r[3],
+        buf += _BODY.pack(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, width * s.width_scale, 0.0, 0.0, r[0], r[1], r[2], r[3],
                           lifetime[0], lifetime[1], False, len(pts))
         if len(pts):
             buf += np.ascontiguousarray(pts, dtype="<f8").tobytes()
         buf += _MARKER_TAIL
+    for t in labels:
+        _marker_cdr(w, sec, nanosec, frame, t.ns.encode() + b"\x00", int(t.marker_id), _TEXT, _ADD, 0.0, t.rgba,
+                    lifetime, None, position=t.position_xyz_m, scale_z=float(t.height_m),
+                    text=t.text.encode() + b"\x00")
     return bytes(buf)
 
 

@@ -24,7 +24,7 @@ from crossmodal_ros.core.config_loading import ConfigError
 from crossmodal_ros.core.diagnostics import cycle_statuses
 from crossmodal_ros.core.engine import CycleResult, PredictionEngine
 from crossmodal_ros.core.gc_freeze import freeze_startup_objects
-from crossmodal_ros.core.markers import line_strips
+from crossmodal_ros.core.markers import line_strips, text_labels
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.inference.predictor_loading import PredictorLoadError, load_predictor
 from crossmodal_ros.ros.conversions import diagnostic_array, marker_array_cdr
@@ -112,8 +112,10 @@ class PredictorNode(Node):
         pred = result.predictions
         if pred is not None:
             strips = line_strips(pred, cfg.max_modes, cfg.height_m)
+            labels = text_labels(pred, cfg.height_m) if cfg.text else []
             # CDR bytes built directly (10x faster than rclpy Marker/Point objects + serialisation)
-            self.markers_pub.publish(marker_array_cdr(strips, pred.stamp_ns, pred.frame_id, cfg.lifetime_s, cfg.line_width_m))
+            self.markers_pub.publish(marker_array_cdr(strips, pred.stamp_ns, pred.frame_id, cfg.lifetime_s,
+                                                      cfg.line_width_m, labels))
         branch = result.decision.branch
         if branch != self._last_branch:
             self.branch_pub.publish(String(data=branch))
