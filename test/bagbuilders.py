@@ -8,17 +8,13 @@ import numpy as np
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from crossmodal_ros.core.geometry import quaternion_from_yaw
+from crossmodal_ros.core.input_kinds import CAMERA, CAMERA_INFO, DEFAULT_TOPICS, LIDAR, MESSAGE_TYPE, ODOMETRY, TRACKS
 from crossmodal_ros.core.stamps import NS_PER_S as NS
 from crossmodal_ros.data.rosbags_messages import default_message, jazzy_typestore
 
 START_NS = 1_700_000_000 * NS
-TOPICS = {
-    "lidar": ("/sensing/lidar/points", "sensor_msgs/msg/PointCloud2"),
-    "image": ("/sensing/camera/front/image_raw", "sensor_msgs/msg/Image"),
-    "info": ("/sensing/camera/front/camera_info", "sensor_msgs/msg/CameraInfo"),
-    "tracks": ("/perception/tracked_objects", "visualization_msgs/msg/MarkerArray"),
-    "odom": ("/localization/odometry", "nav_msgs/msg/Odometry"),
-}
+#: Input kind -> (topic, message type) of the inputs the tiny bags carry (no semantic labels).
+TOPICS = {kind: (DEFAULT_TOPICS[kind], MESSAGE_TYPE[kind]) for kind in (LIDAR, CAMERA, CAMERA_INFO, TRACKS, ODOMETRY)}
 
 
 def header(ts, stamp_ns: int, frame_id: str):
@@ -108,9 +104,9 @@ def write_tiny_bag(path: Path, duration_s: float = 6.0, rate_hz: float = 10.0, n
                 gt["assoc_stamp_ns"].append(t)
                 gt["assoc_track_id"].append(aid)
                 gt["assoc_agent_id"].append(aid)
-            msgs = {"odom": odom_msg(ts, t, ego_x, 0.0, 0.0, 5.0), "lidar": cloud_msg(ts, t, points),
-                    "image": image_msg(ts, t), "info": camera_info_msg(ts, t), "tracks": tracks_msg(ts, t, objects)}
-            for key in ("odom", "lidar", "image", "info", "tracks"):
+            msgs = {ODOMETRY: odom_msg(ts, t, ego_x, 0.0, 0.0, 5.0), LIDAR: cloud_msg(ts, t, points),
+                    CAMERA: image_msg(ts, t), CAMERA_INFO: camera_info_msg(ts, t), TRACKS: tracks_msg(ts, t, objects)}
+            for key in (ODOMETRY, LIDAR, CAMERA, CAMERA_INFO, TRACKS):
                 writer.write(conns[key], t, ts.serialize_cdr(msgs[key], TOPICS[key][1]))
     np.savez(path.parent / "ground_truth.npz", **{k: np.asarray(v) for k, v in gt.items()})
     return path

@@ -13,6 +13,8 @@ from crossmodal_ros.core.types import BRANCH_LIDAR, BRANCH_RGB
 
 LEVEL_OK, LEVEL_WARN, LEVEL_ERROR, LEVEL_STALE = 0, 1, 2, 3
 PREFIX = "crossmodal_predictor"
+#: The standard ROS diagnostics topic (absolute: not remapped under the node's namespace).
+DIAGNOSTICS_TOPIC = "/diagnostics"
 
 
 @dataclass(frozen=True)

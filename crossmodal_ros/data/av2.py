@@ -48,12 +48,11 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS, LIDAR, MESSAGE_TYPE, ODOMETRY, TRACKS
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import CLASS_ID
 
-TOPIC_LIDAR = "/sensing/lidar/points"
-TOPIC_TRACKS = "/perception/tracked_objects"
-TOPIC_ODOM = "/localization/odometry"
+TOPIC_LIDAR, TOPIC_TRACKS, TOPIC_ODOM = DEFAULT_TOPICS[LIDAR], DEFAULT_TOPICS[TRACKS], DEFAULT_TOPICS[ODOMETRY]
 MAP_CHANNELS = ("drivable", "lane", "crosswalk")
 
 #: AV2 category -> project class; categories absent here and in STATIC_CATEGORIES -> "unknown".
@@ -329,9 +328,9 @@ def import_log(log_dir: str | Path, out_dir: str | Path, max_points: int = 30000
     ego_rows = []
     with Writer(bag_path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         ts_store = msgs.TYPESTORE
-        topics = {TOPIC_TRACKS: "visualization_msgs/msg/MarkerArray", TOPIC_ODOM: "nav_msgs/msg/Odometry"}
+        topics = {TOPIC_TRACKS: MESSAGE_TYPE[TRACKS], TOPIC_ODOM: MESSAGE_TYPE[ODOMETRY]}
         if sweeps:
-            topics[TOPIC_LIDAR] = "sensor_msgs/msg/PointCloud2"
+            topics[TOPIC_LIDAR] = MESSAGE_TYPE[LIDAR]
         conns = {t: writer.add_connection(t, typ, typestore=ts_store) for t, typ in topics.items()}
 
         def write(topic, stamp, msg):

@@ -7,6 +7,7 @@ from pathlib import Path
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from crossmodal_ros.core.diagnostics import Status
+from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
 from crossmodal_ros.core.markers import LineStrip
 from crossmodal_ros.core.node_config import MarkersConfig
 from crossmodal_ros.core.stamps import NS_PER_S
@@ -14,7 +15,6 @@ from crossmodal_ros.data.rosbags_messages import default_message, jazzy_typestor
 
 MARKERS_TOPIC = "/crossmodal_predictor/markers"
 BRANCH_TOPIC = "/crossmodal_predictor/active_branch"
-DIAGNOSTICS_TOPIC = "/diagnostics"
 LINE_STRIP, ADD, DELETEALL = 4, 0, 3
 
 

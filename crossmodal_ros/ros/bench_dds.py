@@ -39,12 +39,13 @@ from pathlib import Path
 
 import numpy as np
 
+from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
 from crossmodal_ros.core.gc_freeze import freeze_startup_objects
+from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS
 from crossmodal_ros.core.stamps import NS_PER_S
 
 REPO = Path(__file__).resolve().parents[2]
-TRACKS = "/perception/tracked_objects"
-LIDAR = "/sensing/lidar/points"
+TRACKS, LIDAR = DEFAULT_TOPICS["tracks"], DEFAULT_TOPICS["lidar"]  # topic names
 MARKERS = "/crossmodal_predictor/markers"
 
 
@@ -184,7 +185,7 @@ def end_to_end(bag: Path, domain_id: int, params: list[str], work: Path, warmup_
                     diag["problems"] = {kv.key: kv.value for kv in s.values}
 
     probe.create_subscription(MarkerArray, MARKERS, on_markers, qos, raw=True)
-    probe.create_subscription(DiagnosticArray, "/diagnostics", on_diag, qos)
+    probe.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diag, qos)
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(probe)
     freeze_startup_objects()  # the probe's own GC pauses would count as latency

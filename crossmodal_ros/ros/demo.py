@@ -19,7 +19,9 @@ import yaml
 from rclpy.node import Node
 from rosbags.highlevel import AnyReader
 
+from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
 from crossmodal_ros.core.geometry import se2_matrix, transform_points, transform_points_2d, se3_from_xyz_rpy
+from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS, LIDAR, ODOMETRY, TRACKS
 from crossmodal_ros.core.muting import MuteWindow
 from crossmodal_ros.core.readers import read_odometry, read_pointcloud2, read_tracks_marker_array, stamp_to_ns
 from crossmodal_ros.core.run_summary import CycleRecord, summarize_run
@@ -35,9 +37,7 @@ from crossmodal_ros.viz.timeline import plot_timeline
 
 logger = logging.getLogger("crossmodal-demo")
 REPO = Path(__file__).resolve().parents[2]
-LIDAR_TOPIC = "/sensing/lidar/points"
-TRACKS_TOPIC = "/perception/tracked_objects"
-ODOM_TOPIC = "/localization/odometry"
+LIDAR_TOPIC, TRACKS_TOPIC, ODOM_TOPIC = DEFAULT_TOPICS[LIDAR], DEFAULT_TOPICS[TRACKS], DEFAULT_TOPICS[ODOMETRY]
 MARKERS_TOPIC = "/crossmodal_predictor/markers"
 
 
@@ -76,7 +76,7 @@ def node_params(extrinsics: dict, checkpoint: str | None) -> list[str]:
 def cycles_from_outputs(probe: PredictorProbe) -> list[CycleRecord]:
     """Cycle records from the received markers (branch from the namespace) and diagnostics."""
     latency, backend, branch_at = {}, {}, {}
-    for arr in probe.recording.decoded("/diagnostics"):
+    for arr in probe.recording.decoded(DIAGNOSTICS_TOPIC):
         for s in arr.status:
             if s.name.endswith(": branch"):
                 values = {kv.key: kv.value for kv in s.values}

@@ -22,6 +22,7 @@ from visualization_msgs.msg import MarkerArray
 
 from crossmodal_ros.core.config_loading import ConfigError
 from crossmodal_ros.core.diagnostics import cycle_statuses
+from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
 from crossmodal_ros.core.engine import CycleResult, PredictionEngine
 from crossmodal_ros.core.gc_freeze import freeze_startup_objects
 from crossmodal_ros.core.markers import line_strips, text_labels
@@ -71,7 +72,7 @@ class PredictorNode(Node):
         self.create_subscription(Odometry, t.odometry, self.engine.on_odometry, RELIABLE)
         self.markers_pub = self.create_publisher(MarkerArray, t.markers, RELIABLE)
         self.branch_pub = self.create_publisher(String, t.active_branch, LATCHED)
-        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", RELIABLE)
+        self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, RELIABLE)
         if self.config.cycle.trigger == "timer":
             self.create_timer(self.config.cycle.timer_period_s, self._on_timer)
         else:  # no tracks = no cycles: report overdue tracks in /diagnostics anyway

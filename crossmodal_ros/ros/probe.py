@@ -18,6 +18,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
+from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
 from crossmodal_ros.data.rosbags_messages import jazzy_typestore
 
 RELIABLE = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
@@ -55,7 +56,7 @@ class PredictorProbe(Node):
         self.topics = {
             f"{predictor_name}/markers": ("visualization_msgs/msg/MarkerArray", MarkerArray, RELIABLE),
             f"{predictor_name}/active_branch": ("std_msgs/msg/String", String, LATCHED),
-            "/diagnostics": ("diagnostic_msgs/msg/DiagnosticArray", DiagnosticArray, RELIABLE),
+            DIAGNOSTICS_TOPIC: ("diagnostic_msgs/msg/DiagnosticArray", DiagnosticArray, RELIABLE),
         }
         for topic, (msgtype, cls, qos) in self.topics.items():
             self.create_subscription(cls, topic, self._callback(topic, msgtype), qos, raw=True)

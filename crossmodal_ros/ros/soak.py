@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
 from crossmodal_ros.core.stamps import NS_PER_S
 
 REPO = Path(__file__).resolve().parents[2]
@@ -75,7 +76,7 @@ class Monitor:
         self.problems: dict[str, str] = {}
         self.branches: dict[str, int] = {}
         self.node.create_subscription(MarkerArray, "/crossmodal_predictor/markers", self._on_markers, qos, raw=True)
-        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, qos)
+        self.node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diag, qos)
 
     def _on_markers(self, _raw) -> None:
         with self.lock:
@@ -96,7 +97,7 @@ class Monitor:
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             if self.node.count_publishers("/crossmodal_predictor/markers") > 0 and \
-                    self.node.count_publishers("/diagnostics") > 0:
+                    self.node.count_publishers(DIAGNOSTICS_TOPIC) > 0:
                 return True
             time.sleep(0.05)
         return False

@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS, LIDAR, TRACKS
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.offline.workloads import densify_cloud, replicate_tracks
 
@@ -230,8 +231,7 @@ def cycle_benchmark(args, checkpoints: dict[str, Path], log) -> dict:
 
     torch.set_num_threads(args.threads)
     base = load_messages(args.bag, args.seconds)
-    tp_tracks = "/perception/tracked_objects"
-    tp_lidar = "/sensing/lidar/points"
+    tp_tracks, tp_lidar = DEFAULT_TOPICS[TRACKS], DEFAULT_TOPICS[LIDAR]
     log(f"recording {args.bag}: {len(base)} messages, {agents_per_message(base, tp_tracks):.1f} agents per tracks "
         f"message; clouds densified to {args.cloud_points} points")
     dense = []

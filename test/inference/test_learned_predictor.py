@@ -6,6 +6,7 @@ import json
 import pytest
 import torch
 
+from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS
 from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.core.node_config import ModelSelectionConfig
 from crossmodal_ros.inference.predictor_loading import PredictorLoadError, load_predictor
@@ -30,7 +31,7 @@ def untrained_checkpoint(tmp_path_factory):
 
 def test_node_runs_the_checkpoint_on_both_branches(tiny_bag, tmp_path, untrained_checkpoint):
     summary = tmp_path / "s.json"
-    rc = predict_bag([str(tiny_bag), "--out", str(tmp_path / "o"), "--mute", "/sensing/lidar/points@2-3.5",
+    rc = predict_bag([str(tiny_bag), "--out", str(tmp_path / "o"), "--mute", f"{DEFAULT_TOPICS['lidar']}@2-3.5",
                       "--summary-json", str(summary), "--checkpoint", str(untrained_checkpoint)])
     assert rc == 0
     s = json.loads(summary.read_text())

@@ -18,6 +18,7 @@ from rclpy.node import Node
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from bagbuilders import NS, START_NS, TOPICS, camera_info_msg, cloud_msg, image_msg, odom_msg, tracks_msg
+from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
 from crossmodal_ros.core.readers import stamp_to_ns
 from crossmodal_ros.data.rosbags_messages import jazzy_typestore
 from crossmodal_ros.ros.node_process import spin_in_background, start_predictor, stop_predictor
@@ -25,8 +26,8 @@ from crossmodal_ros.ros.probe import PredictorProbe
 from crossmodal_ros.ros.replay import replay
 
 pytestmark = pytest.mark.dds
-LIDAR, CAMERA, TRACKS = TOPICS["lidar"][0], TOPICS["image"][0], TOPICS["tracks"][0]
-ODOM = TOPICS["odom"][0]
+LIDAR, CAMERA, TRACKS = TOPICS["lidar"][0], TOPICS["camera"][0], TOPICS["tracks"][0]
+ODOM = TOPICS["odometry"][0]
 MUTES = [f"{ODOM}@0.5-1.5", f"{LIDAR}@5.0-6.0", f"{CAMERA}@7.5-8.5", f"{TRACKS}@9.0-10.0", f"{LIDAR}@10.5-11.5", f"{CAMERA}@10.5-11.5"]
 DEGRADED = (2.0, 3.0)
 
@@ -46,16 +47,16 @@ def write_fault_bag(path, duration_s=12.0):
                 else:
                     pts[:600] = np.nan  # 75 % NaN
             objs = [(a, c, x + vx * s, y + vy * s, 0.0) for a, c, x, y, vx, vy in agents]
-            msgs = {"odom": odom_msg(ts, t, 5.0 * s, 0.0, 0.0, 5.0), "lidar": cloud_msg(ts, t, pts.astype(np.float32)),
-                    "image": image_msg(ts, t), "info": camera_info_msg(ts, t), "tracks": tracks_msg(ts, t, objs)}
-            for key in ("odom", "lidar", "image", "info", "tracks"):
+            msgs = {"odometry": odom_msg(ts, t, 5.0 * s, 0.0, 0.0, 5.0), "lidar": cloud_msg(ts, t, pts.astype(np.float32)),
+                    "camera": image_msg(ts, t), "camera_info": camera_info_msg(ts, t), "tracks": tracks_msg(ts, t, objs)}
+            for key in ("odometry", "lidar", "camera", "camera_info", "tracks"):
                 writer.write(conns[key], t, ts.serialize_cdr(msgs[key], TOPICS[key][1]))
     return path
 
 
 def statuses_by_stamp(probe):
     out = []
-    for arr in probe.recording.decoded("/diagnostics"):
+    for arr in probe.recording.decoded(DIAGNOSTICS_TOPIC):
         t = (stamp_to_ns(arr.header.stamp) - START_NS) / NS
         out.append((t, {s.name.split(": ", 1)[1]: s for s in arr.status}))
     return out

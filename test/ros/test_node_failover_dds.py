@@ -5,6 +5,8 @@ import pytest
 from rclpy.node import Node
 
 from bagbuilders import NS, START_NS, write_tiny_bag
+from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
+from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS
 from crossmodal_ros.core.readers import stamp_to_ns
 from crossmodal_ros.ros.node_process import spin_in_background, start_predictor, stop_predictor
 from crossmodal_ros.ros.probe import PredictorProbe
@@ -23,7 +25,7 @@ def start_node(domain_id, *params):
 
 def branch_statuses(probe):
     out = []
-    for arr in probe.recording.decoded("/diagnostics"):
+    for arr in probe.recording.decoded(DIAGNOSTICS_TOPIC):
         for s in arr.status:
             if s.name.endswith(": branch"):
                 out.append((stamp_to_ns(arr.header.stamp), {kv.key: kv.value for kv in s.values}))
@@ -37,7 +39,7 @@ def test_failover_to_rgb_and_back_over_dds(tmp_path, ros_context, domain_id):
     executor = spin_in_background(probe, ros_context)
     try:
         assert probe.wait_for_predictor(60.0), "node did not come up"
-        replay(bag, mutes=[f"/sensing/lidar/points@{MUTE[0]}-{MUTE[1]}"], wait_s=15.0,
+        replay(bag, mutes=[f"{DEFAULT_TOPICS['lidar']}@{MUTE[0]}-{MUTE[1]}"], wait_s=15.0,
                node=Node("test_replay", context=ros_context))
         probe.wait_for_count("/crossmodal_predictor/markers", 80, timeout_s=5.0)
     finally:

@@ -7,6 +7,7 @@ import sys
 import numpy as np
 import pytest
 
+from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS
 from crossmodal_ros.offline import workloads
 from crossmodal_ros.tools import bench
 
@@ -41,11 +42,11 @@ def test_bench_quick_writes_layout(tiny_bag, tmp_path):
 
 def test_replicated_tracks_and_dense_clouds(tiny_bag):
     msgs = bench.load_messages(tiny_bag, 0.5)
-    tracks = next(m for t, m in msgs if t == "/perception/tracked_objects" and m.markers)
+    tracks = next(m for t, m in msgs if t == DEFAULT_TOPICS["tracks"] and m.markers)
     rep = workloads.replicate_tracks(tracks, 50)
     ids = [m.id for m in rep.markers]
     assert len(ids) == 50 and len(set(ids)) == 50
-    cloud = next(m for t, m in msgs if t == "/sensing/lidar/points")
+    cloud = next(m for t, m in msgs if t == DEFAULT_TOPICS["lidar"])
     dense = workloads.densify_cloud(cloud, 3 * cloud.width + 7)
     assert dense.width == 3 * cloud.width + 7 and len(dense.data) == dense.width * dense.point_step
     xyz = np.asarray(dense.data).reshape(dense.width, dense.point_step)[:, :12].copy().view(np.float32)

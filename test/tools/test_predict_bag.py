@@ -3,6 +3,7 @@ import json
 import pytest
 from rosbags.highlevel import AnyReader
 
+from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS
 from crossmodal_ros.core.muting import MuteWindow, parse_mute
 from crossmodal_ros.tools.predict_bag import main
 
@@ -25,7 +26,7 @@ def test_parse_mute_rejects(spec):
 def test_predict_bag_summary_and_output_bag(tiny_bag, tmp_path):
     out = tmp_path / "pred"
     summary_path = tmp_path / "summary.json"
-    rc = main([str(tiny_bag), "--out", str(out), "--mute", "/sensing/lidar/points@2-3.5",
+    rc = main([str(tiny_bag), "--out", str(out), "--mute", f"{DEFAULT_TOPICS['lidar']}@2-3.5",
                "--summary-json", str(summary_path), "--checkpoint", "constant_velocity"])
     assert rc == 0
     s = json.loads(summary_path.read_text())
