@@ -22,6 +22,7 @@ from crossmodal_ros.core.types import (
     CameraIntrinsics,
     EgoPose,
     PointCloud,
+    TrackDetails,
     TrackedObjects,
 )
 
@@ -255,8 +256,8 @@ def _capped(objects, counts: dict[str, int]) -> list:
 
 
 def _finalise_tracks(stamp_ns, frame_id, ids, classes, poses, extents, velocities,
-                     counts: dict[str, int] | None = None, unknown: set[str] | None = None
-                     ) -> tuple[TrackedObjects, DropCounts]:
+                     counts: dict[str, int] | None = None, unknown: set[str] | None = None,
+                     details: TrackDetails | None = None) -> tuple[TrackedObjects, DropCounts]:
     """Arrays from per-object lists; drops non-finite poses and duplicate ids (first kept).
 
     Returns the tracks and the ``DropCounts`` (``counts`` carries what the caller already counted).
@@ -281,6 +282,7 @@ def _finalise_tracks(stamp_ns, frame_id, ids, classes, poses, extents, velocitie
         class_ids=np.asarray(classes, dtype=np.int64)[keep],
         xy_m=poses[keep, :2], z_m=poses[keep, 2], yaw_rad=poses[keep, 3],
         extent_m=np.abs(extents[keep]), velocity_mps=velocities[keep],
+        details=details.take(keep) if details is not None else None,
     ), dropped
 
 
@@ -331,8 +333,21 @@ def read_tracks_autoware(msg) -> tuple[TrackedObjects, DropCounts]:
     counts: dict[str, int] = {}
     unknown: set[str] = set()
     odd_q = 0
+    uuids, existence, labels, shape_types, footprints, quats, twists = [], [], [], [], [], [], []
     for obj in _capped(msg.objects, counts):
-        ids.append(stable_track_id(bytes(np.asarray(obj.object_id.uuid, dtype=np.uint8))))
+        uuid = np.asarray(obj.object_id.uuid, dtype=np.uint8).reshape(-1)
+        uuids.append(np.resize(uuid, 16) if uuid.size != 16 else uuid)
+        ids.append(stable_track_id(bytes(uuid)))
+        existence.append(float(obj.existence_probability))
+        labels.append(tuple((int(c.label), float(c.probability)) for c in obj.classification))
+        shape_types.append(int(obj.shape.type))
+        footprints.append(np.array([[float(p.x), float(p.y), float(p.z)] for p in obj.shape.footprint.points],
+                                   dtype=np.float32).reshape(-1, 3))
+        q = obj.kinematics.pose_with_covariance.pose.orientation
+        quats.append([float(q.x), float(q.y), float(q.z), float(q.w)])
+        t = obj.kinematics.twist_with_covariance.twist
+        twists.append([float(t.linear.x), float(t.linear.y), float(t.linear.z),
+                       float(t.angular.x), float(t.angular.y), float(t.angular.z)])
         best = max(obj.classification, key=lambda c: float(c.probability), default=None)
         if best is not None and int(best.label) not in AUTOWARE_LABELS:
             unknown.add(f"label {int(best.label)}")
@@ -348,8 +363,12 @@ def read_tracks_autoware(msg) -> tuple[TrackedObjects, DropCounts]:
         velocities.append([c * tw.x - s * tw.y, s * tw.x + c * tw.y])
     counts["tracks_quaternion_not_normalised"] = odd_q
     counts["tracks_unknown_class"] = sum(c == CLASS_ID["unknown"] for c in classes) if unknown else 0
+    details = TrackDetails(
+        uuid=np.array(uuids, dtype=np.uint8).reshape(-1, 16), existence_probability=np.array(existence, np.float32),
+        classification=tuple(labels), shape_type=np.array(shape_types, np.uint8), footprint=tuple(footprints),
+        orientation_xyzw=np.array(quats, np.float64).reshape(-1, 4), twist=np.array(twists, np.float64).reshape(-1, 6))
     return _finalise_tracks(stamp_to_ns(msg.header.stamp), str(msg.header.frame_id), ids, classes, poses, extents,
-                            velocities, counts, unknown)
+                            velocities, counts, unknown, details if ids else None)
 
 
 def read_tracks_detection3d(msg) -> tuple[TrackedObjects, DropCounts]:

@@ -87,12 +87,43 @@ class CameraIntrinsics:
 
 
 @dataclass(frozen=True)
+class TrackDetails:
+    """What a rich tracker message (Autoware TrackedObjects) says of each of N objects beyond the
+    core fields, passed through unchanged to the PredictedObjects output (``core.predicted_objects``).
+
+    ``uuid`` (N, 16) uint8; ``existence_probability`` (N,) float32; ``classification`` one tuple of
+    ``(label, probability)`` pairs per object, the original Autoware labels (0-11 and beyond) in
+    message order; ``shape_type`` (N,) uint8 (0 box, 1 cylinder, 2 polygon); ``footprint`` one
+    (P, 3) float32 array per object (object frame, metres); ``orientation_xyzw`` (N, 4) the pose's
+    quaternion as sent; ``twist`` (N, 6) linear x, y, z and angular x, y, z in the object frame.
+    """
+
+    uuid: np.ndarray
+    existence_probability: np.ndarray
+    classification: tuple
+    shape_type: np.ndarray
+    footprint: tuple
+    orientation_xyzw: np.ndarray
+    twist: np.ndarray
+
+    def take(self, keep: np.ndarray) -> TrackDetails:
+        """The details of the objects selected by the boolean or index array ``keep``."""
+        idx = np.arange(self.uuid.shape[0])[keep]
+        return TrackDetails(uuid=self.uuid[idx], existence_probability=self.existence_probability[idx],
+                            classification=tuple(self.classification[i] for i in idx),
+                            shape_type=self.shape_type[idx], footprint=tuple(self.footprint[i] for i in idx),
+                            orientation_xyzw=self.orientation_xyzw[idx], twist=self.twist[idx])
+
+
+@dataclass(frozen=True)
 class TrackedObjects:
     """One tracker output, all arrays of length N (N may be 0).
 
     Poses are in ``frame_id`` (normally ``odom``): ``xy_m`` (N, 2), ``z_m`` (N,), ``yaw_rad`` (N,),
     ``extent_m`` (N, 3) as length, width, height; ``velocity_mps`` (N, 2) in the same frame when
-    the source gives it (NaN otherwise). ``class_ids`` index ``AGENT_CLASSES``.
+    the source gives it (NaN otherwise). ``class_ids`` index ``AGENT_CLASSES``. ``details`` holds
+    what a rich source (Autoware TrackedObjects) adds (UUIDs, original classification, shape,
+    twist), ``None`` for the other sources.
     """
 
     stamp_ns: int
@@ -104,6 +135,7 @@ class TrackedObjects:
     yaw_rad: np.ndarray
     extent_m: np.ndarray
     velocity_mps: np.ndarray
+    details: TrackDetails | None = None
 
     @property
     def num_objects(self) -> int:

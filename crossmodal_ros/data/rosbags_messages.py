@@ -44,3 +44,57 @@ def default_message(ts: Typestore, msgtype: str, **fields):
         raise KeyError(f"{msgtype} has no field(s) {sorted(unknown)}")
     values.update(fields)
     return cls(**values)
+
+
+#: ``autoware_perception_msgs`` definitions (Autoware's current .msg files; the package itself is
+#: not installable from the package index this project uses). Bounded sequences as in the
+#: originals (their CDR is that of unbounded ones).
+AUTOWARE_PERCEPTION_MSGS: dict[str, str] = {
+    "autoware_perception_msgs/msg/ObjectClassification":
+        "uint8 UNKNOWN=0\nuint8 CAR=1\nuint8 TRUCK=2\nuint8 BUS=3\nuint8 TRAILER=4\nuint8 MOTORCYCLE=5\n"
+        "uint8 BICYCLE=6\nuint8 PEDESTRIAN=7\nuint8 ANIMAL=8\nuint8 HAZARD=9\nuint8 OVER_DRIVABLE=10\n"
+        "uint8 UNDER_DRIVABLE=11\nuint8 label\nfloat32 probability",
+    "autoware_perception_msgs/msg/Shape":
+        "uint8 BOUNDING_BOX=0\nuint8 CYLINDER=1\nuint8 POLYGON=2\nuint8 type\ngeometry_msgs/Polygon footprint\n"
+        "geometry_msgs/Vector3 dimensions",
+    "autoware_perception_msgs/msg/TrackedObjectKinematics":
+        "uint8 UNAVAILABLE=0\nuint8 SIGN_UNKNOWN=1\nuint8 AVAILABLE=2\n"
+        "geometry_msgs/PoseWithCovariance pose_with_covariance\ngeometry_msgs/TwistWithCovariance twist_with_covariance\n"
+        "geometry_msgs/AccelWithCovariance acceleration_with_covariance\nuint8 orientation_availability\nbool is_stationary",
+    "autoware_perception_msgs/msg/TrackedObject":
+        "unique_identifier_msgs/UUID object_id\nfloat32 existence_probability\n"
+        "autoware_perception_msgs/ObjectClassification[] classification\n"
+        "autoware_perception_msgs/TrackedObjectKinematics kinematics\nautoware_perception_msgs/Shape shape",
+    "autoware_perception_msgs/msg/TrackedObjects":
+        "std_msgs/Header header\nautoware_perception_msgs/TrackedObject[] objects",
+    "autoware_perception_msgs/msg/PredictedPath":
+        "geometry_msgs/Pose[<=100] path\nbuiltin_interfaces/Duration time_step\nfloat32 confidence",
+    "autoware_perception_msgs/msg/PredictedObjectKinematics":
+        "geometry_msgs/PoseWithCovariance initial_pose_with_covariance\n"
+        "geometry_msgs/TwistWithCovariance initial_twist_with_covariance\n"
+        "geometry_msgs/AccelWithCovariance initial_acceleration_with_covariance\n"
+        "autoware_perception_msgs/PredictedPath[<=10] predicted_paths",
+    "autoware_perception_msgs/msg/PredictedObject":
+        "unique_identifier_msgs/UUID object_id\nfloat32 existence_probability\n"
+        "autoware_perception_msgs/ObjectClassification[] classification\n"
+        "autoware_perception_msgs/PredictedObjectKinematics kinematics\nautoware_perception_msgs/Shape shape",
+    "autoware_perception_msgs/msg/PredictedObjects":
+        "std_msgs/Header header\nautoware_perception_msgs/PredictedObject[] objects",
+}
+_AUTOWARE_TYPESTORE: Typestore | None = None
+
+
+def autoware_typestore() -> Typestore:
+    """A ROS 2 Jazzy typestore with ``AUTOWARE_PERCEPTION_MSGS`` registered, created once; bags
+    written with it carry the definitions, so Foxglove and Autoware tools decode the topics."""
+    global _AUTOWARE_TYPESTORE
+    if _AUTOWARE_TYPESTORE is None:
+        from rosbags.typesys import get_types_from_msg
+
+        ts = get_typestore(Stores.ROS2_JAZZY)
+        types: dict = {}
+        for name, text in AUTOWARE_PERCEPTION_MSGS.items():
+            types.update(get_types_from_msg(text, name))
+        ts.register(types)
+        _AUTOWARE_TYPESTORE = ts
+    return _AUTOWARE_TYPESTORE

@@ -1,0 +1,275 @@
+"""What a planner consumes: Autoware-style PredictedObjects, built without any message package.
+
+``build_predicted_objects`` turns one cycle's ``Predictions`` plus the tracker's message of that
+cycle (``TrackedObjects``, with ``TrackDetails`` when the source is Autoware TrackedObjects) into
+plain ``PredictedObject`` dataclasses, one per tracked object, as Autoware's learned predictors
+(SIMPL, MTR) fill the message:
+
+- ``object_id`` (UUID), ``classification`` (the original labels and probabilities, 8-11
+  included), ``shape``, ``existence_probability`` and the initial pose/twist are the tracker's,
+  passed through. Sources without them (MarkerArray / Detection3DArray tracks): the UUID is the
+  track id as a 128-bit big-endian integer, the class maps to its Autoware label with
+  probability 1, the shape is the box, existence probability 1.
+- every path starts at the current pose (``path[0]``), then one pose per predicted step
+  (``time_step`` = the model's 0.4 s, 10 steps = 4 s); yaw from consecutive points, held where
+  the object moves less than ``STANDSTILL_STEP_M`` in a step (and the tracker's yaw until it first
+  moves); z is the object's.
+- ``confidence`` is the mode probability; paths sorted by it, modes of probability 0 dropped,
+  at most ``MAX_PATHS`` (the message's bound).
+- Every tracked object appears: an object the predictions lack (none should: the engine predicts
+  every object) gets one kinematic path from the tracker's velocity, or a stationary one, and is
+  counted in ``PredictedObjectsData.filled``.
+
+``predicted_objects_cdr`` serialises the result as ``autoware_perception_msgs/msg/PredictedObjects``
+CDR bytes (XCDR1 little endian, what rmw publishes and MCAP stores), so neither the node nor the
+bag writer builds thousands of Pose objects per cycle.
+"""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+
+import numpy as np
+
+from crossmodal_ros.core.geometry import quaternion_from_yaw
+from crossmodal_ros.core.types import CLASS_ID, Predictions, TrackedObjects
+
+#: Autoware ObjectClassification label of each project class (BICYCLE for cyclists).
+AUTOWARE_LABEL_OF_CLASS = {"car": 1, "truck": 2, "bus": 3, "pedestrian": 7, "cyclist": 6, "unknown": 0}
+#: autoware_perception_msgs/Shape types.
+SHAPE_BOUNDING_BOX, SHAPE_CYLINDER, SHAPE_POLYGON = 0, 1, 2
+#: PredictedObjectKinematics.predicted_paths is bounded to 10; PredictedPath.path to 100.
+MAX_PATHS = 10
+MAX_PATH_POSES = 100
+#: A step shorter than this (metres) keeps the previous yaw (standstill: no direction).
+STANDSTILL_STEP_M = 0.05
+NS = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class PredictedPath:
+    """``poses`` (P, 7) x, y, z, qx, qy, qz, qw in the output frame; pose i at i * ``time_step_s``."""
+
+    poses: np.ndarray
+    time_step_s: float
+    confidence: float
+
+
+@dataclass(frozen=True)
+class PredictedObject:
+    """One object. ``initial_pose`` (7,) like a path pose; ``initial_twist`` (6,) linear xyz, angular
+    xyz in the object frame; ``classification`` ((label, probability), ...); ``footprint`` (P, 3)."""
+
+    uuid: bytes
+    existence_probability: float
+    classification: tuple
+    initial_pose: np.ndarray
+    initial_twist: np.ndarray
+    paths: tuple
+    shape_type: int
+    footprint: np.ndarray
+    dimensions: np.ndarray
+    track_id: int
+
+
+@dataclass(frozen=True)
+class PredictedObjectsData:
+    """One cycle's objects, in ``frame_id`` at ``stamp_ns``; ``filled`` = objects that the predictions
+    lacked and got a kinematic path here; ``stationary`` = objects given a stationary path."""
+
+    stamp_ns: int
+    frame_id: str
+    objects: tuple
+    filled: int = 0
+    stationary: int = 0
+
+
+def uuid_of_track_id(track_id: int) -> bytes:
+    """16 bytes for a source without UUIDs: the track id as a big-endian 128-bit integer (so
+    ``int.from_bytes(uuid, 'big')`` gives the id back)."""
+    return int(track_id & ((1 << 128) - 1)).to_bytes(16, "big")
+
+
+def path_yaws(xy: np.ndarray, initial_yaw: float, standstill_m: float = STANDSTILL_STEP_M) -> np.ndarray:
+    """(P, 2) positions, path[0] the current one -> (P,) yaw: ``initial_yaw`` at 0, then the
+    direction of each step from the previous point, held where a step is shorter than
+    ``standstill_m`` (the last moving direction, or ``initial_yaw`` before any)."""
+    xy = np.asarray(xy, dtype=np.float64)
+    yaw = np.empty(xy.shape[0])
+    yaw[0] = initial_yaw
+    if xy.shape[0] > 1:
+        d = np.diff(xy, axis=0)
+        moving = np.hypot(d[:, 0], d[:, 1]) >= standstill_m
+        heading = np.arctan2(d[:, 1], d[:, 0])
+        idx = np.where(moving, np.arange(1, xy.shape[0]), 0)
+        last = np.maximum.accumulate(idx)  # index of the last moving step <= i (0 = none yet)
+        yaw[1:] = np.where(last > 0, heading[np.maximum(last, 1) - 1], initial_yaw)
+    return yaw
+
+
+def _poses(xy: np.ndarray, z: float, yaw: np.ndarray) -> np.ndarray:
+    q = np.stack([np.zeros_like(yaw), np.zeros_like(yaw), np.sin(yaw / 2.0), np.cos(yaw / 2.0)], axis=1)
+    out = np.empty((xy.shape[0], 7))
+    out[:, :2] = xy
+    out[:, 2] = z
+    out[:, 3:] = q
+    return out
+
+
+def transform_xy_yaw(T_out_from_tracks: np.ndarray, xy: np.ndarray, yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """SE(2) ``T_out_from_tracks`` (3, 3) applied to (N, 2) positions and (N,) yaws."""
+    T = np.asarray(T_out_from_tracks, dtype=np.float64)
+    xy = np.asarray(xy, dtype=np.float64)
+    return xy @ T[:2, :2].T + T[:2, 2], np.asarray(yaw, dtype=np.float64) + np.arctan2(T[1, 0], T[0, 0])
+
+
+def build_predicted_objects(predictions: Predictions | None, tracks: TrackedObjects,
+                            T_out_from_tracks: np.ndarray | None = None, frame_id: str | None = None,
+                            dt_s: float = 0.4, steps: int = 10, stationary_classes: frozenset = frozenset()
+                            ) -> PredictedObjectsData:
+    """One ``PredictedObject`` per object of ``tracks`` (in their order).
+
+    ``predictions`` (output frame ``predictions.frame_id``) give the paths of the objects they
+    hold (matched by track id); ``T_out_from_tracks`` (3, 3) moves the tracks' poses into that frame
+    (identity when the tracks already are in it). Objects of a class id in ``stationary_classes``
+    (``predict.classes`` switched off) and objects the predictions lack get one path of probability
+    1: stationary for the former, from the tracker's velocity (constant velocity; stationary when
+    it has none) for the latter."""
+    T = np.eye(3) if T_out_from_tracks is None else np.asarray(T_out_from_tracks, dtype=np.float64)
+    frame = frame_id or (predictions.frame_id if predictions is not None else tracks.frame_id)
+    time_step = float(predictions.dt_s) if predictions is not None else float(dt_s)
+    xy_out, yaw_out = transform_xy_yaw(T, tracks.xy_m, tracks.yaw_rad)
+    det = tracks.details
+    row_of: dict[int, int] = {}
+    if predictions is not None:
+        row_of = {int(t): i for i, t in enumerate(predictions.track_ids)}
+        traj = np.asarray(predictions.trajectories, dtype=np.float64)
+        probs = np.asarray(predictions.probabilities, dtype=np.float64)
+        if traj.ndim == 3:
+            traj = traj[:, None]
+    rot = np.arctan2(T[1, 0], T[0, 0])
+    objects, filled, stationary = [], 0, 0
+    for i in range(tracks.num_objects):
+        tid = int(tracks.track_ids[i])
+        cid = int(tracks.class_ids[i])
+        z = float(tracks.z_m[i])
+        yaw0 = float(yaw_out[i])
+        if det is not None:
+            qx, qy, qz, qw = (float(v) for v in det.orientation_xyzw[i])
+            if abs(rot) > 1e-12:  # rotate the sent orientation about z into the output frame
+                rz, rw = np.sin(rot / 2.0), np.cos(rot / 2.0)
+                qx, qy, qz, qw = (rw * qx - rz * qy, rw * qy + rz * qx, rw * qz + rz * qw, rw * qw - rz * qz)
+            pose0 = np.array([xy_out[i, 0], xy_out[i, 1], z, qx, qy, qz, qw])
+            twist = np.asarray(det.twist[i], dtype=np.float64)
+        else:
+            pose0 = np.array([xy_out[i, 0], xy_out[i, 1], z, *quaternion_from_yaw(yaw0)])
+            v = np.asarray(tracks.velocity_mps[i], dtype=np.float64)
+            c, s = np.cos(tracks.yaw_rad[i]), np.sin(tracks.yaw_rad[i])
+            twist = np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1], 0.0, 0.0, 0.0, 0.0]) \
+                if np.all(np.isfinite(v)) else np.zeros(6)
+        row = row_of.get(tid)
+        paths = []
+        if cid in stationary_classes or row is None:
+            if cid in stationary_classes or not np.all(np.isfinite(twist[:2])):
+                future = np.repeat(xy_out[i][None], steps, axis=0)
+                stationary += 1
+            else:  # constant velocity from the tracker's twist (object frame -> output frame)
+                c, s = np.cos(yaw0), np.sin(yaw0)
+                v_out = np.array([c * twist[0] - s * twist[1], s * twist[0] + c * twist[1]])
+                future = xy_out[i][None] + v_out[None] * (np.arange(1, steps + 1) * time_step)[:, None]
+            filled += row is None and cid not in stationary_classes
+            modes = [(future, 1.0)]
+        else:
+            order = np.argsort(-probs[row], kind="stable")
+            modes = [(traj[row, k], float(probs[row, k])) for k in order if probs[row, k] > 0][:MAX_PATHS]
+            total = sum(p for _, p in modes)
+            modes = [(xy, p / total) for xy, p in modes] if total > 0 else modes
+        for future, p in modes:
+            future = np.asarray(future, dtype=np.float64)[: MAX_PATH_POSES - 1]
+            if not np.all(np.isfinite(future)):
+                continue
+            pts = np.concatenate([xy_out[i][None], future], axis=0)
+            poses = _poses(pts, z, path_yaws(pts, yaw0))
+            poses[0] = pose0
+            paths.append(PredictedPath(poses=poses, time_step_s=time_step, confidence=float(p)))
+        if det is not None:
+            uuid = bytes(det.uuid[i])
+            existence = float(det.existence_probability[i])
+            classification = tuple(det.classification[i])
+            shape_type, footprint = int(det.shape_type[i]), np.asarray(det.footprint[i], np.float32).reshape(-1, 3)
+        else:
+            uuid = uuid_of_track_id(tid)
+            existence = 1.0
+            name = next((n for n, k in CLASS_ID.items() if k == cid), "unknown")
+            classification = ((AUTOWARE_LABEL_OF_CLASS.get(name, 0), 1.0),)
+            shape_type, footprint = SHAPE_BOUNDING_BOX, np.zeros((0, 3), np.float32)
+        objects.append(PredictedObject(
+            uuid=uuid, existence_probability=existence, classification=classification, initial_pose=pose0,
+            initial_twist=twist, paths=tuple(paths), shape_type=shape_type, footprint=footprint,
+            dimensions=np.asarray(tracks.extent_m[i], dtype=np.float64), track_id=tid))
+    return PredictedObjectsData(stamp_ns=int(tracks.stamp_ns if predictions is None else predictions.stamp_ns),
+                                frame_id=frame, objects=tuple(objects), filled=int(filled), stationary=int(stationary))
+
+
+# ------------------------------------------------------------------ CDR
+_ZERO_COV = bytes(36 * 8)
+
+
+class _Cdr:
+    """Little-endian XCDR1 into one bytearray; alignment relative to the 4-byte encapsulation header."""
+
+    __slots__ = ("buf",)
+
+    def __init__(self) -> None:
+        self.buf = bytearray(b"\x00\x01\x00\x00")
+
+    def align(self, n: int) -> None:
+        pad = -(len(self.buf) - 4) % n
+        if pad:
+            self.buf += bytes(pad)
+
+    def pack(self, align: int, fmt: str, *values) -> None:
+        self.align(align)
+        self.buf += struct.pack("<" + fmt, *values)
+
+    def string(self, text: str) -> None:
+        encoded = text.encode() + b"\x00"
+        self.pack(4, "I", len(encoded))
+        self.buf += encoded
+
+
+def predicted_objects_cdr(data: PredictedObjectsData) -> bytes:
+    """``autoware_perception_msgs/msg/PredictedObjects`` CDR bytes of ``data`` (covariances zero,
+    acceleration zero). Decodes with the message definitions (tested with ``rosbags``)."""
+    w = _Cdr()
+    w.pack(4, "iI", int(data.stamp_ns // NS), int(data.stamp_ns % NS))
+    w.string(data.frame_id)
+    w.pack(4, "I", len(data.objects))
+    for obj in data.objects:
+        w.buf += bytes(obj.uuid)[:16].ljust(16, b"\x00")  # UUID uint8[16]: no alignment, no length
+        w.pack(4, "f", obj.existence_probability)
+        w.pack(4, "I", len(obj.classification))
+        for label, prob in obj.classification:
+            w.pack(1, "B", int(label))
+            w.pack(4, "f", float(prob))
+        w.pack(8, "7d", *(float(v) for v in obj.initial_pose))
+        w.buf += _ZERO_COV
+        w.pack(8, "6d", *(float(v) for v in obj.initial_twist))
+        w.buf += _ZERO_COV
+        w.pack(8, "6d", 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        w.buf += _ZERO_COV
+        w.pack(4, "I", len(obj.paths))
+        for path in obj.paths:
+            w.pack(4, "I", len(path.poses))
+            if len(path.poses):
+                w.align(8)
+                w.buf += np.ascontiguousarray(path.poses, dtype="<f8").tobytes()
+            step_ns = round(path.time_step_s * NS)
+            w.pack(4, "iIf", step_ns // NS, step_ns % NS, float(path.confidence))
+        w.pack(1, "B", int(obj.shape_type))
+        w.pack(4, "I", len(obj.footprint))
+        if len(obj.footprint):
+            w.buf += np.ascontiguousarray(obj.footprint, dtype="<f4").tobytes()
+        w.pack(8, "3d", *(float(v) for v in obj.dimensions))
+    return bytes(w.buf)
