@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
-from rosbags.typesys import Stores, get_typestore
 
 from crossmodal_ros.core.geometry import quaternion_from_yaw
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import AGENT_CLASSES
+from crossmodal_ros.data.rosbags_messages import jazzy_typestore
 
-TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+TYPESTORE = jazzy_typestore()
 T = TYPESTORE.types
 
 #: PointCloud2 layout: x, y, z, intensity float32 at 0/4/8/12, ring uint16 at 16, 2 bytes pad.

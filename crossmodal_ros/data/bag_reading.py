@@ -67,13 +67,14 @@ def read_bag(bag_path: str | Path, topics: TopicsConfig | None = None, mute: tup
     topics over time windows (failover tests).
     """
     from rosbags.highlevel import AnyReader
-    from rosbags.typesys import Stores, get_typestore
+
+    from crossmodal_ros.data.rosbags_messages import jazzy_typestore
 
     by_topic = {topic: kind for kind, topic in input_topics(topics).items() if topic}
     if kinds is not None:
         by_topic = {t: k for t, k in by_topic.items() if k in kinds}
     stats = stats if stats is not None else ReadStats()
-    typestore = get_typestore(Stores.ROS2_JAZZY)
+    typestore = jazzy_typestore()
     with AnyReader([Path(bag_path)], default_typestore=typestore) as reader:
         conns = [c for c in reader.connections if c.topic in by_topic]
         missing = sorted(set(by_topic) - {c.topic for c in conns})

@@ -21,6 +21,19 @@ def jazzy_typestore() -> Typestore:
     return _TYPESTORE
 
 
+def jazzy_typestore_with(definitions: dict[str, str]) -> Typestore:
+    """A new ROS 2 Jazzy typestore with extra message types registered (full type name, e.g.
+    ``vision_msgs/msg/Detection3DArray`` -> its .msg text); the shared one stays unchanged."""
+    from rosbags.typesys import get_types_from_msg
+
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    types: dict = {}
+    for name, text in definitions.items():
+        types.update(get_types_from_msg(text, name))
+    ts.register(types)
+    return ts
+
+
 def _default(ts: Typestore, node) -> object:
     kind, detail = node
     kind = int(kind)

@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from crossmodal_ros.core.geometry import quaternion_from_yaw
 from crossmodal_ros.core.readers import (
@@ -17,7 +16,7 @@ from crossmodal_ros.core.readers import (
     stable_track_id,
 )
 from crossmodal_ros.core.types import CLASS_ID
-from crossmodal_ros.data.rosbags_messages import default_message, jazzy_typestore
+from crossmodal_ros.data.rosbags_messages import default_message, jazzy_typestore, jazzy_typestore_with
 
 from bagbuilders import camera_info_msg, cloud_msg, header, image_msg, odom_msg, tracks_msg
 
@@ -152,15 +151,6 @@ VISION = {
 }
 
 
-def custom_store(defs):
-    ts = get_typestore(Stores.ROS2_JAZZY)
-    types = {}
-    for name, text in defs.items():
-        types.update(get_types_from_msg(text, name))
-    ts.register(types)
-    return ts
-
-
 def pose(ts, x, y, yaw):
     qx, qy, qz, qw = quaternion_from_yaw(yaw)
     return default_message(ts, "geometry_msgs/msg/Pose", position=default_message(ts, "geometry_msgs/msg/Point", x=x, y=y),
@@ -172,7 +162,7 @@ def roundtrip(ts, msg, msgtype):
 
 
 def test_autoware_tracked_objects_adapter():
-    ts = custom_store(AUTOWARE)
+    ts = jazzy_typestore_with(AUTOWARE)
     uuid = np.arange(16, dtype=np.uint8)
     kin = default_message(ts, "autoware_perception_msgs/msg/TrackedObjectKinematics",
                           pose_with_covariance=default_message(ts, "geometry_msgs/msg/PoseWithCovariance", pose=pose(ts, 3.0, 4.0, np.pi / 2)),
@@ -195,7 +185,7 @@ def test_autoware_tracked_objects_adapter():
 
 
 def test_vision_detection3d_adapter():
-    ts = custom_store(VISION)
+    ts = jazzy_typestore_with(VISION)
     hyp = default_message(ts, "vision_msgs/msg/ObjectHypothesisWithPose",
                           hypothesis=default_message(ts, "vision_msgs/msg/ObjectHypothesis", class_id="car", score=0.9))
     det = default_message(ts, "vision_msgs/msg/Detection3D", header=header(ts, 3, "odom"), results=[hyp], id="42",

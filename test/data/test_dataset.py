@@ -21,6 +21,7 @@ from crossmodal_ros.data.dataset import (
 )
 from crossmodal_ros.data.ground_truth import GroundTruth, future_targets
 from crossmodal_ros.core.muting import MuteWindow
+from crossmodal_ros.data.rosbags_messages import jazzy_typestore
 
 K_CAM = np.array([[360.8, 0.0, 304.8], [0.0, 360.8, 86.5], [0.0, 0.0, 1.0]])
 T_LIDAR = se3_from_xyz_rpy([1.0, 0.0, 1.8], [0, 0, 0])
@@ -46,9 +47,8 @@ def agent_states(t):
 
 def write_bag(root: Path) -> Path:
     from rosbags.rosbag2 import Writer
-    from rosbags.typesys import Stores, get_typestore
 
-    ts = get_typestore(Stores.ROS2_JAZZY)
+    ts = jazzy_typestore()
     T = ts.types
     Time = T["builtin_interfaces/msg/Time"]
     Header = T["std_msgs/msg/Header"]
