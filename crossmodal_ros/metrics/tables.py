@@ -7,11 +7,20 @@ JSON layout (scripts read it)::
         "minFDE": {"1s": .., ...},
         "SR": {"1.0m": .., "1.5m": .., "2.0m": ..},   # frontal view: {"10px": .., "15px": .., "20px": ..}
         "count": int,
-        "per_class": {class_name: {same keys, no per_class}},   # optional
+        "smoothness": {...},                              # bev, N=1 only (see below)
+        "per_class": {"all" | class_name: {same keys, no per_class}},   # optional
+    }
+    results[method]["K=6"]["bev"] = {                     # AV2 metrics on 6 published modes
+        "minADE": {"1s": .., ...}, "minFDE": {..}, "MR": {..}, "brier_minFDE": {..},
+        "count": int, "num_modes": 6,
+        "smoothness": {"second_difference_m_per_step2": .., "heading_change_rad_per_step": ..,
+                       "ground_truth": {same two keys, the true futures of the same agents}},
+        "per_class": {...},
     }
 
-``method`` is the variant name or ``constant_velocity``; ``view`` is ``bev`` (metres) or
-``frontal`` (pixels).
+``method`` is the variant name or a baseline (``constant_velocity``, ``kalman_cv``,
+``kalman_ctrv``, ``lane_following``); ``view`` is ``bev`` (metres) or ``frontal`` (pixels).
+Means are over agents; a cell with no agents has ``None`` values and count 0.
 """
 
 from __future__ import annotations
@@ -54,6 +63,32 @@ def summarize(min_ade: np.ndarray, min_fde: np.ndarray, view: str,
     }
 
 
+def _mean(x: np.ndarray) -> float | None:
+    x = np.asarray(x, dtype=np.float64)
+    x = x[np.isfinite(x)] if x.ndim == 1 else x
+    return float(np.mean(x)) if x.size else None
+
+
+def forecasting_cell(per_agent: dict[str, np.ndarray], horizons_s: tuple[float, ...] = HORIZONS_S) -> dict[str, Any]:
+    """Per-agent (A, H) ``minADE``, ``minFDE``, ``miss``, ``brier_minFDE`` -> one K-mode cell
+    (means over agents; ``miss`` becomes ``MR``)."""
+    names = {"minADE": "minADE", "minFDE": "minFDE", "miss": "MR", "brier_minFDE": "brier_minFDE"}
+    count = int(per_agent["minFDE"].shape[0])
+    cell: dict[str, Any] = {out: {horizon_label(t): (_mean(per_agent[k][:, i]) if count else None)
+                                  for i, t in enumerate(horizons_s)} for k, out in names.items()}
+    cell["count"] = count
+    return cell
+
+
+def smoothness_cell(per_agent: dict[str, np.ndarray], ground_truth: dict[str, np.ndarray] | None = None
+                    ) -> dict[str, Any]:
+    """Per-agent smoothness (A,) -> means over agents where defined (and the ground truth's)."""
+    cell: dict[str, Any] = {k: _mean(v) for k, v in per_agent.items()}
+    if ground_truth is not None:
+        cell["ground_truth"] = {k: _mean(v) for k, v in ground_truth.items()}
+    return cell
+
+
 def write_json(results: dict[str, Any], path: str | Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -65,14 +100,86 @@ def _fmt(v: float | None, digits: int = 2) -> str:
     return "-" if v is None else f"{v:.{digits}f}"
 
 
+def _blocks(by_block: dict[str, Any], prefix: str) -> list[tuple[str, Any]]:
+    return sorted(((k, v) for k, v in by_block.items() if isinstance(v, dict) and k.startswith(prefix)),
+                  key=lambda kv: int(kv[0].split("=")[1]))
+
+
+def _methods(results: dict[str, Any]) -> list[str]:
+    return [m for m in results if not m.startswith("_") and isinstance(results[m], dict)]
+
+
+def per_class_markdown(results: dict[str, Any], view: str = "bev", horizon: str = "4s") -> str:
+    """The headline table: per class (all first), each method's single-trajectory FDE (N = 1),
+    its best of the largest N, and the AV2 metrics on K modes, all at ``horizon``."""
+    methods = _methods(results)
+    n_blocks = sorted({k for m in methods for k, _ in _blocks(results[m], "N=")}, key=lambda k: int(k[2:]))
+    k_blocks = sorted({k for m in methods for k, _ in _blocks(results[m], "K=")})
+    if not n_blocks:
+        return ""
+    n_max = n_blocks[-1]
+    k_key = k_blocks[0] if k_blocks else None
+    classes: list[str] = []
+    for m in methods:
+        for key, cell in _blocks(results[m], "N="):
+            for c in (cell.get(view) or {}).get("per_class", {"all": None}):
+                if c not in classes:
+                    classes.append(c)
+    kk = k_key.split("=")[1] if k_key else "K"
+    lines = [(f"| agents | method | ADE / FDE@{horizon} N=1 | minFDE@{horizon} N={n_max[2:]} | "
+              f"minADE_{kk} / minFDE_{kk}@{horizon} | MR_{kk}@{horizon} (2 m) | brier-minFDE_{kk}@{horizon} | count |"),
+             "|---|---|---|---|---|---|---|---|"]
+    def cell_of(method: str, block: str | None, c: str):
+        cell = (results[method].get(block) or {}).get(view) if block else None
+        if cell is None:
+            return None
+        by_class = cell.get("per_class")
+        if by_class is None:
+            return cell if c == "all" else None
+        return by_class.get(c)
+
+    for c in classes:
+        for m in methods:
+            n1, nn, kc = cell_of(m, "N=1", c), cell_of(m, n_max, c), cell_of(m, k_key, c)
+            if n1 is None or not n1.get("count"):
+                continue
+            k_txt = (f"{_fmt(kc['minADE'][horizon])} / {_fmt(kc['minFDE'][horizon])} | {_fmt(kc['MR'][horizon], 3)} | "
+                     f"{_fmt(kc['brier_minFDE'][horizon])}") if kc else "- | - | -"
+            lines.append(f"| {c} | {m} | {_fmt(n1['minADE'][horizon])} / {_fmt(n1['minFDE'][horizon])} | "
+                         f"{_fmt(nn['minFDE'][horizon]) if nn else '-'} | {k_txt} | {n1['count']} |")
+    return "\n".join(lines)
+
+
+def smoothness_markdown(results: dict[str, Any], view: str = "bev") -> str:
+    """Smoothness of each method's N = 1 trajectory and K modes beside the true futures'."""
+    lines = [("| method | trajectories | 2nd difference (m/step^2) | heading change (rad/step) | "
+              "true futures: 2nd difference | true futures: heading change |"), "|---|---|---|---|---|---|"]
+    for m in _methods(results):
+        for block, by_view in _blocks(results[m], "N=") + _blocks(results[m], "K="):
+            sm = (by_view.get(view) or {}).get("smoothness")
+            if not sm:
+                continue
+            gt = sm.get("ground_truth") or {}
+            lines.append(f"| {m} | {block} | {_fmt(sm['second_difference_m_per_step2'], 3)} | "
+                         f"{_fmt(sm['heading_change_rad_per_step'], 3)} | {_fmt(gt.get('second_difference_m_per_step2'), 3)} | "
+                         f"{_fmt(gt.get('heading_change_rad_per_step'), 3)} |")
+    return "\n".join(lines) if len(lines) > 2 else ""
+
+
 def results_to_markdown(results: dict[str, Any]) -> str:
-    """One table per view: rows method x N, columns minADE / minFDE at each horizon and SR."""
-    views = sorted({view for m in results.values() for n in m.values() for view in n})
+    """Per view: the per-class headline table (bev), rows method x N (minADE / minFDE at each
+    horizon and SR), the K-mode AV2 table and the smoothness table."""
+    methods = _methods(results)
+    views = sorted({view for m in methods for _, cell in _blocks(results[m], "N=") for view in cell})
     lines: list[str] = []
     for view in views:
         unit = "m" if view == "bev" else "px"
-        rows = [(method, n_key, cell[view]) for method, by_n in results.items()
-                for n_key, cell in sorted(by_n.items(), key=lambda kv: int(kv[0].split("=")[1])) if view in cell]
+        if view == "bev":
+            head = per_class_markdown(results, view)
+            if head:
+                lines += [f"### {view} view, per class (m)", "", head, ""]
+        rows = [(method, n_key, cell[view]) for method in methods
+                for n_key, cell in _blocks(results[method], "N=") if view in cell]
         if not rows:
             continue
         horizons = list(rows[0][2]["minADE"])
@@ -87,6 +194,20 @@ def results_to_markdown(results: dict[str, Any]) -> str:
             lines.append(f"| {method} | {n_key.split('=')[1]} | " + " | ".join(ade_fde) + " | " + " | ".join(sr)
                          + f" | {cell['count']} |")
         lines.append("")
+        k_rows = [(method, k_key, cell[view]) for method in methods
+                  for k_key, cell in _blocks(results[method], "K=") if view in cell]
+        if k_rows:
+            lines += [f"### {view} view, K published modes (AV2 metrics, {unit}; MR: minFDE > 2 m)", "",
+                      "| method | K | " + " | ".join(f"minADE / minFDE / MR / brier @{h}" for h in horizons) + " | count |",
+                      "|---|---|" + "---|" * (len(horizons) + 1)]
+            for method, k_key, cell in k_rows:
+                vals = [f"{_fmt(cell['minADE'][h])} / {_fmt(cell['minFDE'][h])} / {_fmt(cell['MR'][h], 3)} / "
+                        f"{_fmt(cell['brier_minFDE'][h])}" for h in horizons]
+                lines.append(f"| {method} | {k_key.split('=')[1]} | " + " | ".join(vals) + f" | {cell['count']} |")
+            lines.append("")
+        sm = smoothness_markdown(results, view)
+        if sm:
+            lines += [f"### {view} view, smoothness", "", sm, ""]
     return "\n".join(lines)
 
 
