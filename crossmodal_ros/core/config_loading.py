@@ -54,17 +54,50 @@ def config_to_dict(config: Any) -> dict[str, Any]:
     return plain(dataclasses.asdict(config))
 
 
-def load_yaml_config(cls: type[C], path: str | Path, overrides: list[str] | None = None) -> C:
-    """Load ``cls`` from a YAML file, then apply ``key.sub=value`` overrides (YAML-parsed values)."""
-    with open(path) as fh:
-        data = yaml.safe_load(fh) or {}
+def flatten_dotted(tree: Any, prefix: str = "") -> dict[str, Any]:
+    """``{dotted key: leaf}`` of a nested dict or dataclass: ``{"a": {"b": 1}}`` -> ``{"a.b": 1}``.
+
+    Nested dicts and dataclass instances are descended into; anything else is a leaf.
+    """
+    def nested(v) -> bool:
+        return isinstance(v, dict) or (dataclasses.is_dataclass(v) and not isinstance(v, type))
+
+    items = tree if isinstance(tree, dict) else {f.name: getattr(tree, f.name) for f in dataclasses.fields(tree)}
+    out: dict[str, Any] = {}
+    for k, v in items.items():
+        key = f"{prefix}{k}"
+        if nested(v):
+            out.update(flatten_dotted(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def unflatten_dotted(values: dict[str, Any], into: dict | None = None) -> dict:
+    """Nested dict from ``{dotted key: value}`` (the inverse of ``flatten_dotted`` on dicts),
+    set into ``into`` (modified and returned) when given."""
+    out: dict = {} if into is None else into
+    for key, value in values.items():
+        node = out
+        parts = key.split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        node[parts[-1]] = value
+    return out
+
+
+def apply_overrides(data: dict, overrides: list[str] | None) -> dict:
+    """Set ``key.sub=value`` overrides (values parsed as YAML) into the nested dict ``data``."""
     for item in overrides or []:
         if "=" not in item:
             raise ConfigError(f"override {item!r} is not key=value")
         key, raw = item.split("=", 1)
-        node = data
-        parts = key.split(".")
-        for part in parts[:-1]:
-            node = node.setdefault(part, {})
-        node[parts[-1]] = yaml.safe_load(raw)
-    return config_from_dict(cls, data, where=str(path))
+        unflatten_dotted({key: yaml.safe_load(raw)}, into=data)
+    return data
+
+
+def load_yaml_config(cls: type[C], path: str | Path, overrides: list[str] | None = None) -> C:
+    """Load ``cls`` from a YAML file, then apply ``key.sub=value`` overrides (YAML-parsed values)."""
+    with open(path) as fh:
+        data = yaml.safe_load(fh) or {}
+    return config_from_dict(cls, apply_overrides(data, overrides), where=str(path))

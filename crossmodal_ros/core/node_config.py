@@ -7,12 +7,11 @@ with a message naming the parameter.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from crossmodal_ros.core.config_loading import ConfigError, config_from_dict
+from crossmodal_ros.core.config_loading import ConfigError, config_from_dict, flatten_dotted, unflatten_dotted
 
 
 @dataclass(frozen=True)
@@ -138,41 +137,16 @@ TRACK_TYPES = (
 )
 
 
-def flatten(config, prefix: str = "") -> dict:
-    """{dotted name: value} of a nested dataclass config."""
-    out = {}
-    for f in dataclasses.fields(config):
-        value = getattr(config, f.name)
-        name = f"{prefix}{f.name}"
-        if dataclasses.is_dataclass(value):
-            out.update(flatten(value, name + "."))
-        else:
-            out[name] = value
-    return out
-
-
-def unflatten(values: dict) -> dict:
-    """Nested dict from {dotted name: value}."""
-    out: dict = {}
-    for key, value in values.items():
-        node = out
-        parts = key.split(".")
-        for part in parts[:-1]:
-            node = node.setdefault(part, {})
-        node[parts[-1]] = value
-    return out
-
-
 def validate(config: NodeConfig) -> NodeConfig:
     """Raise ``ConfigError`` naming the first bad parameter; return the config unchanged."""
     def need(ok: bool, name: str, why: str):
         if not ok:
-            raise ConfigError(f"parameter '{name}' = {flatten(config)[name]!r}: {why}")
+            raise ConfigError(f"parameter '{name}' = {flatten_dotted(config)[name]!r}: {why}")
 
     positive = ["cycle.timer_period_s", "health.lidar_timeout_s", "health.camera_timeout_s",
                 "health.semantic_timeout_s", "health.tracks_timeout_s", "health.odometry_timeout_s",
                 "markers.line_width_m"]
-    flat = flatten(config)
+    flat = flatten_dotted(config)
     for name in positive:
         v = flat[name]
         need(isinstance(v, (int, float)) and math.isfinite(v) and v > 0, name, "must be a positive number")
@@ -208,17 +182,7 @@ def node_config_from_params_file(path: Path | None, overrides: dict | None = Non
         for section in data.values():
             params = dict((section or {}).get("ros__parameters", {}))
             params.pop("use_sim_time", None)
-            flat.update(_flatten_dict(params))
+            flat.update(flatten_dotted(params))
     flat.update(overrides or {})
-    return validate(config_from_dict(NodeConfig, unflatten({k: tuple(v) if isinstance(v, list) else v
-                                                            for k, v in flat.items()}), where="parameters"))
-
-
-def _flatten_dict(d: dict, prefix: str = "") -> dict:
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flatten_dict(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
+    return validate(config_from_dict(NodeConfig, unflatten_dotted({k: tuple(v) if isinstance(v, list) else v
+                                                                   for k, v in flat.items()}), where="parameters"))

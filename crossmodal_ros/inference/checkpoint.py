@@ -21,7 +21,7 @@ from typing import Any
 
 import torch
 
-from crossmodal_ros.core.config_loading import config_from_dict, config_to_dict
+from crossmodal_ros.core.config_loading import config_from_dict, config_to_dict, flatten_dotted
 from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.networks.config import ModelConfig, model_config_from_dict
 
@@ -99,23 +99,12 @@ def model_from_checkpoint(ckpt_or_path: dict[str, Any] | str | Path, node_inputs
     return model.eval()
 
 
-def _flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in d.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, dict):
-            out.update(_flatten(v, key + "."))
-        else:
-            out[key] = v
-    return out
-
-
 def check_preprocessing(checkpoint_inputs_cfg: InputsConfig | dict[str, Any],
                         node_inputs_cfg: InputsConfig | dict[str, Any]) -> None:
     """Raise :class:`PreprocessingMismatchError` when the two inputs configurations differ in
     anything that changes the model's inputs (all keys but :data:`PREPROCESSING_IGNORED_KEYS`)."""
-    a = _flatten(checkpoint_inputs_cfg if isinstance(checkpoint_inputs_cfg, dict) else config_to_dict(checkpoint_inputs_cfg))
-    b = _flatten(node_inputs_cfg if isinstance(node_inputs_cfg, dict) else config_to_dict(node_inputs_cfg))
+    a = flatten_dotted(checkpoint_inputs_cfg if isinstance(checkpoint_inputs_cfg, dict) else config_to_dict(checkpoint_inputs_cfg))
+    b = flatten_dotted(node_inputs_cfg if isinstance(node_inputs_cfg, dict) else config_to_dict(node_inputs_cfg))
     diffs = []
     for key in sorted(set(a) | set(b)):
         if key.split(".")[-1] in PREPROCESSING_IGNORED_KEYS and "." not in key:

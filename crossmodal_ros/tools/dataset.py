@@ -15,7 +15,7 @@ import json
 import logging
 import sys
 
-from crossmodal_ros.core.config_loading import ConfigError, config_from_dict, load_yaml_config
+from crossmodal_ros.core.config_loading import ConfigError, apply_overrides, config_from_dict, load_yaml_config
 from crossmodal_ros.core.model_inputs import InputsConfig
 
 LOG = logging.getLogger("crossmodal_ros.tools.dataset")
@@ -25,16 +25,7 @@ def _config(args) -> InputsConfig:
     if args.config:
         return load_yaml_config(InputsConfig, args.config, args.set)
     if args.set:
-        import yaml
-        data: dict = {}
-        for item in args.set:
-            key, _, raw = item.partition("=")
-            node = data
-            parts = key.split(".")
-            for part in parts[:-1]:
-                node = node.setdefault(part, {})
-            node[parts[-1]] = yaml.safe_load(raw)
-        return config_from_dict(InputsConfig, data)
+        return config_from_dict(InputsConfig, apply_overrides({}, args.set))
     return InputsConfig()
 
 

@@ -1,12 +1,12 @@
 import pytest
 import yaml
 
-from crossmodal_ros.core.config_loading import ConfigError, config_from_dict
-from crossmodal_ros.core.node_config import PARAMETER_DESCRIPTIONS, NodeConfig, flatten, unflatten, validate
+from crossmodal_ros.core.config_loading import ConfigError, config_from_dict, flatten_dotted, unflatten_dotted
+from crossmodal_ros.core.node_config import PARAMETER_DESCRIPTIONS, NodeConfig, validate
 
 
 def test_every_parameter_has_a_description():
-    assert set(flatten(NodeConfig())) == set(PARAMETER_DESCRIPTIONS)
+    assert set(flatten_dotted(NodeConfig())) == set(PARAMETER_DESCRIPTIONS)
 
 
 def test_shipped_params_file_matches_the_defaults():
@@ -26,10 +26,10 @@ def test_shipped_params_file_matches_the_defaults():
     ("topics.lidar_points", "", "non-empty topic name"),
 ])
 def test_bad_values_are_rejected_naming_the_parameter(name, value, message):
-    flat = flatten(NodeConfig())
+    flat = flatten_dotted(NodeConfig())
     flat[name] = value
     with pytest.raises(ConfigError) as err:
-        validate(config_from_dict(NodeConfig, unflatten(flat)))
+        validate(config_from_dict(NodeConfig, unflatten_dotted(flat)))
     assert name in str(err.value) and message in str(err.value)
 
 
