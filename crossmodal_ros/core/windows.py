@@ -303,7 +303,7 @@ def _fill_gaps(xy: np.ndarray, yaw: np.ndarray, valid: np.ndarray) -> None:
     before = np.concatenate([np.full((rows.size, 1), -1), pv[:, :-1]], axis=1)  # previous valid step < t
     has_prev = v & (before >= 0)
     dd = np.where(has_prev, y - y[r, np.maximum(before, 0)], 0.0)
-    ddmod = np.mod(dd + np.pi, 2 * np.pi) - np.pi
+    ddmod = wrap_angle(dd)
     ddmod = np.where((ddmod == -np.pi) & (dd > 0), np.pi, ddmod)
     correct = ddmod - dd
     correct = np.where(np.abs(dd) < np.pi, 0.0, correct)
