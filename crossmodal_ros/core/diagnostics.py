@@ -25,6 +25,14 @@ class Status:
     values: dict[str, str]
 
 
+def _kinematic_agents(result) -> int:
+    """Agents of the cycle the model did not serve (beyond ``predict.max_agents``, a switched-off
+    class, or seen once with a tracker velocity): ``core.every_object``."""
+    pred = getattr(result, "predictions", None)
+    mask = getattr(pred, "kinematic", None)
+    return int(sum(bool(x) for x in mask)) if mask is not None else 0
+
+
 def cycle_statuses(result, problems: dict, cycles: int, overruns: int, model_name: str) -> list[Status]:
     """Statuses for one cycle: the branch (with backend and latency), every input, problems."""
     d = result.decision
@@ -35,6 +43,7 @@ def cycle_statuses(result, problems: dict, cycles: int, overruns: int, model_nam
             "branch": d.branch, "reason": d.reason, "backend": result.backend, "model": model_name,
             "switched": str(d.changed).lower(), "cycle_latency_ms": f"{result.latency_ms:.2f}",
             "agents": str(result.num_agents), "cycles": str(cycles), "overruns": str(overruns),
+            "kinematic_agents": str(_kinematic_agents(result)),
             **{f"stage_{k}_ms": f"{v:.2f}" for k, v in result.stage_ms.items()},
         },
     )]

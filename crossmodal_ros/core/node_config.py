@@ -26,6 +26,7 @@ class TopicsConfig:
     markers: str = "~/markers"
     active_branch: str = "~/active_branch"
     overlay: str = ""
+    predicted_objects: str = ""
 
 
 @dataclass(frozen=True)
@@ -62,6 +63,22 @@ class MarkersConfig:
 
 
 @dataclass(frozen=True)
+class OverlayConfig:
+    rate_hz: float = 2.0
+    compressed: bool = True
+    jpeg_quality: int = 80
+    line_width_px: int = 2
+    max_modes: int = 6
+
+
+@dataclass(frozen=True)
+class PredictConfig:
+    classes: tuple[str, ...] = ("car", "truck", "bus", "pedestrian", "cyclist", "unknown")
+    max_agents: int = 0
+    kinematic: str = "constant_velocity"
+
+
+@dataclass(frozen=True)
 class ExtrinsicsConfig:
     lidar_xyz_m: tuple[float, ...] = (1.0, 0.0, 1.8)
     lidar_rpy_rad: tuple[float, ...] = (0.0, 0.0, 0.0)
@@ -84,6 +101,8 @@ class NodeConfig:
     health: HealthConfig = field(default_factory=HealthConfig)
     branch: BranchConfig = field(default_factory=BranchConfig)
     markers: MarkersConfig = field(default_factory=MarkersConfig)
+    overlay: OverlayConfig = field(default_factory=OverlayConfig)
+    predict: PredictConfig = field(default_factory=PredictConfig)
     extrinsics: ExtrinsicsConfig = field(default_factory=ExtrinsicsConfig)
     model: ModelSelectionConfig = field(default_factory=ModelSelectionConfig)
 
@@ -99,7 +118,10 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
     "topics.odometry": "Ego nav_msgs/Odometry (reliable); predictions are published in its frame.",
     "topics.markers": "Output visualization_msgs/MarkerArray of predicted trajectories.",
     "topics.active_branch": "Output std_msgs/String: lidar, rgb or motion_only (transient local).",
-    "topics.overlay": "Optional output image with trajectories drawn on the camera image; empty disables.",
+    "topics.overlay": "Optional output sensor_msgs/Image: the camera image with every agent's modes drawn, "
+                      "coloured by probability (sensor-data QoS); empty disables.",
+    "topics.predicted_objects": "Optional output autoware_perception_msgs/PredictedObjects (Autoware's name: "
+                                "/perception/object_recognition/objects); empty disables; needs the package.",
     "cycle.trigger": "'tracks': one cycle per tracked-objects message; 'timer': a cycle every timer_period_s.",
     "cycle.timer_period_s": "Cycle period in timer mode, seconds (> 0).",
     "cycle.torch_threads": "torch intra-op threads inside the executor (>= 1).",
@@ -118,6 +140,17 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
     "markers.height_m": "Height of the drawn trajectories above the ground, metres.",
     "markers.max_modes": "At most this many modes per agent are drawn (most probable first; alpha and width by probability).",
     "markers.text": "Also one text marker per agent (ns <branch>/label): track id, class, top mode probability.",
+    "overlay.rate_hz": "Overlay images per second at most (drawn from the last cycle's result in a timer, "
+                       "never inside a cycle; > 0).",
+    "overlay.compressed": "Also publish the overlay as sensor_msgs/CompressedImage (JPEG) on <topics.overlay>/compressed.",
+    "overlay.jpeg_quality": "JPEG quality of the compressed overlay (1..100).",
+    "overlay.line_width_px": "Overlay line width of a probability-1 mode, pixels (>= 1).",
+    "overlay.max_modes": "At most this many modes per agent are drawn on the overlay (>= 1).",
+    "predict.classes": "Classes the model (or the kinematic fallback) predicts; objects of other classes get a "
+                       "stationary path. Names: car, truck, bus, pedestrian, cyclist, unknown.",
+    "predict.max_agents": "The model runs on this many agents nearest to the ego, the rest get predict.kinematic "
+                          "(0 = the checkpoint's max_agents).",
+    "predict.kinematic": "Predictor of the objects beyond predict.max_agents: constant_velocity, kalman_cv or kalman_ctrv.",
     "extrinsics.lidar_xyz_m": "LiDAR position in base_link [x, y, z], metres.",
     "extrinsics.lidar_rpy_rad": "LiDAR orientation in base_link [roll, pitch, yaw], radians.",
     "extrinsics.camera_xyz_m": "Camera body position in base_link [x, y, z], metres.",
@@ -158,6 +191,16 @@ def validate(config: NodeConfig) -> NodeConfig:
     need(config.branch.hysteresis_s >= 0, "branch.hysteresis_s", "must be >= 0")
     need(config.markers.lifetime_s >= 0, "markers.lifetime_s", "must be >= 0")
     need(config.markers.max_modes >= 1, "markers.max_modes", "must be >= 1")
+    need(isinstance(config.overlay.rate_hz, (int, float)) and config.overlay.rate_hz > 0, "overlay.rate_hz",
+         "must be a positive number")
+    need(1 <= config.overlay.jpeg_quality <= 100, "overlay.jpeg_quality", "must be in 1..100")
+    need(config.overlay.line_width_px >= 1, "overlay.line_width_px", "must be >= 1")
+    need(config.overlay.max_modes >= 1, "overlay.max_modes", "must be >= 1")
+    need(all(c in ("car", "truck", "bus", "pedestrian", "cyclist", "unknown") for c in config.predict.classes),
+         "predict.classes", "must name classes among car, truck, bus, pedestrian, cyclist, unknown")
+    need(config.predict.max_agents >= 0, "predict.max_agents", "must be >= 0")
+    need(config.predict.kinematic in ("constant_velocity", "kalman_cv", "kalman_ctrv"), "predict.kinematic",
+         "must be constant_velocity, kalman_cv or kalman_ctrv")
     need(config.model.num_samples >= 1, "model.num_samples", "must be >= 1")
     need(config.model.num_modes >= 1, "model.num_modes", "must be >= 1")
     need(isinstance(config.model.mode_temperature, (int, float)) and math.isfinite(config.model.mode_temperature)

@@ -273,3 +273,22 @@ def predicted_objects_cdr(data: PredictedObjectsData) -> bytes:
             w.buf += np.ascontiguousarray(obj.footprint, dtype="<f4").tobytes()
         w.pack(8, "3d", *(float(v) for v in obj.dimensions))
     return bytes(w.buf)
+
+
+def cycle_predicted_objects(pipeline, predictions: Predictions, stationary_classes: frozenset = frozenset()
+                            ) -> PredictedObjectsData | None:
+    """The PredictedObjects of one engine cycle: every object of the tracks message at the
+    predictions' stamp (from ``pipeline``, a ``core.windows.InputPipeline``), in the predictions'
+    frame. Tracks in the odometry child frame (``base_link``) are moved with the ego pose at the
+    stamp, as the window does; None when the tracks message is gone (a reset in between)."""
+    tracks = pipeline.tracks.nearest(int(predictions.stamp_ns), 0)
+    if tracks is None:
+        return None
+    T = np.eye(3)
+    odom = pipeline.odometry.latest()
+    if tracks.frame_id != predictions.frame_id and odom is not None and tracks.frame_id == odom.child_frame_id:
+        ego = pipeline.ego_pose_at(int(predictions.stamp_ns))
+        if ego is not None:
+            c, s = np.cos(ego[2]), np.sin(ego[2])
+            T = np.array([[c, -s, ego[0]], [s, c, ego[1]], [0.0, 0.0, 1.0]])
+    return build_predicted_objects(predictions, tracks, T_out_from_tracks=T, stationary_classes=stationary_classes)

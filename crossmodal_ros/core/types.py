@@ -230,7 +230,8 @@ class AgentHistory:
     held and must not be trusted), ``extent_m`` (K, 3) l/w/h at the last step,
     ``z_m`` (K,) box centre height in the ego frame at the last step.
     ``neighbor_idx`` (K, M) int64: for each agent the indices of its M nearest other agents at
-    the last observed step, -1 padded.
+    the last observed step, -1 padded. ``velocity_mps`` (K, 2) the tracker's velocity at the last
+    step in the window frame (NaN where the source has none), or ``None``.
     """
 
     track_ids: np.ndarray
@@ -241,6 +242,7 @@ class AgentHistory:
     extent_m: np.ndarray
     z_m: np.ndarray
     neighbor_idx: np.ndarray
+    velocity_mps: np.ndarray | None = None
 
     @property
     def num_agents(self) -> int:

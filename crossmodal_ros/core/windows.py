@@ -242,6 +242,14 @@ class InputPipeline:
             ego_in_window[:, :2] = transform_points_2d(T_window_from_odom, ego_arr[:, :2])
             ego_in_window[:, 2] = wrap_angle(ego_arr[:, 2] - ego_arr[0, 2])
 
+        # the tracker's velocity at the last step, rotated into the window frame (tracks in the
+        # ego frame: first by the ego's yaw then; ego motion is not added)
+        vel = np.asarray(current.velocity_mps, dtype=np.float64).reshape(K, 2)
+        rot = -(ego_arr[0, 2] if have_odometry else 0.0)
+        if have_odometry and child_frame is not None and current.frame_id == child_frame:
+            rot += ego_arr[-1, 2]
+        c, s = np.cos(rot), np.sin(rot)
+        vel = vel @ np.array([[c, s], [-s, c]])
         keep = np.argsort(np.linalg.norm(xy[:, -1] - ego_in_window[-1, :2], axis=1), kind="stable")
         if K > cfg.max_agents:
             self.counters.capped_agents += K - cfg.max_agents
@@ -251,7 +259,7 @@ class InputPipeline:
             track_ids=ids[keep].copy(), class_ids=current.class_ids[keep].copy(),
             past_xy_m=xy[keep], past_yaw_rad=yaw[keep], past_valid=valid[keep],
             extent_m=current.extent_m[keep].copy(), z_m=current.z_m[keep].copy(),
-            neighbor_idx=nearest_neighbors(xy[keep, -1], cfg.num_neighbors),
+            neighbor_idx=nearest_neighbors(xy[keep, -1], cfg.num_neighbors), velocity_mps=vel[keep],
         )
         sensor_tol = int(bcfg.sensor_tolerance_s * NS_PER_S)
         self.counters.windows += 1

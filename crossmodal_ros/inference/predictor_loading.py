@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from pathlib import Path
 
 from crossmodal_ros.core.model_inputs import InputsConfig
-from crossmodal_ros.core.node_config import ModelSelectionConfig
+from crossmodal_ros.core.every_object import EveryObjectPredictor, class_ids_of
+from crossmodal_ros.core.node_config import ModelSelectionConfig, PredictConfig
+from crossmodal_ros.core.readers import MAX_TRACKED_OBJECTS
 from crossmodal_ros.core.predictor import (BASELINE_PREDICTORS, CONSTANT_VELOCITY, ConstantVelocityPredictor, Predictor,
                                            baseline_predictor)
 
@@ -47,8 +50,23 @@ def default_checkpoint() -> Path | None:
     return path if entry.get("file") and path.is_file() else None
 
 
-def load_predictor(model: ModelSelectionConfig) -> tuple[Predictor, str, InputsConfig]:
-    """(predictor, model name for diagnostics, the inputs config it needs)."""
+def load_predictor(model: ModelSelectionConfig, predict: PredictConfig | None = None
+                   ) -> tuple[Predictor, str, InputsConfig]:
+    """(predictor, model name for diagnostics, the inputs config it needs).
+
+    The predictor is wrapped in ``EveryObjectPredictor`` (``predict`` section): the returned
+    inputs config lets the window keep every tracked object (``max_agents`` = the reader's
+    limit); the model still runs on at most its own ``max_agents`` (or ``predict.max_agents``)."""
+    inner, name, inputs = _load_inner(model)
+    predict = predict or PredictConfig()
+    learned = name not in BASELINE_PREDICTORS
+    max_agents = predict.max_agents or (inputs.max_agents if learned else MAX_TRACKED_OBJECTS)
+    kinematic = baseline_predictor(predict.kinematic, inputs.predicted_steps)
+    wrapped = EveryObjectPredictor(inner, kinematic, max_agents, class_ids_of(predict.classes))
+    return wrapped, name, dataclasses.replace(inputs, max_agents=MAX_TRACKED_OBJECTS)
+
+
+def _load_inner(model: ModelSelectionConfig) -> tuple[Predictor, str, InputsConfig]:
     spec = model.checkpoint.strip()
     if spec in BASELINE_PREDICTORS:  # a kinematic baseline by name (constant_velocity, kalman_cv, kalman_ctrv)
         return baseline_predictor(spec), spec, InputsConfig()

@@ -44,7 +44,7 @@ def find_ground_truth(bag: Path) -> Path | None:
 def run_bag(bag: Path, config: NodeConfig, mutes: list[MuteWindow], out_bag: Path | None = None,
             truth_path: Path | None = None, progress: bool = True) -> BagRun:
     """Run the engine over ``bag`` (muting as given) and return the summary and cycle records."""
-    predictor, model_name, inputs = load_predictor(config.model)
+    predictor, model_name, inputs = load_predictor(config.model, config.predict)
     engine = PredictionEngine(config, predictor, inputs)
     t = config.topics
     handlers = {t.lidar_points: engine.on_cloud, t.camera_image: engine.on_image, t.camera_info: engine.on_camera_info,

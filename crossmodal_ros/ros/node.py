@@ -53,7 +53,7 @@ class PredictorNode(Node):
     def __init__(self, **kwargs):
         super().__init__("crossmodal_predictor", **kwargs)
         self.config = declare_node_parameters(self)
-        predictor, self.model_name, inputs = load_predictor(self.config.model)
+        predictor, self.model_name, inputs = load_predictor(self.config.model, self.config.predict)
         if "torch" in sys.modules:  # a learned model: intra-op threads of the executor (cycle.torch_threads)
             sys.modules["torch"].set_num_threads(self.config.cycle.torch_threads)
         self.engine = PredictionEngine(self.config, predictor, inputs)

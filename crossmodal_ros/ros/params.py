@@ -15,7 +15,9 @@ def declare_node_parameters(node: Node, defaults: NodeConfig | None = None) -> N
     flat = flatten_dotted(defaults or NodeConfig())
     values = {}
     for name, default in flat.items():
-        value = [float(x) for x in default] if isinstance(default, tuple) else default
+        value = default
+        if isinstance(default, tuple):  # numbers -> a DOUBLE_ARRAY, names -> a STRING_ARRAY
+            value = [str(x) for x in default] if default and isinstance(default[0], str) else [float(x) for x in default]
         descriptor = ParameterDescriptor(description=PARAMETER_DESCRIPTIONS.get(name, ""))
         node.declare_parameter(name, value, descriptor)
         got = node.get_parameter(name).value
