@@ -48,9 +48,10 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from crossmodal_ros.core.geometry import wrap_angle
 from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS, LIDAR, MESSAGE_TYPE, ODOMETRY, TRACKS
 from crossmodal_ros.core.stamps import NS_PER_S
-from crossmodal_ros.core.types import CLASS_ID
+from crossmodal_ros.core.types import AGENT_CLASSES, CLASS_ID
 
 TOPIC_LIDAR, TOPIC_TRACKS, TOPIC_ODOM = DEFAULT_TOPICS[LIDAR], DEFAULT_TOPICS[TRACKS], DEFAULT_TOPICS[ODOMETRY]
 MAP_CHANNELS = ("drivable", "lane", "crosswalk")
@@ -291,11 +292,9 @@ def map_bev_crop(map_layers: dict, x_m: float, y_m: float, yaw_rad: float, size_
 def import_log(log_dir: str | Path, out_dir: str | Path, max_points: int = 30000, seed: int = 0,
                with_lidar: bool = True, with_map: bool = True, map_resolution_m: float = 0.5) -> dict:
     """Write ``OUT/bag`` + sidecars (see the module docstring). Returns the import summary."""
-    from rosbags.rosbag2 import StoragePlugin, Writer
     import yaml
 
-    from crossmodal_ros.data import bag_messages as msgs
-    from crossmodal_ros.data.sensor_rig import BASE_FRAME, LIDAR_FRAME, ODOM_FRAME, SensorRig
+    from crossmodal_ros.data.sensor_rig import SensorRig
 
     log_dir, out_dir = Path(log_dir), Path(out_dir)
     ann, pose_file = log_dir / "annotations.feather", log_dir / "city_SE3_egovehicle.feather"
@@ -309,72 +308,12 @@ def import_log(log_dir: str | Path, out_dir: str | Path, max_points: int = 30000
     stamps = np.unique(read_feather(ann)["timestamp_ns"].astype(np.int64))
     origin = np.round(poses.nearest(int(stamps[0]))[:3, 3])
     tracks = load_tracks(ann, poses, origin)
-    vx, vy = tracks.velocities()
-
     rig = SensorRig()
-    T_ego_from_lidar = rig.T_ego_from_lidar
-    T_lidar_from_ego = np.linalg.inv(T_ego_from_lidar)
-    sweeps = []
-    if with_lidar:
-        rng = np.random.default_rng(seed)
-        for f in sorted((log_dir / "sensors" / "lidar").glob("*.feather")):
-            pts, inten, ring = load_sweep(f)
-            if max_points and pts.shape[0] > max_points:
-                keep = np.sort(rng.choice(pts.shape[0], max_points, replace=False))
-                pts, inten, ring = pts[keep], inten[keep], ring[keep]
-            ts = int(f.stem)
-            sweeps.append((ts, poses.nearest(ts), pts, inten, ring))
+    sweeps = load_sweeps(log_dir, poses, max_points, seed) if with_lidar else []
+    ego = ego_motion(poses, stamps, origin)
 
-    ego_rows = []
-    with Writer(bag_path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-        ts_store = msgs.TYPESTORE
-        topics = {TOPIC_TRACKS: MESSAGE_TYPE[TRACKS], TOPIC_ODOM: MESSAGE_TYPE[ODOMETRY]}
-        if sweeps:
-            topics[TOPIC_LIDAR] = MESSAGE_TYPE[LIDAR]
-        conns = {t: writer.add_connection(t, typ, typestore=ts_store) for t, typ in topics.items()}
-
-        def write(topic, stamp, msg):
-            writer.write(conns[topic], stamp, bytes(ts_store.serialize_cdr(msg, topics[topic])))
-
-        prev = None
-        for k, st in enumerate(stamps):
-            st = int(st)
-            T = poses.nearest(st)
-            x, y = T[0, 3] - origin[0], T[1, 3] - origin[1]
-            yaw = float(yaw_of(T[:3, :3]))
-            if k + 1 < len(stamps):
-                Tn, dt = poses.nearest(int(stamps[k + 1])), (int(stamps[k + 1]) - st) / NS_PER_S
-            else:
-                Tn, dt = T, 1.0
-            if k + 1 >= len(stamps) and prev is not None:
-                speed, yaw_rate = prev
-            else:
-                d = Tn[:3, 3] - T[:3, 3]
-                speed = float(np.dot(d[:2], T[:2, 0]) / dt)
-                yaw_rate = float(np.angle(np.exp(1j * (yaw_of(Tn[:3, :3]) - yaw))) / dt)
-            prev = (speed, yaw_rate)
-            write(TOPIC_ODOM, st, msgs.odometry(st, x, y, yaw, speed, yaw_rate, ODOM_FRAME, BASE_FRAME))
-            ego_rows.append((st, x, y, yaw))
-            if sweeps:
-                ts_sw, T_sw, pts, inten, ring = min(sweeps, key=lambda s: abs(s[0] - st))
-                T_now_from_sweep = T_lidar_from_ego @ np.linalg.inv(T) @ T_sw
-                p = pts @ T_now_from_sweep[:3, :3].T + T_now_from_sweep[:3, 3]
-                write(TOPIC_LIDAR, st, msgs.pointcloud2(st, LIDAR_FRAME, p.astype(np.float32), inten, ring))
-            rows = np.flatnonzero(tracks.stamp_ns == st)
-            tr = SimpleNamespace(track_id=tracks.track_id[rows], class_id=tracks.class_id[rows],
-                                 extent_m=np.stack([tracks.length_m[rows], tracks.width_m[rows],
-                                                    tracks.height_m[rows]], -1),
-                                 x_m=tracks.x_m[rows], y_m=tracks.y_m[rows], yaw_rad=tracks.yaw_rad[rows])
-            write(TOPIC_TRACKS, st, msgs.tracked_objects(st, ODOM_FRAME, tr))
-
-    ego = np.array(ego_rows, np.float64)
-    gt = {"stamp_ns": tracks.stamp_ns, "agent_id": tracks.track_id, "class_id": tracks.class_id,
-          "x_m": tracks.x_m, "y_m": tracks.y_m, "yaw_rad": tracks.yaw_rad, "vx_mps": vx, "vy_mps": vy,
-          "length_m": tracks.length_m, "width_m": tracks.width_m, "height_m": tracks.height_m,
-          "assoc_stamp_ns": tracks.stamp_ns, "assoc_track_id": tracks.track_id, "assoc_agent_id": tracks.track_id,
-          "ego_stamp_ns": ego[:, 0].astype(np.int64), "ego_x_m": ego[:, 1], "ego_y_m": ego[:, 2],
-          "ego_yaw_rad": ego[:, 3]}
-    np.savez_compressed(out_dir / "ground_truth.npz", **gt)
+    topics = write_bag(bag_path, ego, poses, tracks, sweeps, np.linalg.inv(rig.T_ego_from_lidar))
+    np.savez_compressed(out_dir / "ground_truth.npz", **ground_truth_arrays(tracks, ego))
     (out_dir / "extrinsics.yaml").write_text(yaml.safe_dump(rig.to_dict(), sort_keys=False))
     map_file = None
     if with_map:
@@ -383,18 +322,129 @@ def import_log(log_dir: str | Path, out_dir: str | Path, max_points: int = 30000
             map_file = maps[0]
             np.savez_compressed(out_dir / "map_layers.npz",
                                 **rasterize_map(map_file, origin, map_resolution_m))
-    classes = {}
-    for c in np.unique(tracks.class_id):
-        from crossmodal_ros.core.types import AGENT_CLASSES
-
-        classes[AGENT_CLASSES[int(c)]] = int(len(np.unique(tracks.track_id[tracks.class_id == c])))
     summary = {
         "source": str(log_dir), "log_id": log_dir.name, "frames": int(len(stamps)),
         "duration_s": float((stamps[-1] - stamps[0]) / NS_PER_S), "origin_city_m": origin.tolist(),
-        "tracks": len(tracks.uuids), "track_rows": int(tracks.track_id.size), "tracks_per_class": classes,
-        "sweeps": [int(s[0]) for s in sweeps], "points_per_sweep": max_points if sweeps else 0,
+        "tracks": len(tracks.uuids), "track_rows": int(tracks.track_id.size), "tracks_per_class": tracks_per_class(tracks),
+        "sweeps": [int(s.stamp_ns) for s in sweeps], "points_per_sweep": max_points if sweeps else 0,
         "map": str(map_file) if map_file else None, "topics": topics,
         "track_uuid_of_id": tracks.uuids,
     }
     (out_dir / "import.json").write_text(json.dumps(summary, indent=1))
     return summary
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """One LiDAR sweep (ego frame at ``stamp_ns``) and the ego pose it was taken at."""
+
+    stamp_ns: int
+    T_city_ego: np.ndarray  # (4, 4)
+    points_m: np.ndarray  # (P, 3) ego frame
+    intensity: np.ndarray  # (P,)
+    ring: np.ndarray  # (P,)
+
+
+def load_sweeps(log_dir: Path, poses: Poses, max_points: int, seed: int) -> list[Sweep]:
+    """The log's sweeps in time order, each subsampled to ``max_points`` (0 = all) with ``seed``."""
+    rng = np.random.default_rng(seed)
+    sweeps = []
+    for f in sorted((log_dir / "sensors" / "lidar").glob("*.feather")):
+        pts, inten, ring = load_sweep(f)
+        if max_points and pts.shape[0] > max_points:
+            keep = np.sort(rng.choice(pts.shape[0], max_points, replace=False))
+            pts, inten, ring = pts[keep], inten[keep], ring[keep]
+        ts = int(f.stem)
+        sweeps.append(Sweep(ts, poses.nearest(ts), pts, inten, ring))
+    return sweeps
+
+
+@dataclass(frozen=True)
+class EgoMotion:
+    """The ego at each annotation stamp: pose in odom and the odometry twist."""
+
+    stamp_ns: np.ndarray  # (F,) int64
+    x_m: np.ndarray  # (F,) odom
+    y_m: np.ndarray
+    yaw_rad: np.ndarray
+    speed_mps: np.ndarray  # along the ego x axis, to the next frame
+    yaw_rate_radps: np.ndarray
+
+
+def ego_motion(poses: Poses, stamps: np.ndarray, origin_city_m: np.ndarray) -> EgoMotion:
+    """Ego pose in odom (city - origin) at each stamp, with speed and yaw rate by forward
+    differences to the next stamp (the last frame repeats the previous frame's twist; a single
+    frame has none)."""
+    rows, prev = [], None
+    for k, st in enumerate(stamps):
+        st = int(st)
+        T = poses.nearest(st)
+        yaw = float(yaw_of(T[:3, :3]))
+        if k + 1 < len(stamps):
+            Tn, dt = poses.nearest(int(stamps[k + 1])), (int(stamps[k + 1]) - st) / NS_PER_S
+        else:
+            Tn, dt = T, 1.0
+        if k + 1 >= len(stamps) and prev is not None:
+            speed, yaw_rate = prev
+        else:
+            d = Tn[:3, 3] - T[:3, 3]
+            speed = float(np.dot(d[:2], T[:2, 0]) / dt)
+            yaw_rate = float(wrap_angle(yaw_of(Tn[:3, :3]) - yaw)) / dt
+        prev = (speed, yaw_rate)
+        rows.append((T[0, 3] - origin_city_m[0], T[1, 3] - origin_city_m[1], yaw, speed, yaw_rate))
+    a = np.array(rows, np.float64).reshape(-1, 5)
+    return EgoMotion(np.asarray(stamps, np.int64), a[:, 0], a[:, 1], a[:, 2], a[:, 3], a[:, 4])
+
+
+def write_bag(bag_path: Path, ego: EgoMotion, poses: Poses, tracks: Av2Tracks, sweeps: list[Sweep],
+              T_lidar_from_ego: np.ndarray) -> dict[str, str]:
+    """Write the MCAP bag: odometry, the nearest sweep moved into the current lidar frame, and
+    the tracks, at every annotation stamp. Returns topic -> message type."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    from crossmodal_ros.data import bag_messages as msgs
+    from crossmodal_ros.data.sensor_rig import BASE_FRAME, LIDAR_FRAME, ODOM_FRAME
+
+    ts_store = msgs.TYPESTORE
+    topics = {TOPIC_TRACKS: MESSAGE_TYPE[TRACKS], TOPIC_ODOM: MESSAGE_TYPE[ODOMETRY]}
+    if sweeps:
+        topics[TOPIC_LIDAR] = MESSAGE_TYPE[LIDAR]
+    with Writer(bag_path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        conns = {t: writer.add_connection(t, typ, typestore=ts_store) for t, typ in topics.items()}
+
+        def write(topic, stamp, msg):
+            writer.write(conns[topic], stamp, bytes(ts_store.serialize_cdr(msg, topics[topic])))
+
+        for k, st in enumerate(ego.stamp_ns):
+            st = int(st)
+            write(TOPIC_ODOM, st, msgs.odometry(st, ego.x_m[k], ego.y_m[k], ego.yaw_rad[k], ego.speed_mps[k],
+                                                ego.yaw_rate_radps[k], ODOM_FRAME, BASE_FRAME))
+            if sweeps:
+                sw = min(sweeps, key=lambda s: abs(s.stamp_ns - st))
+                T_now_from_sweep = T_lidar_from_ego @ np.linalg.inv(poses.nearest(st)) @ sw.T_city_ego
+                p = sw.points_m @ T_now_from_sweep[:3, :3].T + T_now_from_sweep[:3, 3]
+                write(TOPIC_LIDAR, st, msgs.pointcloud2(st, LIDAR_FRAME, p.astype(np.float32), sw.intensity, sw.ring))
+            rows = np.flatnonzero(tracks.stamp_ns == st)
+            tr = SimpleNamespace(track_id=tracks.track_id[rows], class_id=tracks.class_id[rows],
+                                 extent_m=np.stack([tracks.length_m[rows], tracks.width_m[rows],
+                                                    tracks.height_m[rows]], -1),
+                                 x_m=tracks.x_m[rows], y_m=tracks.y_m[rows], yaw_rad=tracks.yaw_rad[rows])
+            write(TOPIC_TRACKS, st, msgs.tracked_objects(st, ODOM_FRAME, tr))
+    return topics
+
+
+def ground_truth_arrays(tracks: Av2Tracks, ego: EgoMotion) -> dict[str, np.ndarray]:
+    """The ``ground_truth.npz`` arrays: the annotations in odom, the identity track association
+    (the tracks are the annotations) and the ego poses."""
+    vx, vy = tracks.velocities()
+    return {"stamp_ns": tracks.stamp_ns, "agent_id": tracks.track_id, "class_id": tracks.class_id,
+            "x_m": tracks.x_m, "y_m": tracks.y_m, "yaw_rad": tracks.yaw_rad, "vx_mps": vx, "vy_mps": vy,
+            "length_m": tracks.length_m, "width_m": tracks.width_m, "height_m": tracks.height_m,
+            "assoc_stamp_ns": tracks.stamp_ns, "assoc_track_id": tracks.track_id, "assoc_agent_id": tracks.track_id,
+            "ego_stamp_ns": ego.stamp_ns, "ego_x_m": ego.x_m, "ego_y_m": ego.y_m, "ego_yaw_rad": ego.yaw_rad}
+
+
+def tracks_per_class(tracks: Av2Tracks) -> dict[str, int]:
+    """Class name -> number of distinct tracks."""
+    return {AGENT_CLASSES[int(c)]: int(len(np.unique(tracks.track_id[tracks.class_id == c])))
+            for c in np.unique(tracks.class_id)}

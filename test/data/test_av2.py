@@ -156,3 +156,18 @@ def test_real_log_import_slice(tmp_path):
     ids, counts = np.unique(gt["agent_id"], return_counts=True)
     speeds = np.hypot(gt["vx_mps"], gt["vy_mps"])
     assert np.median(speeds) < 20.0
+
+
+def test_ego_motion_wraps_the_yaw_rate_and_repeats_the_last_twist():
+    """Ego at 2e18 ns (beyond float64's exact integers) turning from +179 deg to -179 deg
+    (+2 deg through the wrap) while moving 1 m along its heading in 0.1 s."""
+    stamps = np.array([2 * 10**18 + 1, 2 * 10**18 + 1 + DT], np.int64)
+    yaws = np.radians([179.0, -179.0])
+    R = np.stack([av2.quat_to_R(*q_yaw(y)) for y in yaws])
+    t = np.array([[10.0, 5.0, 0.0], [10.0 + np.cos(yaws[0]), 5.0 + np.sin(yaws[0]), 0.0]])
+    poses = av2.Poses(stamps, av2.se3(R, t))
+    ego = av2.ego_motion(poses, stamps, np.array([10.0, 5.0, 0.0]))
+    assert ego.stamp_ns.tolist() == stamps.tolist()
+    np.testing.assert_allclose(ego.x_m, [0.0, np.cos(yaws[0])], atol=1e-12)
+    np.testing.assert_allclose(ego.yaw_rate_radps, [np.radians(2.0) / 0.1] * 2, rtol=1e-9)
+    np.testing.assert_allclose(ego.speed_mps, [10.0, 10.0], rtol=1e-9)
