@@ -291,7 +291,6 @@ def _pose_xyzyaw(pose) -> list[float]:
     return [float(p.x), float(p.y), float(p.z), yaw_from_quaternion(q.x, q.y, q.z, q.w)]
 
 
-MARKER_ADD = 0
 MARKER_DELETE = 2
 MARKER_DELETEALL = 3
 

@@ -36,8 +36,6 @@ from crossmodal_ros.core.windows import nearest_neighbors
 SCENES = ("eth", "hotel", "univ", "zara1", "zara2")
 DT_S = 0.4
 FLOW_LABEL = "none:eth_ucy"
-#: (observed, predicted) steps: the standard 8/12 and the paper's 5/10.
-SETTINGS = {"8/12": (8, 12), "5/10": (5, 10)}
 
 
 def default_data_root() -> Path:
