@@ -1,0 +1,151 @@
+"""The camera overlay: every agent's modes drawn on the camera image, coloured by probability.
+
+- ``rgb`` branch: the frontal-view pixel modes as the model made them (``Predictions.frontal_px``,
+  pixels of the frontal resolution in the first observed step's image, scaled to the image
+  size); agents the frontal model did not serve fall back to the projection below.
+- ``lidar`` / ``motion_only``: the top-down modes (output frame, metres, on the ground) moved into
+  the ego frame at the image's stamp and projected through the camera model (CameraInfo K +
+  the extrinsics parameters); points behind the camera are skipped (a polyline is split there).
+
+Colour = the turbo colour map of the mode probability (dark blue ~0 -> red 1); line width grows
+with the probability as the markers' does. Drawn with OpenCV (already a dependency) on a copy.
+Nothing here runs inside a cycle: the node draws from the last cycle's result in its own timer.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from crossmodal_ros.core.camera import PinholeCamera
+from crossmodal_ros.core.markers import probability_width_scale
+from crossmodal_ros.core.types import BRANCH_RGB, Predictions
+
+#: Pixel coordinates are clipped to this range before drawing (OpenCV takes int32; a point just
+#: in front of the camera projects far outside the image).
+MAX_ABS_PX = 30_000
+_TURBO = cv2.applyColorMap(np.arange(256, dtype=np.uint8)[:, None], cv2.COLORMAP_TURBO)[:, 0, ::-1].copy()  # RGB
+
+
+@dataclass(frozen=True)
+class Stroke:
+    """One polyline: ``points_px`` (P, 2) float (u right, v down), ``rgb`` 0-255, ``thickness_px``."""
+
+    points_px: np.ndarray
+    rgb: tuple[int, int, int]
+    thickness_px: int
+
+
+def probability_rgb(probability: float) -> tuple[int, int, int]:
+    """Turbo colour of a probability in [0, 1] (0 dark blue, 0.5 green-yellow, 1 dark red)."""
+    p = round(float(np.clip(probability, 0.0, 1.0)), 6)  # float32 0.3 and float 0.3 give one colour
+    i = int(np.floor(p * 255 + 0.5))
+    return tuple(int(c) for c in _TURBO[i])
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(start, stop) of the runs of True in a 1-D bool array."""
+    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return list(zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]))
+
+
+def project_ground_paths(paths_xy: np.ndarray, camera: PinholeCamera, T_ego_from_output: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """(..., P, 2) ground positions in the output frame -> pixels (..., P, 2) and ``in_front``
+    (..., P) through ``T_ego_from_output`` (3, 3 SE(2)) and the camera (ground = z 0 of the ego)."""
+    xy = np.asarray(paths_xy, dtype=np.float64)
+    flat = xy.reshape(-1, 2)
+    T = np.asarray(T_ego_from_output, dtype=np.float64)
+    ego = flat @ T[:2, :2].T + T[:2, 2]
+    pts = np.concatenate([ego, np.zeros((len(ego), 1))], axis=1)
+    uv, _, front = camera.project(pts)
+    front &= np.isfinite(uv).all(axis=1)
+    return uv.reshape(xy.shape), front.reshape(xy.shape[:-1])
+
+
+def overlay_strokes(predictions: Predictions, camera: PinholeCamera, T_ego_from_output: np.ndarray,
+                    max_modes: int = 6, line_width_px: int = 2, frontal_size: tuple[int, int] = (414, 125)
+                    ) -> list[Stroke]:
+    """The strokes of every agent's ``max_modes`` most probable modes (probability-0 modes skipped),
+    least probable first (so the likely ones are drawn on top). ``camera`` has the image's size."""
+    A = predictions.num_agents
+    if A == 0:
+        return []
+    traj = np.asarray(predictions.trajectories, dtype=np.float64)
+    probs = np.asarray(predictions.probabilities, dtype=np.float64).reshape(A, -1)
+    K = min(traj.shape[1], probs.shape[1])
+    paths = traj[:, :K]
+    if predictions.current_xy is not None:
+        start = np.broadcast_to(np.asarray(predictions.current_xy, np.float64)[:, None, None, :], (A, K, 1, 2))
+        paths = np.concatenate([start, paths], axis=2)
+    uv, front = project_ground_paths(paths, camera, T_ego_from_output)
+    if predictions.branch == BRANCH_RGB and predictions.frontal_px is not None:
+        fx = camera.width / float(frontal_size[0])
+        fy = camera.height / float(frontal_size[1])
+        px = np.asarray(predictions.frontal_px, dtype=np.float64)[:, :K] * np.array([fx, fy])
+        served = np.isfinite(px).all(axis=(1, 2, 3))
+        if predictions.current_xy is not None:  # the frontal modes start where they start: no ground point
+            uv[served] = np.concatenate([px[served, :, :1], px[served]], axis=2)
+        else:
+            uv[served] = px[served]
+        front[served] = True
+    order = np.argsort(-probs[:, :K], axis=1, kind="stable")[:, :max_modes]
+    items = []
+    for a in range(A):
+        for k in order[a]:
+            p = float(probs[a, k])
+            if p > 0.0:
+                items.append((p, a, int(k)))
+    items.sort(key=lambda t: t[0])
+    strokes = []
+    for p, a, k in items:
+        rgb = probability_rgb(p)
+        thick = max(1, int(round(line_width_px * probability_width_scale(p))))
+        for s, e in _runs(front[a, k]):
+            if e - s >= 2:
+                strokes.append(Stroke(points_px=np.clip(uv[a, k, s:e], -MAX_ABS_PX, MAX_ABS_PX), rgb=rgb,
+                                      thickness_px=thick))
+    return strokes
+
+
+def draw_strokes(pixels_rgb: np.ndarray, strokes: list[Stroke]) -> np.ndarray:
+    """A copy of the (H, W, 3) uint8 RGB image with the strokes drawn (8-connected, no anti-aliasing,
+    so a test can name the pixels)."""
+    out = np.ascontiguousarray(pixels_rgb, dtype=np.uint8).copy()
+    for s in strokes:
+        pts = np.round(s.points_px).astype(np.int32).reshape(-1, 1, 2)
+        cv2.polylines(out, [pts], isClosed=False, color=tuple(int(c) for c in s.rgb), thickness=int(s.thickness_px),
+                      lineType=cv2.LINE_8)
+    return out
+
+
+def render_overlay(pixels_rgb: np.ndarray, predictions: Predictions, camera: PinholeCamera,
+                   T_ego_from_output: np.ndarray, max_modes: int = 6, line_width_px: int = 2,
+                   frontal_size: tuple[int, int] = (414, 125)) -> np.ndarray:
+    """The overlay image: ``pixels_rgb`` with every agent's modes drawn. ``camera`` is scaled to
+    the image's size here when CameraInfo gave another one."""
+    h, w = pixels_rgb.shape[:2]
+    if (camera.width, camera.height) != (w, h):
+        camera = camera.scaled(w, h)
+    strokes = overlay_strokes(predictions, camera, T_ego_from_output, max_modes, line_width_px, frontal_size)
+    return draw_strokes(pixels_rgb, strokes)
+
+
+def encode_jpeg(pixels_rgb: np.ndarray, quality: int = 80) -> bytes:
+    """JPEG bytes of an RGB image (for sensor_msgs/CompressedImage, format 'rgb8; jpeg compressed bgr8')."""
+    ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(pixels_rgb[:, :, ::-1]), [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
+    if not ok:
+        raise ValueError("JPEG encoding failed")
+    return buf.tobytes()
+
+
+def T_ego_from_output(ego_xyyaw: np.ndarray | None) -> np.ndarray:
+    """SE(2) ego-from-output of the ego pose (x, y, yaw) in the output frame; identity when unknown
+    (no odometry: the output frame is the tracks' frame)."""
+    if ego_xyyaw is None:
+        return np.eye(3)
+    x, y, yaw = (float(v) for v in ego_xyyaw)
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, s, -(c * x + s * y)], [-s, c, s * x - c * y], [0.0, 0.0, 1.0]])
