@@ -3,28 +3,26 @@
 Keys: ``cycles``, ``silent_cycles`` (tracks arrived but nothing was published),
 ``branch_timeline`` ([t_s, branch] at each change, t_s from bag start), ``failover_delay_s``
 (last LiDAR message before a mute -> first non-lidar cycle), ``latency_ms`` (p50, p99, max),
-``backends`` (cycles per backend) and ``metrics`` per branch (minADE_4s, minFDE_4s, count)
-against ground truth when the recording has one.
+``backends`` (cycles per backend) and ``metrics``: what ``metrics.run_scoring.score_runs``
+made of the run against ground truth when the recording has one (the caller scores, with the
+same metrics module and association rule as ``crossmodal-eval``; the core does not).
 """
 
 from __future__ import annotations
 
 from collections import Counter
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
 from crossmodal_ros.core.muting import MuteWindow
 from crossmodal_ros.core.stamps import NS_PER_S
 
-#: (track_id, stamp_ns) -> true future (T_pred, 2) in the predictions' frame, or None.
-TruthLookup = Callable[[int, int], "np.ndarray | None"]
-
-
 @dataclass
 class CycleRecord:
-    """One cycle as observed: ``trajectories`` (K, N, T, 2) in the output frame (may be None)."""
+    """One cycle as observed: ``trajectories`` (A, K, T, 2) published modes in the output frame (may
+    be None), ``probabilities`` (A, K) (None: equal), ``samples`` (A, N, T, 2) the model's raw
+    draws when known, ``class_ids`` (A,) the tracker's classes."""
 
     stamp_ns: int
     branch: str
@@ -32,6 +30,9 @@ class CycleRecord:
     latency_ms: float | None
     track_ids: np.ndarray | None = None
     trajectories: np.ndarray | None = None
+    class_ids: np.ndarray | None = None
+    probabilities: np.ndarray | None = None
+    samples: np.ndarray | None = None
 
 
 def percentile_ms(values: list[float]) -> dict[str, float | None]:
@@ -71,28 +72,8 @@ def failover_delays(cycles: list[CycleRecord], lidar_stamps_ns: list[int], mutes
     return delays
 
 
-def displacement_metrics(cycles: list[CycleRecord], truth: TruthLookup) -> dict[str, dict]:
-    """minADE/minFDE over the full horizon per branch (best mode by ADE, as the paper)."""
-    per_branch: dict[str, list[tuple[float, float]]] = {}
-    for c in cycles:
-        if c.trajectories is None or c.track_ids is None:
-            continue
-        for k, tid in enumerate(c.track_ids):
-            gt = truth(int(tid), c.stamp_ns)
-            if gt is None:
-                continue
-            modes = c.trajectories[k]
-            err = np.linalg.norm(modes - gt[None], axis=-1)  # (N, T)
-            ade = err.mean(axis=1)
-            best = int(np.argmin(ade))
-            per_branch.setdefault(c.branch, []).append((float(ade[best]), float(err[best, -1])))
-    return {b: {"minADE_4s": round(float(np.mean([a for a, _ in v])), 3),
-                "minFDE_4s": round(float(np.mean([f for _, f in v])), 3), "count": len(v)}
-            for b, v in sorted(per_branch.items())}
-
-
 def summarize_run(cycles: list[CycleRecord], tracks_stamps_ns: list[int], lidar_stamps_ns: list[int],
-                  mutes: list[MuteWindow], lidar_topic: str, start_ns: int, truth: TruthLookup | None = None,
+                  mutes: list[MuteWindow], lidar_topic: str, start_ns: int, metrics: dict | None = None,
                   ) -> dict:
     """The run summary (see the module docstring). ``tracks_stamps_ns``: stamps of non-empty tracks
     messages that were delivered; a stamp with no cycle record is a silent cycle."""
@@ -107,5 +88,5 @@ def summarize_run(cycles: list[CycleRecord], tracks_stamps_ns: list[int], lidar_
         "failover_delays_s": delays,
         "latency_ms": percentile_ms([c.latency_ms for c in cycles if c.latency_ms is not None]),
         "backends": dict(Counter(c.backend for c in cycles)),
-        "metrics": displacement_metrics(cycles, truth) if truth is not None else {},
+        "metrics": metrics or {},
     }

@@ -6,11 +6,14 @@ height_m``; the tracker association ``assoc_stamp_ns, assoc_track_id, assoc_agen
 ground-truth agent a track id followed at each stamp); and the ego path
 ``ego_stamp_ns, ego_x_m, ego_y_m, ego_yaw_rad``.
 
-A target future of a track at a window is the *true* path of the agent the track followed at
-the window's last observed step, sampled at ``stamp + (j + 1) dt`` (j < T_pred), linearly
-interpolated between ground-truth samples at most ``max_gap_s`` apart, and expressed in the
-window frame (ego frame at the first observed step). Samples past the end of the recording or
-of the agent's life are invalid.
+The one association rule of the project (training targets, ``crossmodal-eval``, the
+``crossmodal-predict-bag`` and demo summaries, ``av2-score``): the future of a track at a stamp
+is the *true* path of the agent the track followed at that stamp (the association row of that
+track nearest in time, within ``assoc_tolerance_s``), sampled at ``stamp + (j + 1) dt``
+(j < T_pred), linearly interpolated between ground-truth samples at most ``max_gap_s`` apart.
+``future_in_odom`` gives it in the odometry frame; ``future_targets`` in a window's frame (ego
+frame at the first observed step). Samples past the end of the recording or of the agent's
+life are invalid.
 """
 
 from __future__ import annotations
@@ -48,6 +51,15 @@ class GroundTruth:
         a_agent = np.asarray(arrays.get("assoc_agent_id", np.zeros(0)), dtype=np.int64)
         order = np.lexsort((a_stamp, a_track))
         self._a_track, self._a_stamp, self._a_agent = a_track[order], a_stamp[order], a_agent[order]
+        self._class = {}
+        if "class_id" in arrays:
+            cls = np.asarray(arrays["class_id"], dtype=np.int64)
+            self._class = {int(a): int(c) for a, c in zip(agent, cls)}
+        e_stamp = np.asarray(arrays.get("ego_stamp_ns", np.zeros(0)), dtype=np.int64)
+        e_order = np.argsort(e_stamp, kind="stable")
+        self._ego_stamp = e_stamp[e_order]
+        self._ego = np.column_stack([np.asarray(arrays.get(k, np.zeros(0)), dtype=np.float64)[e_order]
+                                     for k in ("ego_x_m", "ego_y_m", "ego_yaw_rad")]) if len(e_stamp) else np.zeros((0, 3))
 
     @staticmethod
     def load(path: str | Path, **kwargs) -> "GroundTruth":
@@ -98,6 +110,33 @@ class GroundTruth:
         valid = exact | gap_ok
         return out, valid
 
+    def class_of(self, agent_id: int) -> int:
+        """Class id (``AGENT_CLASSES`` index) of a ground-truth agent, -1 when unknown."""
+        return self._class.get(int(agent_id), -1)
+
+    def future_in_odom(self, track_id: int, stamp_ns: int, steps: int, dt_s: float
+                       ) -> tuple[np.ndarray, np.ndarray, int]:
+        """The association rule (module docstring) for one track: ``(xy (steps, 2) odom metres,
+        valid (steps,) bool, agent id or -1)`` at ``stamp + (j + 1) dt_s``."""
+        agent = self.agent_for_track(int(track_id), int(stamp_ns))
+        if agent < 0:
+            return np.zeros((steps, 2)), np.zeros(steps, bool), -1
+        dt_ns = int(round(dt_s * NS_PER_S))
+        xy, ok = self.agent_xy_at(agent, int(stamp_ns) + dt_ns * np.arange(1, steps + 1, dtype=np.int64))
+        return xy, ok, agent
+
+    def ego_pose_at(self, stamp_ns: int) -> np.ndarray | None:
+        """(x, y, yaw) of the ego in odom at ``stamp_ns`` (a logged sample within ``max_gap_s`` /
+        2, the nearest one), or None."""
+        if self._ego_stamp.size == 0:
+            return None
+        i = int(np.searchsorted(self._ego_stamp, stamp_ns))
+        near = [j for j in (i - 1, i) if 0 <= j < len(self._ego_stamp)]
+        j = min(near, key=lambda j: abs(int(self._ego_stamp[j]) - int(stamp_ns)))
+        if abs(int(self._ego_stamp[j]) - int(stamp_ns)) > self.max_gap_ns // 2:
+            return None
+        return self._ego[j].copy()
+
 
 def future_targets(gt: GroundTruth, window: Window, predicted_steps: int,
                    track_ids: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -105,18 +144,14 @@ def future_targets(gt: GroundTruth, window: Window, predicted_steps: int,
     (K, T_pred) bool and ``agent_ids`` (K,) (-1 where the track had no association)."""
     ids = window.agents.track_ids if track_ids is None else np.asarray(track_ids)
     k = len(ids)
-    dt_ns = int(round(window.dt_s * NS_PER_S))
-    stamps = window.stamp_ns + dt_ns * np.arange(1, predicted_steps + 1, dtype=np.int64)
     T_window_from_odom = invert_se2(np.asarray(window.T_odom_from_window, dtype=np.float64))
     fut = np.zeros((k, predicted_steps, 2), np.float32)
     valid = np.zeros((k, predicted_steps), bool)
     agents = np.full(k, -1, np.int64)
     for i, tid in enumerate(ids):
-        agent = gt.agent_for_track(int(tid), window.stamp_ns)
-        agents[i] = agent
-        if agent < 0:
+        xy, ok, agents[i] = gt.future_in_odom(int(tid), window.stamp_ns, predicted_steps, window.dt_s)
+        if agents[i] < 0:
             continue
-        xy, ok = gt.agent_xy_at(agent, stamps)
         fut[i] = transform_points_2d(T_window_from_odom, xy)
         valid[i] = ok
     return fut, valid, agents

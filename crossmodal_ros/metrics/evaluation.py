@@ -147,7 +147,7 @@ def constant_velocity_method(dt_s: float) -> Method:
     return kinematic_method(lambda p, v, c, dt, s: constant_velocity_forecast(p, v, dt, s), dt_s)
 
 
-def _nan_safe(ade: np.ndarray) -> np.ndarray:
+def nan_safe(ade: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(ade), ade, np.inf)
 
 
@@ -157,7 +157,7 @@ def _score_paths(table: AgentTable, method: str, paths: np.ndarray, gt: np.ndarr
     paths = np.asarray(paths, dtype=np.float64)
     ade, fde = displacement_errors(paths, gt, dt_s)
     for n in samples:
-        a, f, _ = best_of_n(_nan_safe(ade[:, :n]), fde[:, :n])
+        a, f, _ = best_of_n(nan_safe(ade[:, :n]), fde[:, :n])
         table.add(method, f"N={n}", "minADE", np.where(np.isfinite(a), a, np.nan))
         table.add(method, f"N={n}", "minFDE", f)
     if not bev:
@@ -165,11 +165,11 @@ def _score_paths(table: AgentTable, method: str, paths: np.ndarray, gt: np.ndarr
     modes = paths[:, :k_modes]
     real = np.isfinite(modes).all(axis=(2, 3))
     probs = real / np.maximum(real.sum(axis=1, keepdims=True), 1)
-    _score_modes(table, method, modes, probs, gt, dt_s, k_modes)
-    _add_smoothness(table, method, "N=1", paths[:, 0])
+    score_modes(table, method, modes, probs, gt, dt_s, k_modes)
+    add_smoothness(table, method, "N=1", paths[:, 0])
 
 
-def _score_modes(table: AgentTable, method: str, modes: np.ndarray, probs: np.ndarray, gt: np.ndarray,
+def score_modes(table: AgentTable, method: str, modes: np.ndarray, probs: np.ndarray, gt: np.ndarray,
                  dt_s: float, k_modes: int) -> None:
     block = f"K={k_modes}"
     errs = forecasting_errors(modes, probs, gt, dt_s)
@@ -183,7 +183,7 @@ def _score_modes(table: AgentTable, method: str, modes: np.ndarray, probs: np.nd
             table.add(method, block, key, np.nanmean(sm[key], axis=1))
 
 
-def _add_smoothness(table: AgentTable, method: str, block: str, traj: np.ndarray) -> None:
+def add_smoothness(table: AgentTable, method: str, block: str, traj: np.ndarray) -> None:
     sm = smoothness(traj)
     for key in SMOOTHNESS_KEYS:
         table.add(method, block, key, sm[key])
@@ -241,7 +241,7 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
             table.add_rows(rec, stamps, tracks, cls)
             bev = view == "bev"
             if bev:
-                _add_smoothness(table, GROUND_TRUTH, "future", gt)
+                add_smoothness(table, GROUND_TRUTH, "future", gt)
             if model is not None:
                 largest = None
                 for n in sorted(samples):
@@ -252,11 +252,11 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
                     table.add(method, f"N={n}", "minADE", a)
                     table.add(method, f"N={n}", "minFDE", f)
                     if n == 1 and bev:
-                        _add_smoothness(table, method, "N=1", pred[:, 0])
+                        add_smoothness(table, method, "N=1", pred[:, 0])
                     largest = pred
                 if bev and largest is not None:
                     modes = select_modes(largest, k_modes)
-                    _score_modes(table, method, modes.trajectories.astype(np.float64), modes.probabilities, gt,
+                    score_modes(table, method, modes.trajectories.astype(np.float64), modes.probabilities, gt,
                                  dt_s, k_modes)
             for name, run in baselines.items():
                 if not bev and name in bev_only_baselines:

@@ -49,7 +49,7 @@ def sr_key(threshold: float, unit: str) -> str:
 def summarize(min_ade: np.ndarray, min_fde: np.ndarray, view: str,
               horizons_s: tuple[float, ...] = HORIZONS_S) -> dict[str, Any]:
     """Per-agent (K, H) best-of-N errors -> one table cell (means over agents)."""
-    thresholds, unit = SR_THRESHOLDS[view]
+    thresholds, unit = SR_THRESHOLDS.get(view, SR_THRESHOLDS["bev"])  # a run's branches are metres
     count = int(min_ade.shape[0])
 
     def mean(x: np.ndarray) -> float | None:
@@ -173,8 +173,8 @@ def results_to_markdown(results: dict[str, Any]) -> str:
     views = sorted({view for m in methods for _, cell in _blocks(results[m], "N=") for view in cell})
     lines: list[str] = []
     for view in views:
-        unit = "m" if view == "bev" else "px"
-        if view == "bev":
+        unit = "px" if view == "frontal" else "m"
+        if view != "frontal":
             head = per_class_markdown(results, view)
             if head:
                 lines += [f"### {view} view, per class (m)", "", head, ""]
@@ -208,7 +208,19 @@ def results_to_markdown(results: dict[str, Any]) -> str:
         sm = smoothness_markdown(results, view)
         if sm:
             lines += [f"### {view} view, smoothness", "", sm, ""]
+    served = served_markdown(results)
+    if served:
+        lines += ["### what served the scored rows (cycles per backend)", "", served, ""]
     return "\n".join(lines)
+
+
+def served_markdown(results: dict[str, Any]) -> str:
+    """Rows method x branch: which backends produced the scored cycles (``results[m]["served"]``)."""
+    lines = ["| method | branch | cycles per backend |", "|---|---|---|"]
+    for m in _methods(results):
+        for branch, counts in sorted((results[m].get("served") or {}).items()):
+            lines.append(f"| {m} | {branch} | " + ", ".join(f"{b}: {n}" for b, n in sorted(counts.items())) + " |")
+    return "\n".join(lines) if len(lines) > 2 else ""
 
 
 def write_markdown(results: dict[str, Any], path: str | Path) -> Path:

@@ -27,6 +27,7 @@ from crossmodal_ros.core.readers import read_odometry, read_pointcloud2, read_tr
 from crossmodal_ros.core.run_summary import CycleRecord, summarize_run
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.data.truth_lookup import TruthLookup
+from crossmodal_ros.metrics.run_scoring import score_runs
 from crossmodal_ros.core.node_config import node_config_from_params_file
 from crossmodal_ros.offline.bag_run import run_bag
 from crossmodal_ros.ros.node_process import spin_in_background, start_predictor, stop_predictor
@@ -176,12 +177,11 @@ def print_summary(summary: dict, paths: dict) -> None:
         f"failover delay:   {summary['failover_delay_s']} s (last LiDAR message -> first non-lidar cycle)",
         f"cycle latency:    p50 {lat['p50']} ms, p99 {lat['p99']} ms, max {lat['max']} ms",
     ]
-    for branch, m in summary["metrics"].items():
-        lines.append(f"{branch:>8} branch:  minADE@4s {m['minADE_4s']:.2f} m, minFDE@4s {m['minFDE_4s']:.2f} m "
-                     f"(best of the published modes) over {m['count']} predictions")
-    for branch, m in summary.get("constant_velocity_metrics", {}).items():
-        lines.append(f"{branch:>8} constant velocity on the same cycles: minADE@4s {m['minADE_4s']:.2f} m, "
-                     f"minFDE@4s {m['minFDE_4s']:.2f} m")
+    for method, blocks in summary["metrics"].items():  # every method on the same rows (metrics.run_scoring)
+        for branch, m in sorted(blocks.get("K=6", {}).items()):
+            lines.append(f"{method:>20} on {branch:>11} cycles: minADE_6@4s {m['minADE']['4s']:.2f} m, "
+                         f"minFDE_6@4s {m['minFDE']['4s']:.2f} m, MR {m['MR']['4s']:.2f} over {m['count']} predictions "
+                         f"(served by {blocks.get('served', {}).get(branch)})")
     lines += [f"{k}: {v}" for k, v in paths.items()]
     print("\n".join(lines))
 
@@ -247,12 +247,16 @@ def main(argv: list[str] | None = None) -> int:
     start_ns, tracks_stamps, lidar_stamps, tracks, ego = read_inputs(bag, mute)
     truth = TruthLookup(truth_path) if truth_path else None
     cycles = cycles_from_outputs(probe)
-    summary = summarize_run(cycles, tracks_stamps, lidar_stamps, [mute], LIDAR_TOPIC, start_ns, truth)
-    summary["model"] = model_name_from_log(node_log)
-    if truth is not None:  # the honest baseline on the very same cycles, offline
+    model = model_name_from_log(node_log)
+    metrics = None
+    if truth is not None:  # the baselines offline, scored on the very same (stamp, track) rows as the node
         cv_config = node_config_from_params_file(args.params_file, {"model.checkpoint": "constant_velocity"})
-        summary["constant_velocity_metrics"] = run_bag(bag, cv_config, [mute], truth_path=truth_path,
-                                                       progress=False).summary["metrics"]
+        offline = run_bag(bag, cv_config, [mute], progress=False)
+        node_key = model if model not in offline.baseline_cycles and model != "constant_velocity" else f"{model}_node"
+        metrics, _ = score_runs({node_key: cycles, "constant_velocity": offline.cycles, **offline.baseline_cycles},
+                                truth, bag.name)
+    summary = summarize_run(cycles, tracks_stamps, lidar_stamps, [mute], LIDAR_TOPIC, start_ns, metrics)
+    summary["model"] = model
     summary["recording"] = str(bag)
     summary_path = args.out / "summary.json"
     summary_path.write_text(json.dumps(summary, indent=2))

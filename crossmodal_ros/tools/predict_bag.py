@@ -2,6 +2,9 @@
 
 Deterministic (``offline.bag_run``): predictions (markers + branch + diagnostics) go to a new bag
 that Foxglove/RViz can open, and a summary JSON (see ``core.run_summary``) is written beside it.
+With ground truth, the summary's ``metrics`` score the model and the baselines (constant velocity,
+Kalman CV and CTRV, lane following where a ``lane_graph.json`` is beside the bag) on the same
+cycles and agents (``metrics.run_scoring``); they are printed as Markdown tables too.
 """
 
 from __future__ import annotations
@@ -16,7 +19,8 @@ from crossmodal_ros.core.config_loading import ConfigError
 from crossmodal_ros.core.muting import parse_mute
 from crossmodal_ros.core.node_config import node_config_from_params_file
 from crossmodal_ros.inference.predictor_loading import PredictorLoadError
-from crossmodal_ros.offline.bag_run import find_ground_truth, run_bag
+from crossmodal_ros.metrics.tables import results_to_markdown
+from crossmodal_ros.offline.bag_run import DEFAULT_BASELINES, find_ground_truth, run_bag
 
 logger = logging.getLogger("crossmodal-predict-bag")
 
@@ -30,6 +34,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--params-file", type=Path, help="the node's ros__parameters YAML")
     p.add_argument("--checkpoint", help="model.checkpoint override ('constant_velocity' for none)")
     p.add_argument("--ground-truth", type=Path, help="ground_truth.npz (default: found beside the bag)")
+    p.add_argument("--baselines", nargs="*", default=list(DEFAULT_BASELINES),
+                   help="baselines scored on the same cycles (default: all; none: --baselines)")
     return p
 
 
@@ -45,14 +51,16 @@ def main(argv: list[str] | None = None) -> int:
         if not args.bag.exists():
             raise ConfigError(f"bag {args.bag} does not exist")
         truth = args.ground_truth or find_ground_truth(args.bag)
-        run = run_bag(args.bag, config, mutes, args.out, truth)
+        run = run_bag(args.bag, config, mutes, args.out, truth, baselines=tuple(args.baselines))
     except (ConfigError, PredictorLoadError, ValueError) as err:
         logger.error("%s", err)
         return 2
     summary_path = args.summary_json or args.out.with_name(args.out.name + "_summary.json")
     summary_path.write_text(json.dumps(run.summary, indent=2))
     logger.info("wrote %s and %s", args.out, summary_path)
-    print(json.dumps(run.summary, indent=2))
+    print(json.dumps({k: v for k, v in run.summary.items() if k != "metrics"}, indent=2))
+    if run.summary.get("metrics"):
+        print(results_to_markdown(run.summary["metrics"]))
     return 0
 
 

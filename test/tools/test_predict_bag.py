@@ -33,8 +33,14 @@ def test_predict_bag_summary_and_output_bag(tiny_bag, tmp_path):
     assert s["cycles"] == 60 and s["silent_cycles"] == 0
     assert [b for _, b in s["branch_timeline"]] == ["lidar", "rgb", "lidar"]
     assert s["failover_delay_s"] == pytest.approx(0.4)  # last cloud at 1.9 s, STALE after 0.3 s, next cycle 2.3 s
-    assert s["latency_ms"]["p50"] > 0 and "lidar" in s["metrics"]  # rgb cycles start after 2 s: no full 4 s future
-    assert s["metrics"]["lidar"]["count"] > 0
+    # rgb cycles start after 2 s: no full 4 s future
+    assert s["latency_ms"]["p50"] > 0 and set(s["metrics"]["constant_velocity"]["N=1"]) == {"lidar"}
+    cv = s["metrics"]["constant_velocity"]["N=1"]["lidar"]
+    assert cv["count"] > 0 and set(cv["per_class"]) >= {"all", "car", "pedestrian"}
+    for name in ("kalman_cv", "kalman_ctrv"):  # the baselines on the very same rows
+        assert s["metrics"][name]["N=1"]["lidar"]["count"] == cv["count"]
+        assert s["metrics"][name]["served"]["lidar"] == {name: s["metrics"][name]["served"]["lidar"][name]}
+    assert s["metrics"]["constant_velocity"]["K=6"]["lidar"]["num_modes"] == 1
     with AnyReader([out]) as reader:
         topics = {c.topic: c.msgcount for c in reader.connections}
     assert topics["/crossmodal_predictor/markers"] == 60 and topics["/crossmodal_predictor/active_branch"] == 3
