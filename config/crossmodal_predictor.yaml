@@ -19,15 +19,18 @@
       torch_threads: 1
       diagnostics_period_s: 0.5
     health:
-      lidar_timeout_s: 0.3
-      camera_timeout_s: 0.3
+      lidar_timeout_s: 0.45
+      camera_timeout_s: 0.45
       semantic_timeout_s: 0.5
       tracks_timeout_s: 0.5
       odometry_timeout_s: 0.5
       min_points: 500
       max_nonfinite_fraction: 0.5
+      startup_grace_s: 1.0
+      stats_window_s: 5.0
     branch:
       hysteresis_s: 1.0
+      min_dwell_s: 1.5
     markers:
       lifetime_s: 0.5
       line_width_m: 0.2
@@ -38,6 +41,8 @@
       lidar_rpy_rad: [0.0, 0.0, 0.0]
       camera_xyz_m: [1.6, 0.0, 1.5]
       camera_rpy_rad: [0.0, 0.0, 0.0]
+      lidar_frame_id: "lidar"
+      camera_frame_id: "camera_front_optical"
     model:
       checkpoint: ""
       num_samples: 20

@@ -1,117 +1,72 @@
 """The node's runtime without ROS: messages in, one cycle per tracks message, results out.
 
 ``PredictionEngine`` is shared by the live node (``ros/node.py``) and the offline bag tools
-(``tools/predict_bag.py``), so both read, buffer, judge health, select the branch and predict
+(``offline/bag_run.py``), so both read, buffer, judge health, select the branch and predict
 identically. Message objects may be rclpy messages or ``rosbags`` objects (attribute access).
 No handler raises: bad input is recorded as a ``Problem`` and in the input's health.
+
+The stamped sensor inputs (LiDAR, camera, semantic labels, odometry) share one intake path,
+``_on_sensor``, driven by the ``SensorIntake`` table: stamp gate, read, check, frame check,
+lateness, health, buffer. A cycle is ``prepare_cycle`` (health, branch, window: fast, touches
+the buffers) then ``finish_cycle`` (the predictor: slow, touches nothing the intake writes), so
+a node can run the predictor outside the lock its sensor callbacks take.
 """
 
 from __future__ import annotations
 
+import copy
 import logging
 import time
+from collections.abc import Callable
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 
 from crossmodal_ros.core.branch import BranchDecision, BranchSelector
 from crossmodal_ros.core.camera import camera_extrinsics
 from crossmodal_ros.core.geometry import se3_from_xyz_rpy
-from crossmodal_ros.core.health import OK, HealthMonitor, InputState, check_image, cloud_problem
+from crossmodal_ros.core.health import (
+    USABLE,
+    HealthMonitor,
+    InputState,
+    check_image,
+    cloud_problem,
+)
+from crossmodal_ros.core.input_kinds import (
+    CAMERA,
+    CAMERA_INFO,
+    LIDAR,
+    ODOMETRY,
+    SEMANTIC,
+    TRACKS,
+)
 from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.core.node_config import NodeConfig
-from crossmodal_ros.core.predictor import CONSTANT_VELOCITY, ConstantVelocityPredictor, Predictor
+from crossmodal_ros.core.predictor import (
+    CONSTANT_VELOCITY,
+    ConstantVelocityPredictor,
+    Predictor,
+)
 from crossmodal_ros.core.readers import (
     TRACK_READERS,
     MessageError,
     header_stamp_ns,
+    quaternion_is_normalised,
     read_camera_info,
     read_image,
     read_odometry,
     read_pointcloud2,
-    quaternion_is_normalised,
 )
+from crossmodal_ros.core.stamp_gate import MAX_HELD_MESSAGES, StampGate
+from crossmodal_ros.core.stamps import NS_PER_S as NS
 from crossmodal_ros.core.types import Predictions
-from crossmodal_ros.core.windows import InputPipeline
+from crossmodal_ros.core.windows import InputPipeline, Window
 
 logger = logging.getLogger(__name__)
 
-LIDAR, CAMERA, CAMERA_INFO, SEMANTIC, TRACKS, ODOMETRY = (
-    "lidar", "camera", "camera_info", "semantic", "tracks", "odometry")
-NS = 1_000_000_000
-#: Messages held while a jump of the stamps waits for confirmation (``StampGate``).
-MAX_HELD_MESSAGES = 32
-
-
-class StampGate:
-    """Plausibility of header stamps against ``ref_ns``, the newest stamp accepted from any input.
-
-    A stamp of zero is rejected. A stamp more than ``far_past_s`` behind or ``far_future_s``
-    ahead of ``ref_ns`` is *held*: it is a lone bad stamp unless a message from another input
-    agrees with it (within the same tolerances), which confirms that the clock jumped (a bag
-    loop, ``/clock`` going backwards, a restart after a long pause). A held message is
-    dismissed as a bad stamp when its own input goes on with plausible stamps (other inputs
-    do not dismiss it: DDS does not order messages across topics, so at a bag loop the old
-    epoch's last messages can arrive after the new epoch's first). After a confirmed jump,
-    stamps near the previous epoch are stragglers and dropped quietly (``stragglers``).
-    ``check`` returns ``"accept"``, ``"zero"``, ``"hold"``, ``"straggler"`` or ``"jump"``
-    (confirmed: the caller resets and re-dispatches ``take_held()``). Dismissed messages are
-    handed out once by ``take_dismissed()`` so the caller can report them.
-    """
-
-    def __init__(self, far_past_s: float, far_future_s: float):
-        self.far_past_ns, self.far_future_ns = int(far_past_s * NS), int(far_future_s * NS)
-        self.ref_ns: int | None = None
-        self.previous_ref_ns: int | None = None
-        self.stragglers = 0
-        self._held: list[tuple[str, int, object, object]] = []  # (input, stamp, handler, msg)
-        self._dismissed: list[tuple[str, int]] = []
-
-    def _near(self, stamp_ns: int, ref_ns: int) -> bool:
-        return ref_ns - self.far_past_ns <= stamp_ns <= ref_ns + self.far_future_ns
-
-    def check(self, name: str, stamp_ns: int, handler=None, msg=None) -> str:
-        if stamp_ns == 0:
-            return "zero"
-        if self.ref_ns is None or self._near(stamp_ns, self.ref_ns):
-            self._dismiss(name)
-            self.ref_ns = stamp_ns if self.ref_ns is None else max(self.ref_ns, stamp_ns)
-            return "accept"
-        if self.previous_ref_ns is not None and self._near(stamp_ns, self.previous_ref_ns):
-            self.stragglers += 1
-            return "straggler"
-        if self._held and self._near(stamp_ns, self._held[0][1]):
-            if any(h[0] != name for h in self._held):
-                return "jump"
-        else:
-            self._dismiss()
-        self._held.append((name, stamp_ns, handler, msg))
-        if len(self._held) > MAX_HELD_MESSAGES:
-            self._dismissed.append(self._held.pop(0)[:2])
-        return "hold"
-
-    def _dismiss(self, name: str | None = None) -> None:
-        """Dismiss the held messages (of input ``name`` only, when given)."""
-        keep = []
-        for h in self._held:
-            if name is not None and h[0] != name:
-                keep.append(h)
-            else:
-                self._dismissed.append(h[:2])
-        self._held = keep
-
-    def take_held(self) -> list[tuple[str, int, object, object]]:
-        held, self._held = self._held, []
-        return held
-
-    def take_dismissed(self) -> list[tuple[str, int]]:
-        out, self._dismissed = self._dismissed, []
-        return out
-
-    def restart(self, ref_ns: int | None) -> None:
-        """A new epoch at ``ref_ns`` (the clock jumped); the old one's stragglers are dropped."""
-        if self.ref_ns is not None and ref_ns is not None and not self._near(ref_ns, self.ref_ns):
-            self.previous_ref_ns = self.ref_ns
-        self.ref_ns = ref_ns
-        self._held.clear()
+__all__ = ["CAMERA", "CAMERA_INFO", "LIDAR", "MAX_HELD_MESSAGES", "ODOMETRY", "SEMANTIC", "TRACKS", "CycleResult",
+           "PredictionEngine", "Problem", "StampGate"]
+#: Recent problems: the ``problems`` status lists codes seen within this many seconds of stamp time.
+PROBLEM_WINDOW_S = 10.0
 
 
 @dataclass
@@ -122,6 +77,34 @@ class Problem:
     text: str
     count: int = 0
     last_stamp_ns: int | None = None
+    #: Stream time of the latest occurrence: the newest stamp accepted from any input then.
+    seen_ns: int | None = None
+
+
+@dataclass(frozen=True)
+class SensorIntake:
+    """One stamped sensor input: ``read(msg)`` -> item with ``stamp_ns`` (raises ``MessageError``),
+    ``check(item)`` -> (code, reason) when unusable, ``store(item)`` buffers it; ``frame_id`` the
+    configured frame (empty: not checked); ``advise(msg, item)`` records advisory problems."""
+
+    name: str
+    read: Callable
+    store: Callable
+    check: Callable | None = None
+    frame_id: str = ""
+    advise: Callable | None = None
+
+
+@dataclass
+class PreparedCycle:
+    """The fast half of a cycle (``prepare_cycle``): what ``finish_cycle`` predicts from."""
+
+    stamp_ns: int
+    decision: BranchDecision
+    health: dict[str, InputState]
+    window: Window | None
+    stage_ms: dict[str, float]
+    t0_s: float
 
 
 @dataclass
@@ -140,10 +123,15 @@ class CycleResult:
 
 
 class PredictionEngine:
-    """Buffers, health, branch selection and the predictor, driven by message callbacks."""
+    """Buffers, health, branch selection and the predictor, driven by message callbacks.
 
-    def __init__(self, config: NodeConfig, predictor: Predictor | None = None, inputs: InputsConfig | None = None):
+    ``clock`` (seconds, monotonic; default ``time.perf_counter``) times the cycles for the
+    latency report and the overrun budget (``cycle.timer_period_s``); tests inject their own."""
+
+    def __init__(self, config: NodeConfig, predictor: Predictor | None = None, inputs: InputsConfig | None = None,
+                 clock: Callable[[], float] = time.perf_counter):
         self.config = config
+        self.clock = clock
         self.inputs = inputs or InputsConfig()
         self.predictor: Predictor = predictor or ConstantVelocityPredictor(self.inputs.predicted_steps)
         self.fallback = ConstantVelocityPredictor(self.inputs.predicted_steps)
@@ -154,12 +142,9 @@ class PredictionEngine:
             T_ego_from_camera=camera_extrinsics(ex.camera_xyz_m, ex.camera_rpy_rad),
         )
         h = config.health
-        timeouts = {LIDAR: h.lidar_timeout_s, CAMERA: h.camera_timeout_s, CAMERA_INFO: 1e9,
-                    TRACKS: h.tracks_timeout_s, ODOMETRY: h.odometry_timeout_s}
-        if config.topics.camera_semantic:
-            timeouts[SEMANTIC] = h.semantic_timeout_s
-        self.health = HealthMonitor(timeouts)
-        self.selector = BranchSelector(config.branch.hysteresis_s)
+        self.health = HealthMonitor(self._timeouts(config), startup_grace_s=h.startup_grace_s,
+                                    stats_window_s=h.stats_window_s)
+        self.selector = self._new_selector()
         self.problems: dict[str, Problem] = {}
         self.read_tracks = TRACK_READERS[config.topics.tracked_objects_type]
         self.cycles = 0
@@ -167,12 +152,51 @@ class PredictionEngine:
         b = self.pipeline.buffers
         self.gate = StampGate(far_past_s=b.horizon_s, far_future_s=b.horizon_s)
         self._last_cycle_ns: int | None = None
+        self._frames_reported: set[tuple[str, str]] = set()
+        p, hc = self.pipeline, config.health
+        self.intake: dict[str, SensorIntake] = {
+            LIDAR: SensorIntake(LIDAR, read_pointcloud2, p.add_cloud, frame_id=ex.lidar_frame_id,
+                                check=lambda c: cloud_problem(c, hc.min_points, hc.max_nonfinite_fraction)),
+            CAMERA: SensorIntake(CAMERA, read_image, p.add_image, frame_id=ex.camera_frame_id,
+                                 check=self._image_problem),
+            SEMANTIC: SensorIntake(SEMANTIC, lambda m: read_image(m, expect_mono=True), p.add_labels,
+                                   frame_id=ex.camera_frame_id),
+            ODOMETRY: SensorIntake(ODOMETRY, read_odometry, self._store_odometry, advise=self._advise_odometry),
+        }
+
+    @staticmethod
+    def _timeouts(config: NodeConfig) -> dict[str, float]:
+        h = config.health
+        timeouts = {LIDAR: h.lidar_timeout_s, CAMERA: h.camera_timeout_s, CAMERA_INFO: 1e9,
+                    TRACKS: h.tracks_timeout_s, ODOMETRY: h.odometry_timeout_s}
+        if config.topics.camera_semantic:
+            timeouts[SEMANTIC] = h.semantic_timeout_s
+        return timeouts
+
+    def _new_selector(self) -> BranchSelector:
+        return BranchSelector(self.config.branch.hysteresis_s, min_dwell_s=self.config.branch.min_dwell_s)
+
+    def apply_runtime_config(self, config: NodeConfig) -> None:
+        """Take the parameters that may change at run time (``RUNTIME_PARAMETERS``: timeouts,
+        start-up grace, hysteresis, dwell, markers, diagnostics period) from ``config``."""
+        self.config = config
+        self.health.set_timeouts(self._timeouts(config), config.health.startup_grace_s)
+        self.selector.hysteresis_ns = int(config.branch.hysteresis_s * NS)
+        self.selector.min_dwell_ns = int(config.branch.min_dwell_s * NS)
 
     # -------------------------------------------------------------- problems
     def record_problem(self, code: str, text: str, stamp_ns: int | None = None) -> None:
         """Count a problem of kind ``code`` (the node logs new kinds once, repeats throttled)."""
         p = self.problems.setdefault(code, Problem(code, text))
         p.text, p.count, p.last_stamp_ns = text, p.count + 1, stamp_ns
+        # when it was seen in stream time: the newest accepted stamp (a far-past stamp is not "when")
+        p.seen_ns = self.gate.ref_ns if self.gate.ref_ns is not None else stamp_ns
+
+    def recent_problems(self, now_ns: int, window_s: float = PROBLEM_WINDOW_S) -> dict[str, Problem]:
+        """Problems whose latest occurrence is within ``window_s`` of ``now_ns`` (stamp time);
+        a problem without any stamp counts as recent."""
+        lo = now_ns - int(window_s * NS)
+        return {c: p for c, p in self.problems.items() if p.seen_ns is None or lo <= p.seen_ns <= now_ns + NS}
 
     def _reject(self, name: str, err: Exception, stamp_ns: int | None) -> None:
         code = getattr(err, "code", f"{name}_unexpected_error")
@@ -217,62 +241,91 @@ class PredictionEngine:
                             "than the previous one (out of order): buffered in stamp order", stamp_ns)
         return True
 
+    def _check_frame(self, intake: SensorIntake, item) -> None:
+        """Report once per frame a message whose frame_id is not the one the extrinsics describe."""
+        frame = getattr(item, "frame_id", None)
+        if not intake.frame_id or frame is None or frame == intake.frame_id:
+            return
+        if (intake.name, frame) in self._frames_reported:
+            return
+        self._frames_reported.add((intake.name, frame))
+        self.record_problem(f"{intake.name}_frame_mismatch",
+                            f"{intake.name}: frame_id '{frame}' is not '{intake.frame_id}', the frame the configured "
+                            "extrinsics describe: used with those extrinsics (reported once per frame)", item.stamp_ns)
+
     # -------------------------------------------------------------- inputs
-    def on_cloud(self, msg) -> None:
+    def _on_sensor(self, name: str, msg) -> None:
+        """The one intake path of the stamped sensor inputs (see ``SensorIntake``)."""
+        intake = self.intake[name]
+        if name not in self.health.inputs:
+            return  # an optional input that is not configured
         stamp = header_stamp_ns(msg)
-        if stamp is not None and not self._admit(LIDAR, stamp, self.on_cloud, msg):
+        if stamp is not None and not self._admit(name, stamp, self._handlers[name], msg):
             return
         try:
-            cloud = read_pointcloud2(msg)
-            problem = cloud_problem(cloud, self.config.health.min_points, self.config.health.max_nonfinite_fraction)
+            item = intake.read(msg)
+            problem = intake.check(item) if intake.check is not None else None
             if problem:
                 raise MessageError(*problem)
         except Exception as err:  # noqa: BLE001 - never let bad input escape a callback
-            self._reject(LIDAR, err, stamp)
+            self._reject(name, err, stamp)
             return
-        if self._late(LIDAR, cloud.stamp_ns):
-            self.pipeline.add_cloud(cloud)
+        if intake.advise is not None:
+            intake.advise(msg, item)
+        self._check_frame(intake, item)
+        if self._late(name, item.stamp_ns):
+            intake.store(item)
             return
-        self.health.message_ok(LIDAR, cloud.stamp_ns)
-        if self.health.is_ok(LIDAR):
-            self.pipeline.add_cloud(cloud)
+        if name == ODOMETRY:
+            intake.store(item)  # odometry is always buffered (its teleport check resets the buffers)
+            self.health.message_ok(name, item.stamp_ns)
+            return
+        self.health.message_ok(name, item.stamp_ns)
+        if self.health.is_ok(name):
+            intake.store(item)
+
+    def on_cloud(self, msg) -> None:
+        self._on_sensor(LIDAR, msg)
 
     def on_image(self, msg) -> None:
-        stamp = header_stamp_ns(msg)
-        if stamp is not None and not self._admit(CAMERA, stamp, self.on_image, msg):
-            return
-        try:
-            image = read_image(msg)
-            reason = check_image(image, self.pipeline.camera_info)
-            if reason:
-                raise MessageError("image_size_mismatch", reason)
-        except Exception as err:  # noqa: BLE001
-            self._reject(CAMERA, err, stamp)
-            return
-        if self._late(CAMERA, image.stamp_ns):
-            self.pipeline.add_image(image)
-            return
-        self.health.message_ok(CAMERA, image.stamp_ns)
-        if self.health.is_ok(CAMERA):
-            self.pipeline.add_image(image)
+        self._on_sensor(CAMERA, msg)
 
     def on_semantic(self, msg) -> None:
-        if SEMANTIC not in self.health.inputs:
-            return
-        stamp = header_stamp_ns(msg)
-        if stamp is not None and not self._admit(SEMANTIC, stamp, self.on_semantic, msg):
-            return
+        self._on_sensor(SEMANTIC, msg)
+
+    def on_odometry(self, msg) -> None:
+        self._on_sensor(ODOMETRY, msg)
+
+    @property
+    def _handlers(self) -> dict[str, Callable]:
+        """Handlers the stamp gate re-dispatches held messages to."""
+        return {LIDAR: self.on_cloud, CAMERA: self.on_image, SEMANTIC: self.on_semantic, ODOMETRY: self.on_odometry,
+                TRACKS: self.on_tracks}
+
+    def _image_problem(self, image) -> tuple[str, str] | None:
+        reason = check_image(image, self.pipeline.camera_info)
+        return ("image_size_mismatch", reason) if reason else None
+
+    def _advise_odometry(self, msg, pose) -> None:
         try:
-            labels = read_image(msg, expect_mono=True)
-        except Exception as err:  # noqa: BLE001
-            self._reject(SEMANTIC, err, stamp)
+            if not quaternion_is_normalised(msg.pose.pose.orientation):
+                self.record_problem("odometry_quaternion_not_normalised",
+                                    "odometry: orientation quaternion is not normalised (normalised and used)", pose.stamp_ns)
+        except Exception:  # noqa: BLE001, S110 - read_odometry accepted it; the check is advisory
+            pass
+
+    def _store_odometry(self, pose) -> None:
+        s = self.health.inputs[ODOMETRY]
+        if s.last_stamp_ns is not None and pose.stamp_ns < s.last_stamp_ns:
+            self.pipeline.add_odometry(pose)  # late: history only
             return
-        if self._late(SEMANTIC, labels.stamp_ns):
-            self.pipeline.add_labels(labels)
-            return
-        self.health.message_ok(SEMANTIC, labels.stamp_ns)
-        if self.health.is_ok(SEMANTIC):
-            self.pipeline.add_labels(labels)
+        jump = self.pipeline.odometry_jump(pose)
+        if jump:
+            self.pipeline.reset(jump)
+            self.record_problem("odometry_teleport", f"odometry: {jump} (teleport): input buffers reset, "
+                                "agent histories restart", pose.stamp_ns)
+        if self.pipeline.add_odometry(pose):
+            self._after_clock_jump(pose.stamp_ns)
 
     def on_camera_info(self, msg) -> None:
         """CameraInfo is not stamp-gated (static publishers often stamp it zero). A bad one
@@ -288,35 +341,14 @@ class PredictionEngine:
         self.health.message_ok(CAMERA_INFO, max(stamp or self.gate.ref_ns or 0, s.last_stamp_ns or 0))
         self.pipeline.add_camera_info(info)
 
-    def on_odometry(self, msg) -> None:
-        stamp = header_stamp_ns(msg)
-        if stamp is not None and not self._admit(ODOMETRY, stamp, self.on_odometry, msg):
-            return
-        try:
-            pose = read_odometry(msg)
-        except Exception as err:  # noqa: BLE001
-            self._reject(ODOMETRY, err, stamp)
-            return
-        try:
-            if not quaternion_is_normalised(msg.pose.pose.orientation):
-                self.record_problem("odometry_quaternion_not_normalised",
-                                    "odometry: orientation quaternion is not normalised (normalised and used)", pose.stamp_ns)
-        except Exception:  # noqa: BLE001 - read_odometry accepted it; the check is advisory
-            pass
-        if self._late(ODOMETRY, pose.stamp_ns):
-            self.pipeline.add_odometry(pose)
-            return
-        jump = self.pipeline.odometry_jump(pose)
-        if jump:
-            self.pipeline.reset(jump)
-            self.record_problem("odometry_teleport", f"odometry: {jump} (teleport): input buffers reset, "
-                                "agent histories restart", pose.stamp_ns)
-        if self.pipeline.add_odometry(pose):
-            self._after_clock_jump(pose.stamp_ns)
-        self.health.message_ok(ODOMETRY, pose.stamp_ns)
-
     def on_tracks(self, msg) -> CycleResult | None:
         """Buffer tracks; in ``tracks`` trigger mode run one cycle at their stamp."""
+        prepared = self.take_tracks(msg)
+        return self.finish_cycle(prepared) if prepared is not None else None
+
+    def take_tracks(self, msg) -> PreparedCycle | None:
+        """Buffer tracks; in ``tracks`` trigger mode return the prepared cycle at their stamp
+        (``finish_cycle`` predicts it)."""
         stamp = header_stamp_ns(msg)
         try:
             tracks, dropped = self.read_tracks(msg)
@@ -338,8 +370,9 @@ class PredictionEngine:
         if self.pipeline.add_tracks(tracks):
             self._after_clock_jump(tracks.stamp_ns)
         self.health.message_ok(TRACKS, tracks.stamp_ns)
+        self.health.start(tracks.stamp_ns)  # the start-up grace runs from the first tracks
         if self.config.cycle.trigger == "tracks":
-            return self.cycle(tracks.stamp_ns)
+            return self.prepare_cycle(tracks.stamp_ns)
         return None
 
     def _report_tracks(self, tracks, dropped) -> None:
@@ -370,7 +403,7 @@ class PredictionEngine:
         else:
             self.record_problem("clock_jump_forward", "input stamps jumped forward: buffers reset", now_ns)
         self.health.reset()
-        self.selector = BranchSelector(self.config.branch.hysteresis_s)
+        self.selector = self._new_selector()
         self._last_cycle_ns = None
 
     def idle_check(self) -> CycleResult | None:
@@ -384,17 +417,26 @@ class PredictionEngine:
         last = self.health.inputs[TRACKS].last_stamp_ns
         if last is not None and (now - last) / NS <= self.config.health.tracks_timeout_s:
             return None
-        t0 = time.perf_counter()
-        health = self.health.evaluate(now)
+        t0 = self.clock()
+        health = self._snapshot(self.health.evaluate(now))
         reason = f"tracks {health[TRACKS].state}: {health[TRACKS].reason}: no predictions"
         decision = BranchDecision(self.selector.branch, reason, False)
-        return CycleResult(now, None, decision, health, "none", (time.perf_counter() - t0) * 1e3,
+        return CycleResult(now, None, decision, health, "none", (self.clock() - t0) * 1e3,
                            note="no tracks: status only")
+
+    @staticmethod
+    def _snapshot(health: dict[str, InputState]) -> dict[str, InputState]:
+        """Copies of the input states (the intake may go on while a result is being published)."""
+        return {name: copy.copy(s) for name, s in health.items()}
 
     # -------------------------------------------------------------- cycle
     def cycle(self, now_ns: int) -> CycleResult:
         """Judge health, pick the branch, assemble the window at ``now_ns`` and predict."""
-        t0 = time.perf_counter()
+        return self.finish_cycle(self.prepare_cycle(now_ns))
+
+    def prepare_cycle(self, now_ns: int) -> PreparedCycle:
+        """Health, branch and the window at ``now_ns``: the part of a cycle that reads the buffers."""
+        t0 = self.clock()
         back_ns = int(self.pipeline.buffers.clock_jump_back_s * NS)
         if self._last_cycle_ns is not None and now_ns < self._last_cycle_ns - back_ns:
             # the cycle clock went back (timer mode, /clock of a looping bag): start over at it
@@ -402,9 +444,9 @@ class PredictionEngine:
             self._after_clock_jump(now_ns)
             self.gate.restart(now_ns)
         self._last_cycle_ns = now_ns if self._last_cycle_ns is None else max(self._last_cycle_ns, now_ns)
-        health = self.health.evaluate(now_ns)
-        lidar_ok = health[LIDAR].state == OK
-        camera_ok = health[CAMERA].state == OK and self.pipeline.camera_info is not None
+        health = self._snapshot(self.health.evaluate(now_ns))
+        lidar_ok = health[LIDAR].state in USABLE
+        camera_ok = health[CAMERA].state in USABLE and self.pipeline.camera_info is not None
         reasons = []
         if not lidar_ok:
             reasons.append(f"lidar {health[LIDAR].state}: {health[LIDAR].reason}")
@@ -412,35 +454,38 @@ class PredictionEngine:
             cam_reason = health[CAMERA].reason or "no CameraInfo yet"
             reasons.append(f"camera {health[CAMERA].state}: {cam_reason}")
         decision = self.selector.update(now_ns, lidar_ok, camera_ok, "; ".join(reasons))
-        t_window = time.perf_counter()
+        t_window = self.clock()
         window = self.pipeline.window(now_ns)
-        stage = {"window": (time.perf_counter() - t_window) * 1e3}
+        stage = {"window": (self.clock() - t_window) * 1e3}
         self.cycles += 1
-        if window is None:
-            return CycleResult(now_ns, None, decision, health, "none", (time.perf_counter() - t0) * 1e3, stage,
-                               note="no tracks within tolerance of the cycle stamp")
-        note = ""
+        return PreparedCycle(now_ns, decision, health, window, stage, t0)
+
+    def finish_cycle(self, prepared: PreparedCycle, lock=None) -> CycleResult:
+        """Predict the prepared window. The predictor runs outside ``lock`` (the lock the
+        intake callbacks take, if any); the bookkeeping (problems, overruns) inside it."""
+        p = prepared
+        if p.window is None:
+            return CycleResult(p.stamp_ns, None, p.decision, p.health, "none", (self.clock() - p.t0_s) * 1e3,
+                               p.stage_ms, note="no tracks within tolerance of the cycle stamp")
+        note, error = "", None
         try:
-            predictions = self.predictor.step(window, decision.branch)
+            predictions = self.predictor.step(p.window, p.decision.branch)
         except Exception as err:  # noqa: BLE001 - a failing model must not silence the node
-            self.record_problem("predictor_error", f"predictor failed on branch {decision.branch}: "
-                          f"{type(err).__name__}: {err}; served by constant velocity", now_ns)
-            predictions = self.fallback.step(window, decision.branch)
+            error = err
+            predictions = self.fallback.step(p.window, p.decision.branch)
             predictions.backend = f"{CONSTANT_VELOCITY} (fallback after error)"
             note = "predictor error"
-        stage.update(predictions.stage_ms)
-        latency = (time.perf_counter() - t0) * 1e3
+        stage = {**p.stage_ms, **predictions.stage_ms}
+        latency = (self.clock() - p.t0_s) * 1e3
         budget_ms = 1e3 * self.config.cycle.timer_period_s
-        if latency > budget_ms:
-            self.overruns += 1
-            stages = ", ".join(f"{k} {v:.1f}" for k, v in stage.items())
-            self.record_problem("cycle_overrun", f"cycle {self.cycles} on branch {decision.branch} took {latency:.1f} ms "
-                                f"(> {budget_ms:.0f} ms); stages in ms: {stages}", now_ns)
-        return CycleResult(now_ns, predictions, decision, health, predictions.backend, latency, stage,
+        with lock if lock is not None else nullcontext():
+            if error is not None:
+                self.record_problem("predictor_error", f"predictor failed on branch {p.decision.branch}: "
+                                    f"{type(error).__name__}: {error}; served by constant velocity", p.stamp_ns)
+            if latency > budget_ms:
+                self.overruns += 1
+                stages = ", ".join(f"{k} {v:.1f}" for k, v in stage.items())
+                self.record_problem("cycle_overrun", f"cycle {self.cycles} on branch {p.decision.branch} took "
+                                    f"{latency:.1f} ms (> {budget_ms:.0f} ms); stages in ms: {stages}", p.stamp_ns)
+        return CycleResult(p.stamp_ns, predictions, p.decision, p.health, predictions.backend, latency, stage,
                            num_agents=predictions.num_agents, note=note)
-
-
-def health_summary(health: dict[str, InputState]) -> dict[str, str]:
-    """{input: 'STATE: reason'} for logs and summaries."""
-    return {name: (s.state if not s.reason else f"{s.state}: {s.reason}") for name, s in health.items()}
-

@@ -1,19 +1,63 @@
-"""Per-input health: OK, STALE (nothing within its timeout) or INVALID (failed a sanity check).
+"""Per-input health: OK, DEGRADED (usable, but messages are being lost), STALE (nothing within
+its timeout), INVALID (failed a sanity check), or STARTING (no first message yet, within the
+start-up grace).
 
 Time is message-stamp time (the cycle's tracks stamp, or the node clock in timer mode), so a
-bag replay and a live run judge health the same way.
+bag replay and a live run judge health the same way. Each input also keeps the stamps of its
+last ``stats_window_s`` of messages, for the receive rate, the largest gap and the loss
+estimated against the observed period (``ReceiveStats``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections import deque
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from crossmodal_ros.core.stamps import NS_PER_S
+from crossmodal_ros.core.stamps import NS_PER_S as NS
 from crossmodal_ros.core.types import CameraImage, CameraIntrinsics, PointCloud
 
-OK, STALE, INVALID = "OK", "STALE", "INVALID"
+OK, DEGRADED, STALE, INVALID, STARTING = "OK", "DEGRADED", "STALE", "INVALID", "STARTING"
+#: States in which an input can serve its branch.
+USABLE = (OK, DEGRADED, STARTING)
+#: Estimated loss above which a usable input is reported DEGRADED.
+DEGRADED_LOSS_FRACTION = 0.2
+
+
+@dataclass(frozen=True)
+class ReceiveStats:
+    """Reception of one input over the stats window ending at the evaluation time.
+
+    ``rate_hz``: messages per second of stamp time; ``largest_gap_s``: the longest interval
+    without a message, including the one up to now; ``period_s``: the observed period (the
+    10th percentile of stamp differences, so lost messages do not lengthen it); ``loss``:
+    1 - received / expected at that period (0 when fewer than 3 messages)."""
+
+    received: int = 0
+    rate_hz: float = 0.0
+    largest_gap_s: float = 0.0
+    period_s: float = 0.0
+    loss: float = 0.0
+
+
+def receive_stats(stamps_ns, now_ns: int, window_s: float) -> ReceiveStats:
+    """``ReceiveStats`` of the sorted stamps (ns) in (now - window, now]."""
+    lo = now_ns - int(window_s * NS)
+    t = np.asarray([s for s in stamps_ns if lo < s <= now_ns], dtype=np.int64)
+    if len(t) == 0:
+        return ReceiveStats()
+    gaps = np.diff(np.concatenate([t, [now_ns]])) / NS
+    largest = float(gaps.max())
+    if len(t) < 3:
+        return ReceiveStats(len(t), len(t) / window_s, largest)
+    diffs = np.diff(t) / NS
+    diffs = diffs[diffs > 0]
+    period = float(np.percentile(diffs, 10)) if len(diffs) else 0.0
+    span = (t[-1] - t[0]) / NS
+    expected = span / period + 1.0 if period > 0 else float(len(t))
+    return ReceiveStats(len(t), (len(t) - 1) / span if span > 0 else 0.0, largest, period,
+                        max(0.0, 1.0 - len(t) / expected))
 
 
 @dataclass
@@ -28,18 +72,46 @@ class InputState:
     last_ok_stamp_ns: int | None = None
     received: int = 0
     invalid: int = 0
+    age_s: float | None = None
+    stats: ReceiveStats = field(default_factory=ReceiveStats)
+    recent_stamps_ns: deque = field(default_factory=lambda: deque(maxlen=512), repr=False)
+
+    @property
+    def usable(self) -> bool:
+        return self.state in USABLE
 
 
 class HealthMonitor:
-    """Tracks each named input; ``evaluate(now_ns)`` applies the staleness timeouts."""
+    """Tracks each named input; ``evaluate(now_ns)`` applies the staleness timeouts.
 
-    def __init__(self, timeouts_s: dict[str, float]):
+    ``startup_grace_s``: from the first ``start(stamp_ns)`` (the node calls it at the first
+    tracks message, and again after a reset), an input that has not delivered its first message
+    yet is STARTING, not STALE, for this long. ``stats_window_s``: window of ``ReceiveStats``."""
+
+    def __init__(self, timeouts_s: dict[str, float], startup_grace_s: float = 0.0, stats_window_s: float = 5.0):
         self.inputs = {name: InputState(name, float(t)) for name, t in timeouts_s.items()}
+        self.startup_grace_ns = int(startup_grace_s * NS)
+        self.stats_window_s = float(stats_window_s)
+        self.start_ns: int | None = None
+
+    def set_timeouts(self, timeouts_s: dict[str, float], startup_grace_s: float | None = None) -> None:
+        """New timeouts (a runtime parameter change); the message history is kept."""
+        for name, t in timeouts_s.items():
+            if name in self.inputs:
+                self.inputs[name].timeout_s = float(t)
+        if startup_grace_s is not None:
+            self.startup_grace_ns = int(startup_grace_s * NS)
+
+    def start(self, stamp_ns: int) -> None:
+        """The start-up grace runs from the first call (after construction or ``reset``)."""
+        if self.start_ns is None:
+            self.start_ns = stamp_ns
 
     def reset(self) -> None:
-        """Forget everything (clock jumped back): every input becomes STALE until it speaks."""
+        """Forget everything (clock jumped): every input is STALE until it speaks, after a new grace."""
         for name, s in self.inputs.items():
             self.inputs[name] = InputState(name, s.timeout_s, received=s.received, invalid=s.invalid)
+        self.start_ns = None
 
     def message_ok(self, name: str, stamp_ns: int) -> None:
         """Record a message that passed its sanity checks (stamps going backwards fail here)."""
@@ -48,6 +120,8 @@ class HealthMonitor:
         if s.last_stamp_ns is not None and stamp_ns < s.last_stamp_ns:
             self._invalid(s, stamp_ns, f"stamp went backwards by {(s.last_stamp_ns - stamp_ns) / 1e6:.1f} ms")
             return
+        if s.last_stamp_ns is None or stamp_ns > s.last_stamp_ns:
+            s.recent_stamps_ns.append(stamp_ns)
         s.last_stamp_ns = stamp_ns
         s.last_ok_stamp_ns = stamp_ns
         s.state, s.reason = OK, ""
@@ -67,20 +141,37 @@ class HealthMonitor:
 
     def evaluate(self, now_ns: int) -> dict[str, InputState]:
         """Apply timeouts at ``now_ns``: an input with no message within its timeout is STALE
-        (an INVALID input stays INVALID while bad messages keep arriving)."""
+        (an INVALID input stays INVALID while bad messages keep arriving); an OK input that
+        loses more than ``DEGRADED_LOSS_FRACTION`` of its messages is DEGRADED (still usable);
+        an input without a first message is STARTING during the start-up grace."""
+        in_grace = self.start_ns is not None and now_ns - self.start_ns <= self.startup_grace_ns
         for s in self.inputs.values():
             last = s.last_stamp_ns
+            s.stats = receive_stats(s.recent_stamps_ns, now_ns, self.stats_window_s)
             if last is None:
-                s.state, s.reason = STALE, "no message yet"
+                s.age_s = None
+                if in_grace:
+                    s.state = STARTING
+                    s.reason = f"no message yet (start-up grace {self.startup_grace_ns / NS:.2f} s)"
+                else:
+                    s.state, s.reason = STALE, "no message yet"
                 continue
-            age_s = (now_ns - last) / NS_PER_S
-            if age_s > s.timeout_s:
+            s.age_s = (now_ns - last) / NS
+            if s.age_s > s.timeout_s:
                 s.state = STALE
-                s.reason = f"no message for {age_s:.2f} s (timeout {s.timeout_s:.2f} s)"
+                s.reason = f"no message for {s.age_s:.2f} s (timeout {s.timeout_s:.2f} s)"
+            elif s.state in (OK, DEGRADED):
+                if s.stats.loss > DEGRADED_LOSS_FRACTION:
+                    s.state = DEGRADED
+                    s.reason = (f"{100 * s.stats.loss:.0f}% of messages lost in the last {self.stats_window_s:g} s, "
+                                f"largest gap {s.stats.largest_gap_s:.2f} s (still usable)")
+                else:
+                    s.state, s.reason = OK, ""
         return self.inputs
 
     def is_ok(self, name: str) -> bool:
-        return self.inputs[name].state == OK
+        """True when the input is usable (OK or DEGRADED; STARTING has no message to use)."""
+        return self.inputs[name].state in (OK, DEGRADED)
 
 
 def cloud_problem(cloud: PointCloud, min_points: int, max_nonfinite_fraction: float) -> tuple[str, str] | None:

@@ -39,18 +39,21 @@ class CycleConfig:
 
 @dataclass(frozen=True)
 class HealthConfig:
-    lidar_timeout_s: float = 0.3
-    camera_timeout_s: float = 0.3
+    lidar_timeout_s: float = 0.45
+    camera_timeout_s: float = 0.45
     semantic_timeout_s: float = 0.5
     tracks_timeout_s: float = 0.5
     odometry_timeout_s: float = 0.5
     min_points: int = 500
     max_nonfinite_fraction: float = 0.5
+    startup_grace_s: float = 1.0
+    stats_window_s: float = 5.0
 
 
 @dataclass(frozen=True)
 class BranchConfig:
     hysteresis_s: float = 1.0
+    min_dwell_s: float = 1.5
 
 
 @dataclass(frozen=True)
@@ -84,6 +87,8 @@ class ExtrinsicsConfig:
     lidar_rpy_rad: tuple[float, ...] = (0.0, 0.0, 0.0)
     camera_xyz_m: tuple[float, ...] = (1.6, 0.0, 1.5)
     camera_rpy_rad: tuple[float, ...] = (0.0, 0.0, 0.0)
+    lidar_frame_id: str = "lidar"
+    camera_frame_id: str = "camera_front_optical"
 
 
 @dataclass(frozen=True)
@@ -127,14 +132,20 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
     "cycle.torch_threads": "torch intra-op threads inside the executor (>= 1).",
     "cycle.diagnostics_period_s": "Publish /diagnostics at most this often, seconds (0 = every cycle); "
                                   "always at once on a branch change.",
-    "health.lidar_timeout_s": "LiDAR is STALE when no cloud arrived within this many seconds.",
-    "health.camera_timeout_s": "Camera is STALE when no image arrived within this many seconds.",
+    "health.lidar_timeout_s": "LiDAR is STALE (its branch is dropped) when no cloud arrived within this many seconds; "
+                              "0.45 = one 0.4 s model step plus margin: the newest step has no sweep.",
+    "health.camera_timeout_s": "Camera is STALE when no image arrived within this many seconds (as the LiDAR's).",
     "health.semantic_timeout_s": "Semantic labels are STALE after this many seconds.",
     "health.tracks_timeout_s": "Tracks are STALE after this many seconds (timer mode).",
     "health.odometry_timeout_s": "Odometry is STALE after this many seconds.",
     "health.min_points": "A cloud with fewer finite points is INVALID.",
     "health.max_nonfinite_fraction": "A cloud with a larger NaN/Inf share is INVALID (0..1).",
+    "health.startup_grace_s": "From the first tracks message, an input without a first message is STARTING, "
+                              "not STALE, for this many seconds (0..1).",
+    "health.stats_window_s": "Window of the per-input receive rate, largest gap and estimated loss, seconds.",
     "branch.hysteresis_s": "Seconds a higher branch's inputs must stay healthy before switching back up.",
+    "branch.min_dwell_s": "No switch up sooner than this many seconds after the previous switch (down-switches "
+                          "are never delayed).",
     "markers.lifetime_s": "Marker lifetime, seconds (0 = forever).",
     "markers.line_width_m": "LINE_STRIP width, metres.",
     "markers.height_m": "Height of the drawn trajectories above the ground, metres.",
@@ -155,6 +166,10 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
     "extrinsics.lidar_rpy_rad": "LiDAR orientation in base_link [roll, pitch, yaw], radians.",
     "extrinsics.camera_xyz_m": "Camera body position in base_link [x, y, z], metres.",
     "extrinsics.camera_rpy_rad": "Camera body orientation in base_link [roll, pitch, yaw], radians (body frame x forward).",
+    "extrinsics.lidar_frame_id": "frame_id the LiDAR extrinsics describe; clouds in another frame are reported once "
+                                 "(empty: no check).",
+    "extrinsics.camera_frame_id": "frame_id (optical) the camera extrinsics describe; images in another frame are "
+                                  "reported once (empty: no check).",
     "model.checkpoint": "Model checkpoint (.pt); empty = the shipped default model; 'constant_velocity', 'kalman_cv' or 'kalman_ctrv' = that kinematic baseline, no model.",
     "model.num_samples": "Trajectory samples per agent (1 = z=0 mode; 20 as the paper).",
     "model.num_modes": "Published modes per agent: the samples are clustered into at most this many, "
@@ -189,6 +204,9 @@ def validate(config: NodeConfig) -> NodeConfig:
     need(config.health.min_points >= 0, "health.min_points", "must be >= 0")
     need(0.0 <= config.health.max_nonfinite_fraction <= 1.0, "health.max_nonfinite_fraction", "must be in [0, 1]")
     need(config.branch.hysteresis_s >= 0, "branch.hysteresis_s", "must be >= 0")
+    need(config.branch.min_dwell_s >= 0, "branch.min_dwell_s", "must be >= 0")
+    need(0.0 <= config.health.startup_grace_s <= 1.0, "health.startup_grace_s", "must be in [0, 1]")
+    need(1.0 <= config.health.stats_window_s <= 60.0, "health.stats_window_s", "must be in [1, 60]")
     need(config.markers.lifetime_s >= 0, "markers.lifetime_s", "must be >= 0")
     need(config.markers.max_modes >= 1, "markers.max_modes", "must be >= 1")
     need(isinstance(config.overlay.rate_hz, (int, float)) and config.overlay.rate_hz > 0, "overlay.rate_hz",

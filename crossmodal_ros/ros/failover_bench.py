@@ -20,6 +20,7 @@ receiving socket was full).
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import subprocess
@@ -55,8 +56,10 @@ def dds_env(profile: str, domain_id: int) -> dict:
     env.pop("FASTRTPS_DEFAULT_PROFILES_FILE", None)
     if profile == "shipped":
         env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(PROFILE)
+    elif Path(profile).is_file():
+        env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(Path(profile).resolve())
     elif profile != "default":
-        raise ValueError(f"profile must be 'default' or 'shipped', not {profile!r}")
+        raise ValueError(f"profile must be 'default', 'shipped' or a profiles XML file, not {profile!r}")
     return env
 
 
@@ -233,6 +236,10 @@ def summarise(observed: Observed, replay_counts: dict, start_ns: int, mutes: lis
                        "first_down_s": down, "failover_delay_s": round(down - before[-1], 3) if down and before else None,
                        "back_s": back, "back_after_end_s": round(back - w.end_s, 3) if back and w.end_s else None})
     last_lidar = next((d["input lidar"] for _, d in reversed(diag) if "input lidar" in d), {})
+    windows = [parse_mute(m) for m in mutes if parse_mute(m).topic == LIDAR]
+    got = sorted({(s - start_ns) / NS for _, s in clouds})
+    gaps = [(a, b - a) for a, b in itertools.pairwise(got)
+            if not any(w.start_s - 0.2 <= b and a <= (w.end_s or 1e9) for w in windows)]
     switch_stamps = [round(t, 2) for (t, b), (_, prev) in zip(stamped[1:], stamped[:-1]) if b != prev]
     return {
         "branch_sequence": sequence,
@@ -244,7 +251,9 @@ def summarise(observed: Observed, replay_counts: dict, start_ns: int, mutes: lis
         "failover": delays,
         "clouds_published": replay_counts.get("published_by_topic", {}).get(LIDAR),
         "clouds_dropped_by_replay": replay_counts.get("dropped"),
-        "clouds_received_probe": len({s for _, s in clouds}) if clouds else None,
+        "clouds_received_probe": len(got) if clouds else None,
+        "probe_largest_gap_s": round(max((g for _, g in gaps), default=0.0), 3) if clouds else None,
+        "probe_gaps_over_0.45s": [(round(a, 2), round(g, 2)) for a, g in gaps if g > 0.45] if clouds else None,
         "node_lidar_status": last_lidar,
         "branch_receipts": [(round(t, 3), b) for t, b in branches],
         **extra,
@@ -255,8 +264,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="failover_bench", description=__doc__.splitlines()[0])
     p.add_argument("--bag", type=Path, required=True)
     p.add_argument("--burners", type=int, default=2, help="CPU-burning helper processes (bounded)")
-    p.add_argument("--node-profile", choices=("default", "shipped"), default="default")
-    p.add_argument("--replay-profile", choices=("default", "shipped"), default="default")
+    p.add_argument("--node-profile", default="default", help="default, shipped or a Fast DDS profiles XML")
+    p.add_argument("--replay-profile", default="default", help="default, shipped or a Fast DDS profiles XML")
     p.add_argument("--mute", action="append", default=[])
     p.add_argument("--drop", action="append", default=[])
     p.add_argument("--seed", type=int, default=0)

@@ -7,11 +7,15 @@ Run: ``crossmodal_predictor --ros-args --params-file config/crossmodal_predictor
 from __future__ import annotations
 
 import importlib
+import os
 import sys
+import threading
 import time
+from pathlib import Path
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from diagnostic_msgs.msg import DiagnosticArray
@@ -29,12 +33,16 @@ from crossmodal_ros.core.markers import line_strips, text_labels
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.inference.predictor_loading import PredictorLoadError, load_predictor
 from crossmodal_ros.ros.conversions import diagnostic_array, marker_array_cdr
-from crossmodal_ros.ros.params import declare_node_parameters
+from crossmodal_ros.ros.params import declare_node_parameters, on_set_parameters
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
 #: A problem code already logged is logged again at most this often (with its count).
 PROBLEM_LOG_PERIOD_S = 5.0
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: CameraInfo: best effort, so it connects to reliable and to best-effort (sensor-data) publishers.
+CAMERA_INFO_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST)
+#: The Fast DDS profile the node starts with unless the user chose one (docs/reliability.md).
+FASTDDS_PROFILE = Path(__file__).resolve().parents[2] / "config" / "fastdds_large_messages.xml"
 
 
 def _track_message_type(type_name: str):
@@ -63,45 +71,75 @@ class PredictorNode(Node):
         self._last_diag_ns: int | None = None
         t = self.config.topics
         track_type = _track_message_type(t.tracked_objects_type)
-        self.create_subscription(PointCloud2, t.lidar_points, self.engine.on_cloud, qos_profile_sensor_data)
-        self.create_subscription(Image, t.camera_image, self.engine.on_image, qos_profile_sensor_data)
-        self.create_subscription(CameraInfo, t.camera_info, self.engine.on_camera_info, RELIABLE)
+        # Intake never waits for the model: sensor callbacks run in their own group (another
+        # executor thread) and take ``self._lock`` only for the engine's bookkeeping; a cycle
+        # holds it while it judges health and assembles the window, not while it predicts.
+        self._lock = threading.Lock()
+        self._intake_group = MutuallyExclusiveCallbackGroup()
+        self._cycle_group = MutuallyExclusiveCallbackGroup()
+        intake = {"callback_group": self._intake_group}
+        self.create_subscription(PointCloud2, t.lidar_points, self._locked(self.engine.on_cloud), qos_profile_sensor_data,
+                                 **intake)
+        self.create_subscription(Image, t.camera_image, self._locked(self.engine.on_image), qos_profile_sensor_data,
+                                 **intake)
+        self.create_subscription(CameraInfo, t.camera_info, self._locked(self.engine.on_camera_info), CAMERA_INFO_QOS,
+                                 **intake)
         if t.camera_semantic:
-            self.create_subscription(Image, t.camera_semantic, self.engine.on_semantic, qos_profile_sensor_data)
-        self.create_subscription(track_type, t.tracked_objects, self._on_tracks, RELIABLE)
-        self.create_subscription(Odometry, t.odometry, self.engine.on_odometry, RELIABLE)
+            self.create_subscription(Image, t.camera_semantic, self._locked(self.engine.on_semantic),
+                                     qos_profile_sensor_data, **intake)
+        self.create_subscription(track_type, t.tracked_objects, self._on_tracks, RELIABLE,
+                                 callback_group=self._cycle_group)
+        self.create_subscription(Odometry, t.odometry, self._locked(self.engine.on_odometry), RELIABLE, **intake)
         self.markers_pub = self.create_publisher(MarkerArray, t.markers, RELIABLE)
         self.branch_pub = self.create_publisher(String, t.active_branch, LATCHED)
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, RELIABLE)
+        cycle = {"callback_group": self._cycle_group}
         if self.config.cycle.trigger == "timer":
-            self.create_timer(self.config.cycle.timer_period_s, self._on_timer)
+            self.create_timer(self.config.cycle.timer_period_s, self._on_timer, **cycle)
         else:  # no tracks = no cycles: report overdue tracks in /diagnostics anyway
-            self.create_timer(self.config.health.tracks_timeout_s / 5.0, self._on_idle_check)
-        self.create_timer(1.0, self._log_new_problems)  # problems of inputs that arrive between cycles
+            self.create_timer(self.config.health.tracks_timeout_s / 5.0, self._on_idle_check, **cycle)
+        self.create_timer(1.0, self._log_new_problems, **cycle)  # problems of inputs that arrive between cycles
+        self.add_on_set_parameters_callback(lambda params: on_set_parameters(self, params))
         self.get_logger().info(
             f"predicting with {self.model_name}; tracks from {t.tracked_objects} ({t.tracked_objects_type}), "
             f"LiDAR {t.lidar_points}, camera {t.camera_image}; cycle trigger: {self.config.cycle.trigger}")
 
+    def _locked(self, handler):
+        def locked(msg) -> None:
+            with self._lock:
+                handler(msg)
+        return locked
+
+    def apply_config(self, config) -> None:
+        """A runtime parameter change (``ros/params.on_set_parameters``)."""
+        with self._lock:
+            self.config = config
+            self.engine.apply_runtime_config(config)
+
     # ---------------------------------------------------------------- cycles
     def _on_tracks(self, msg) -> None:
         try:
-            result = self.engine.on_tracks(msg)
-            if result is not None:
-                self._publish(result)
+            with self._lock:
+                prepared = self.engine.take_tracks(msg)
+            if prepared is not None:
+                self._publish(self.engine.finish_cycle(prepared, self._lock))
         except Exception as err:  # noqa: BLE001 - the node must outlive any bug in a cycle
             self.engine.record_problem("cycle_error", f"cycle failed: {type(err).__name__}: {err}")
         self._log_new_problems()
 
     def _on_timer(self) -> None:
         try:
-            self._publish(self.engine.cycle(self.get_clock().now().nanoseconds))
+            with self._lock:
+                prepared = self.engine.prepare_cycle(self.get_clock().now().nanoseconds)
+            self._publish(self.engine.finish_cycle(prepared, self._lock))
         except Exception as err:  # noqa: BLE001
             self.engine.record_problem("cycle_error", f"cycle failed: {type(err).__name__}: {err}")
         self._log_new_problems()
 
     def _on_idle_check(self) -> None:
         try:
-            result = self.engine.idle_check()
+            with self._lock:
+                result = self.engine.idle_check()
             if result is not None:
                 self._publish(result)
         except Exception as err:  # noqa: BLE001
@@ -118,7 +156,9 @@ class PredictorNode(Node):
             self.markers_pub.publish(marker_array_cdr(strips, pred.stamp_ns, pred.frame_id, cfg.lifetime_s,
                                                       cfg.line_width_m, labels))
         branch = result.decision.branch
-        if branch != self._last_branch:
+        if result.note == "no tracks: status only" and self._last_branch is None:
+            pass  # a status-only result before the first cycle has no branch to announce
+        elif branch != self._last_branch:
             self.branch_pub.publish(String(data=branch))
             text = f"branch {self._last_branch or '-'} -> {branch}: {result.decision.reason}"
             if self._last_branch is None:
@@ -129,7 +169,9 @@ class PredictorNode(Node):
             self._last_diag_ns = None  # report the transition at once
         if self._last_diag_ns is None or result.stamp_ns - self._last_diag_ns >= self.config.cycle.diagnostics_period_s * NS_PER_S \
                 or result.stamp_ns < self._last_diag_ns:
-            statuses = cycle_statuses(result, self.engine.problems, self.engine.cycles, self.engine.overruns, self.model_name)
+            with self._lock:
+                statuses = cycle_statuses(result, self.engine.problems, self.engine.cycles, self.engine.overruns,
+                                          self.model_name, prefix=self.get_name())
             self.diag_pub.publish(diagnostic_array(statuses, result.stamp_ns, self.get_name()))
             self._last_diag_ns = result.stamp_ns
 
@@ -155,10 +197,25 @@ def _one_line(err: BaseException) -> str:
     return (str(err).strip().splitlines() or [""])[0]
 
 
+def use_shipped_fastdds_profile(env=os.environ) -> str | None:
+    """Point Fast DDS at the shipped large-message profile unless the user chose DDS settings:
+    ``FASTRTPS_DEFAULT_PROFILES_FILE`` already set, an RMW other than Fast DDS, or
+    ``CROSSMODAL_FASTDDS_PROFILE=off``. Must run before ``rclpy.init``. Returns the line to
+    log, or None when nothing was changed."""
+    rmw = env.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp") or "rmw_fastrtps_cpp"
+    if env.get("FASTRTPS_DEFAULT_PROFILES_FILE") or not rmw.startswith("rmw_fastrtps") \
+            or env.get("CROSSMODAL_FASTDDS_PROFILE", "").lower() == "off" or not FASTDDS_PROFILE.is_file():
+        return None
+    env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(FASTDDS_PROFILE)
+    return (f"Fast DDS: using the shipped large-message profile {FASTDDS_PROFILE} for this node's participant "
+            "(set FASTRTPS_DEFAULT_PROFILES_FILE to use your own, CROSSMODAL_FASTDDS_PROFILE=off for none)")
+
+
 def main(args=None) -> int:
     """Exit codes: 0 after a clean shutdown, 2 for a configuration or checkpoint error, 1 for
     any other start-up failure; errors are one line, never a traceback."""
     log = rclpy.logging.get_logger("crossmodal_predictor")
+    profile_line = use_shipped_fastdds_profile()
     try:
         rclpy.init(args=args)
     except Exception as err:  # noqa: BLE001 - e.g. a missing or unparsable --params-file
@@ -175,7 +232,9 @@ def main(args=None) -> int:
             raise
         except Exception as err:  # noqa: BLE001 - a parameter of the wrong type, an unknown message type
             raise ConfigError(f"{type(err).__name__}: {_one_line(err)}") from None
-        executor = SingleThreadedExecutor()
+        if profile_line:
+            node.get_logger().info(profile_line)
+        executor = MultiThreadedExecutor(num_threads=2)  # intake and cycle groups run side by side
         executor.add_node(node)
         frozen, ms = freeze_startup_objects()  # no full GC pass over start-up objects in a cycle
         node.get_logger().debug(f"froze {frozen} start-up objects for the garbage collector ({ms:.0f} ms)")

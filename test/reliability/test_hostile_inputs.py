@@ -17,7 +17,7 @@ from bagbuilders import NS, START_NS, camera_info_msg, cloud_msg, header, image_
 from crossmodal_ros.core.diagnostics import cycle_statuses
 from crossmodal_ros.core.engine import PredictionEngine
 from crossmodal_ros.core.predictor import ConstantVelocityPredictor
-from crossmodal_ros.core.health import INVALID, OK
+from crossmodal_ros.core.health import DEGRADED, INVALID, OK
 from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.core.node_config import NodeConfig
 from crossmodal_ros.data.rosbags_messages import default_message, jazzy_typestore
@@ -344,7 +344,10 @@ def test_odometry_muted_keeps_predicting_in_the_tracks_frame():
     assert engine.pipeline.counters.windows_without_odometry > 0
     for i in range(INJECT_STEP + 12, INJECT_STEP + 20):
         result = step(engine, i)
-    assert result.health["odometry"].state == OK and "odometry_teleport" not in engine.problems
+    # back and usable; the 1 s gap is still in the 5 s receive window, so it is reported DEGRADED
+    odometry = result.health["odometry"]
+    assert odometry.state == DEGRADED and "still usable" in odometry.reason, (odometry.state, odometry.reason)
+    assert "odometry_teleport" not in engine.problems
 
 
 def test_zero_stamped_camera_info_is_fine():
