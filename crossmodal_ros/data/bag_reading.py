@@ -39,7 +39,9 @@ class ReadStats:
     muted: Counter = field(default_factory=Counter)
 
 
-def _convert(kind: str, msg):
+def convert_message(kind: str, msg):
+    """One message (attribute access: rosbags or rclpy objects) of input ``kind`` -> core object
+    (raises ``readers.MessageError`` / ``ValueError`` when unusable)."""
     if kind == LIDAR:
         return readers.read_pointcloud2(msg)
     if kind == CAMERA:
@@ -88,13 +90,33 @@ def read_bag(bag_path: str | Path, topics: TopicsConfig | None = None, mute: tup
                 stats.muted[kind] += 1
                 continue
             try:
-                obj = _convert(kind, reader.deserialize(raw, conn.msgtype))
+                obj = convert_message(kind, reader.deserialize(raw, conn.msgtype))
             except (readers.MessageError, ValueError) as exc:
                 stats.errors[kind] += 1
                 LOG.debug("skipping %s message on %s: %s", kind, conn.topic, exc)
                 continue
             stats.yielded[kind] += 1
             yield kind, obj
+
+
+def read_messages(items, topics: TopicsConfig | None = None, stats: ReadStats | None = None
+                  ) -> Iterator[tuple[str, object]]:
+    """Yield ``(kind, core_object)`` for in-memory ``(topic, message)`` items (e.g. the simulator's
+    messages before serialisation), converted and counted exactly as ``read_bag`` does."""
+    by_topic = {topic: kind for kind, topic in input_topics(topics).items() if topic}
+    stats = stats if stats is not None else ReadStats()
+    for topic, msg in items:
+        kind = by_topic.get(topic)
+        if kind is None:
+            continue
+        try:
+            obj = convert_message(kind, msg)
+        except (readers.MessageError, ValueError) as exc:
+            stats.errors[kind] += 1
+            LOG.debug("skipping %s message on %s: %s", kind, topic, exc)
+            continue
+        stats.yielded[kind] += 1
+        yield kind, obj
 
 
 def feed(pipeline, kind: str, obj) -> None:

@@ -180,33 +180,49 @@ class ExtractionStats:
         return d
 
 
-def iter_bag_windows(bag_path: str | Path, config: InputsConfig, T_ego_from_lidar: np.ndarray,
-                     T_ego_from_camera: np.ndarray, stride_s: float = 0.4, topics: TopicsConfig | None = None,
-                     read_stats: ReadStats | None = None):
-    """Replay a bag through an ``InputPipeline``; yield ``(stamp_ns, window_or_None, reason)`` at
-    the first tracks message whose stamp is a full observed span (T_obs - 1) x dt after the
-    first tracks message (again after a bag loop/clock reset), then at tracks messages at least
-    ``stride_s`` after the last yielded one. ``reason`` names why a window is unusable
-    (``no_window``, ``no_odometry``) or is ``""``. Empty tracks messages without a stamp are
-    not fed (they carry nothing and would look like a clock jump)."""
+class WindowSchedule:
+    """Which tracks stamps get a window: the first tracks message whose stamp is a full observed
+    span (T_obs - 1) x dt after the first tracks message (again after a bag loop/clock reset),
+    then tracks messages at least ``stride_s`` after the last one taken (20 ms slack)."""
+
+    def __init__(self, config: InputsConfig, stride_s: float = 0.4):
+        self.span_ns = int(round((config.observed_steps - 1) * config.dt_s * NS))
+        self.stride_ns = int(round(stride_s * NS))
+        self.slack_ns = int(0.02 * NS)
+        self._first_ns: int | None = None
+        self._next_ns: int | None = None
+
+    @staticmethod
+    def fed(tracks) -> bool:
+        """Whether a tracks message is fed at all (empty ones without a stamp carry nothing and
+        would look like a clock jump)."""
+        return not (tracks.stamp_ns == 0 and tracks.num_objects == 0)
+
+    def due(self, stamp_ns: int) -> bool:
+        """Feed the next (fed) tracks stamp; True when a window is taken at it."""
+        if self._first_ns is None or stamp_ns < self._first_ns:  # first message, or loop / clock reset
+            self._first_ns, self._next_ns = stamp_ns, stamp_ns + self.span_ns
+        if stamp_ns < self._next_ns - self.slack_ns:
+            return False
+        self._next_ns = stamp_ns + self.stride_ns
+        return True
+
+
+def iter_windows(messages, config: InputsConfig, T_ego_from_lidar: np.ndarray, T_ego_from_camera: np.ndarray,
+                 stride_s: float = 0.4):
+    """Feed ``(kind, core_object)`` items (``read_bag`` / ``read_messages``) in order to an
+    ``InputPipeline``; yield ``(stamp_ns, window_or_None, reason)`` at the tracks stamps the
+    ``WindowSchedule`` takes. ``reason`` names why a window is unusable (``no_window``,
+    ``no_odometry``) or is ``""``."""
     pipe = InputPipeline(config, T_ego_from_lidar, T_ego_from_camera)
-    span_ns = int(round((config.observed_steps - 1) * config.dt_s * NS))
-    stride_ns = int(round(stride_s * NS))
-    slack_ns = int(0.02 * NS)
-    first_ns = None
-    next_ns = None
-    for kind, obj in read_bag(bag_path, topics, stats=read_stats):
-        if kind == "tracks" and obj.stamp_ns == 0 and obj.num_objects == 0:
+    schedule = WindowSchedule(config, stride_s)
+    for kind, obj in messages:
+        if kind == "tracks" and not schedule.fed(obj):
             continue
         feed(pipe, kind, obj)
-        if kind != "tracks":
+        if kind != "tracks" or not schedule.due(obj.stamp_ns):
             continue
         stamp = obj.stamp_ns
-        if first_ns is None or stamp < first_ns:  # first message, or the bag looped / clock reset
-            first_ns, next_ns = stamp, stamp + span_ns
-        if stamp < next_ns - slack_ns:
-            continue
-        next_ns = stamp + stride_ns
         before = pipe.counters.windows_without_odometry
         window = pipe.window(stamp)
         if window is None:
@@ -217,40 +233,53 @@ def iter_bag_windows(bag_path: str | Path, config: InputsConfig, T_ego_from_lida
             yield stamp, window, ""
 
 
-def extract_bag(bag_path: str | Path, out_dir: str | Path, config: InputsConfig | None = None,
-                stride_s: float = 0.4, modalities=MODALITIES, ground_truth_path: str | Path | None = None,
-                extrinsics_path: str | Path | None = None, shard_size: int = 256,
-                topics: TopicsConfig | None = None, progress_position: int | None = None) -> ExtractionStats:
-    """Extract one bag's samples into ``<out_dir>/shards/`` and write ``<out_dir>/parts/<bag>.json``
-    (its stats + sample index; ``build_dataset`` merges parts into ``dataset.json``).
+def iter_bag_windows(bag_path: str | Path, config: InputsConfig, T_ego_from_lidar: np.ndarray,
+                     T_ego_from_camera: np.ndarray, stride_s: float = 0.4, topics: TopicsConfig | None = None,
+                     read_stats: ReadStats | None = None):
+    """``iter_windows`` over a bag's messages (see ``WindowSchedule`` for which stamps)."""
+    yield from iter_windows(read_bag(bag_path, topics, stats=read_stats), config, T_ego_from_lidar,
+                            T_ego_from_camera, stride_s)
+
+
+def recording_name(bag_path: str | Path) -> str:
+    """Name of a recording's samples (shard prefix, part file, ``bag`` in the index)."""
+    bag_path = Path(bag_path)
+    name = bag_path.name if bag_path.is_dir() else bag_path.stem
+    if name in ("bag", "recording"):
+        name = bag_path.parent.name + "_" + name
+    return name
+
+
+def write_json_atomic(path: Path, data, **kwargs) -> None:
+    """Write JSON to ``path`` through a temporary file and a rename (readers never see half a file)."""
+    path = Path(path)
+    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
+    with open(tmp, "w") as fh:
+        json.dump(data, fh, **kwargs)
+    os.replace(tmp, path)
+
+
+def extract_windows(windows, gt: GroundTruth, out_dir: str | Path, name: str, config: InputsConfig,
+                    modalities=MODALITIES, shard_size: int = 256, stats: ExtractionStats | None = None,
+                    read_stats: ReadStats | None = None, progress_position: int | None = None,
+                    part_extra: dict | None = None) -> ExtractionStats:
+    """Write the samples of ``windows`` (``iter_windows`` items) with targets from ``gt`` into
+    ``<out_dir>/shards/<name>-<nnnn>.npz`` and then ``<out_dir>/parts/<name>.json`` (stats, sample
+    index and ``part_extra``; written atomically, so a part file means a finished recording).
 
     A window is written when at least one of its agents has a complete future; agents with an
     incomplete future stay in the sample (as context) with ``future_valid`` False where missing.
     """
-    config = config or InputsConfig()
-    bag_path = Path(bag_path)
     out_dir = Path(out_dir)
-    gt_path = Path(ground_truth_path) if ground_truth_path else find_sidecar(bag_path, "ground_truth.npz")
-    ext_path = Path(extrinsics_path) if extrinsics_path else find_sidecar(bag_path, "extrinsics.yaml")
-    if gt_path is None or ext_path is None:
-        raise FileNotFoundError(f"{bag_path}: need ground_truth.npz and extrinsics.yaml beside the bag "
-                                f"(or pass them): found gt={gt_path}, extrinsics={ext_path}")
-    gt = GroundTruth.load(gt_path)
-    T_ego_from_lidar, T_ego_from_camera = load_extrinsics(ext_path)
-    name = bag_path.name if bag_path.is_dir() else bag_path.stem
-    if name in ("bag", "recording"):
-        name = bag_path.parent.name + "_" + name
+    stats = stats or ExtractionStats(bag=name)
     writer = ShardWriter(out_dir / "shards", name, shard_size)
-    stats = ExtractionStats(bag=str(bag_path))
-    read_stats = ReadStats()
     index = []
     bar = None
     if progress_position is not None:
         from tqdm import tqdm
         bar = tqdm(desc=name[:24], unit="win", position=progress_position, leave=False)
     try:
-        for stamp, window, reason in iter_bag_windows(bag_path, config, T_ego_from_lidar, T_ego_from_camera,
-                                                      stride_s, topics, read_stats):
+        for stamp, window, reason in windows:
             stats.windows_considered += 1
             if bar is not None:
                 bar.update(1)
@@ -283,13 +312,36 @@ def extract_bag(bag_path: str | Path, out_dir: str | Path, config: InputsConfig 
         if bar is not None:
             bar.close()
     stats.bytes_written = writer.bytes_written
-    stats.read_errors = dict(read_stats.errors)
-    stats.tracks_messages = int(read_stats.yielded["tracks"])
+    if read_stats is not None:
+        stats.read_errors = dict(read_stats.errors)
+        stats.tracks_messages = int(read_stats.yielded["tracks"])
     parts = out_dir / "parts"
     parts.mkdir(parents=True, exist_ok=True)
-    with open(parts / f"{name}.json", "w") as fh:
-        json.dump({"stats": stats.to_dict(), "samples": index}, fh)
+    write_json_atomic(parts / f"{name}.json", {"stats": stats.to_dict(), "samples": index, **(part_extra or {})})
     return stats
+
+
+def extract_bag(bag_path: str | Path, out_dir: str | Path, config: InputsConfig | None = None,
+                stride_s: float = 0.4, modalities=MODALITIES, ground_truth_path: str | Path | None = None,
+                extrinsics_path: str | Path | None = None, shard_size: int = 256,
+                topics: TopicsConfig | None = None, progress_position: int | None = None) -> ExtractionStats:
+    """Extract one bag's samples into ``<out_dir>/shards/`` and write ``<out_dir>/parts/<bag>.json``
+    (its stats + sample index; ``build_dataset`` merges parts into ``dataset.json``); see
+    ``extract_windows``."""
+    config = config or InputsConfig()
+    bag_path = Path(bag_path)
+    out_dir = Path(out_dir)
+    gt_path = Path(ground_truth_path) if ground_truth_path else find_sidecar(bag_path, "ground_truth.npz")
+    ext_path = Path(extrinsics_path) if extrinsics_path else find_sidecar(bag_path, "extrinsics.yaml")
+    if gt_path is None or ext_path is None:
+        raise FileNotFoundError(f"{bag_path}: need ground_truth.npz and extrinsics.yaml beside the bag "
+                                f"(or pass them): found gt={gt_path}, extrinsics={ext_path}")
+    gt = GroundTruth.load(gt_path)
+    T_ego_from_lidar, T_ego_from_camera = load_extrinsics(ext_path)
+    read_stats = ReadStats()
+    windows = iter_bag_windows(bag_path, config, T_ego_from_lidar, T_ego_from_camera, stride_s, topics, read_stats)
+    return extract_windows(windows, gt, out_dir, recording_name(bag_path), config, modalities, shard_size,
+                           ExtractionStats(bag=str(bag_path)), read_stats, progress_position)
 
 
 def _extract_job(args):
@@ -349,14 +401,16 @@ def build_dataset(bags: list[str | Path], out_dir: str | Path, config: InputsCon
     return write_dataset_json(out_dir, config, label, modalities, stride_s)
 
 
-def write_dataset_json(out_dir: Path, config: InputsConfig, flow_label: str, modalities, stride_s: float) -> dict:
-    """Merge ``parts/*.json`` into ``dataset.json``."""
+def write_dataset_json(out_dir: Path, config: InputsConfig, flow_label: str, modalities, stride_s: float,
+                       extra: dict | None = None) -> dict:
+    """Merge ``parts/*.json`` into ``dataset.json`` (written atomically); ``extra`` adds top-level
+    keys (e.g. ``generation``: seeds, simulator version)."""
     out_dir = Path(out_dir)
     bags, samples = [], []
     for part in sorted((out_dir / "parts").glob("*.json")):
         with open(part) as fh:
             data = json.load(fh)
-        bags.append(data["stats"])
+        bags.append({**data["stats"], **({"recording": data["recording"]} if "recording" in data else {})})
         samples.extend(data["samples"])
     skipped = Counter()
     for b in bags:
@@ -380,9 +434,9 @@ def write_dataset_json(out_dir: Path, config: InputsConfig, flow_label: str, mod
         "totals": totals,
         "bags": bags,
         "samples": samples,
+        **(extra or {}),
     }
-    with open(out_dir / DATASET_JSON, "w") as fh:
-        json.dump(desc, fh, indent=1)
+    write_json_atomic(out_dir / DATASET_JSON, desc, indent=1)
     return desc
 
 

@@ -1,5 +1,5 @@
-"""Traffic: vehicles (IDM car following on the lane graph, turning, stop lines, yielding),
-pedestrians (walkway graph, crosswalk gap acceptance, collision avoidance), cyclists (lane
+"""Traffic: vehicles (IDM car following on the lane graph, turning, lane changes, stop lines,
+yielding, turn indicators and brake lights), pedestrians (walkway graph, crosswalk gap acceptance, collision avoidance), cyclists (lane
 edges) and the ego vehicle. States are in ``odom`` (m, rad, m/s); ``step(dt_s)`` integrates.
 
 Vehicle positions are box centres; the ego's ``base_link`` is its rear axle,
@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from crossmodal_ros.core.types import CLASS_ID, CITYSCAPES_TRAIN_IDS
-from crossmodal_ros.sim.boxes import BoxSet
+from crossmodal_ros.sim.boxes import LAMP_BRAKE, LAMP_LEFT, LAMP_RIGHT, BoxSet
 from crossmodal_ros.sim.paths import Path
 from crossmodal_ros.sim.world import SIDEWALK_WIDTH_M, World
 
@@ -49,6 +49,20 @@ CLASS_LABEL = {"car": CITYSCAPES_TRAIN_IDS["car"], "truck": CITYSCAPES_TRAIN_IDS
                "bus": CITYSCAPES_TRAIN_IDS["bus"], "cyclist": CITYSCAPES_TRAIN_IDS["rider"],
                "pedestrian": CITYSCAPES_TRAIN_IDS["person"]}
 TURN_WEIGHTS = {"straight": 1.0, "left": 1.0, "right": 1.0}
+#: Lane changes: attempts per second of a car or truck on a multi-lane road, the indicator time
+#: before moving (s), the manoeuvre duration range (s), and the free gap needed in the target
+#: lane behind and ahead (m, centre to centre).
+LANE_CHANGE_RATE_HZ = 0.04
+LANE_CHANGE_SIGNAL_S = 1.5
+LANE_CHANGE_DURATION_S = (3.0, 4.5)
+LANE_CHANGE_GAP_M = (12.0, 18.0)
+#: Turn indicators come on this far (m) before a turning connector; blink period and on time (s).
+INDICATOR_LEAD_M = 35.0
+BLINK_PERIOD_S = 0.7
+BLINK_ON_S = 0.45
+#: Brake lights: lit below this acceleration (m/s^2) or when (nearly) standing.
+BRAKE_LIGHT_ACCEL_MPS2 = -0.8
+BRAKE_LIGHT_SPEED_MPS = 0.3
 
 
 def _route_path(lanes: list[Path]) -> tuple[Path, list[float]]:
@@ -95,6 +109,13 @@ class Vehicle:
     entered_s: float | None = None
     is_ego: bool = False
     alive: bool = True
+    lc_target: int | None = None  # lane index of a signalled, not yet started lane change
+    lc_pending_s: float = 0.0  # indicator time left before the lane change starts
+    lc_lat0_m: float = 0.0  # lateral offset from the new lane at the start of the manoeuvre
+    lc_elapsed_s: float = 0.0
+    lc_duration_s: float = 0.0  # 0: no manoeuvre in progress
+    indicator: int = 0  # +1 left, -1 right, 0 off
+    indicator_since_s: float = 0.0
 
 
 @dataclass
@@ -130,6 +151,7 @@ class Traffic:
         self.vehicles: list[Vehicle] = []
         self.peds: list[Pedestrian] = []
         self._rev_cache: dict[int, Path] = {}
+        self._span_cache: dict = {}
         cw_edges = [i for i, e in enumerate(world.walk_edges) if e.kind == "crosswalk"]
         self._edge_to_crosswalk = {e: k for k, e in enumerate(cw_edges)}
         self._cw_geom = []
@@ -236,8 +258,6 @@ class Traffic:
                 continue
             if not initial and np.linalg.norm(ego_xy - xy) < 45.0:
                 continue
-            if cls in ("truck", "bus") and w.lanes_per_direction == 2 and self.rng.random() < 0.5:
-                pass
             veh = self._make_vehicle(cls, lane_idx, s, float(self.rng.uniform(0.6, 1.0)) if initial else 0.8)
             self.vehicles.append(veh)
             return True
@@ -316,8 +336,12 @@ class Traffic:
     # ------------------------------------------------------------------ poses
     def vehicle_pose(self, v: Vehicle) -> tuple[np.ndarray, float]:
         (xy,), (h,) = v.path.at([v.s_m])
-        if v.lateral_m:
-            xy = xy + v.lateral_m * np.array([-np.sin(h), np.cos(h)])
+        lc_off, lc_rate = _lane_change_offset(v)
+        lat = v.lateral_m + lc_off
+        if lat:
+            xy = xy + lat * np.array([-np.sin(h), np.cos(h)])
+        if lc_rate:
+            h = h + float(np.arctan2(lc_rate, max(v.speed_mps, 1.0)))
         return xy, float(h)
 
     def ego_base_link(self) -> tuple[float, float, float, float]:
@@ -354,7 +378,26 @@ class Traffic:
         half = np.stack([st["length_m"], st["width_m"], st["height_m"]], axis=1) / 2.0
         centre = np.stack([st["x_m"], st["y_m"], half[:, 2]], axis=1)
         refl = np.where(st["class_id"] == CLASS_ID["pedestrian"], 0.3, 0.7)
-        return BoxSet(centre, st["yaw_rad"].copy(), half, labels, rgb.astype(float), refl, st["agent_id"].copy()) if n else BoxSet.empty()
+        lamps = self._lamps(st["agent_id"])
+        return BoxSet(centre, st["yaw_rad"].copy(), half, labels, rgb.astype(float), refl, st["agent_id"].copy(),
+                      lamps) if n else BoxSet.empty()
+
+    def _lamps(self, agent_ids: np.ndarray) -> np.ndarray:
+        """``LAMP_*`` bits lit now for each agent id (vehicles other than cyclists; blinking
+        indicators are lit for ``BLINK_ON_S`` of every ``BLINK_PERIOD_S`` from when they came on)."""
+        by_id = {v.agent_id: v for v in self.vehicles if v.alive and v.cls != "cyclist"}
+        out = np.zeros(len(agent_ids), np.uint8)
+        for k, aid in enumerate(agent_ids):
+            v = by_id.get(int(aid))
+            if v is None:
+                continue
+            bits = 0
+            if v.accel_mps2 < BRAKE_LIGHT_ACCEL_MPS2 or v.speed_mps < BRAKE_LIGHT_SPEED_MPS:
+                bits |= LAMP_BRAKE
+            if v.indicator and (self.time_s - v.indicator_since_s) % BLINK_PERIOD_S < BLINK_ON_S:
+                bits |= LAMP_LEFT if v.indicator > 0 else LAMP_RIGHT
+            out[k] = bits
+        return out
 
     # ------------------------------------------------------------------ dynamics
     def step(self, dt_s: float) -> None:
@@ -392,8 +435,14 @@ class Traffic:
                     v.speed_mps = 0.0
                 else:
                     v.alive = False
+        for v in vehicles:
+            if v.alive:
+                self._step_lane_change(v, dt_s)
         self._step_peds(peds, P, Hd, V, E, nv, dt_s)
         self.time_s += dt_s
+        for v in vehicles:
+            if v.alive:
+                self._update_indicator(v)
         # keep the population
         self.vehicles = [v for v in self.vehicles if v.alive]
         self.peds = [p for p in self.peds if p.alive]
@@ -403,6 +452,91 @@ class Traffic:
                 self._spawn_vehicle(cls, initial=False)
         if len(self.peds) < self.counts.get("pedestrian", 0) and self.rng.random() < 0.05:
             self._spawn_ped(initial=False)
+
+    # ------------------------------------------------------------------ lane changes, signals
+    def _lane_change_free(self, v: Vehicle, target: int) -> bool:
+        """True when no other vehicle is in lane ``target`` within the lane-change gap of ``v``."""
+        path = self.world.lanes[target].path
+        xy, _ = self.vehicle_pose(v)
+        s_me, _ = path.project(xy)
+        behind, ahead = LANE_CHANGE_GAP_M
+        for o in self.vehicles + [self.ego]:
+            if o is v or not o.alive:
+                continue
+            oxy, _ = self.vehicle_pose(o)
+            if np.linalg.norm(oxy - xy) > behind + ahead + 10.0:
+                continue
+            s_o, lat_o = path.project(oxy)
+            if abs(lat_o) < 2.5 and -behind < s_o - s_me < ahead:
+                return False
+            if o.lc_target == target or (o.lc_duration_s > 0 and o.route[_lane_index(o)] == target):
+                if abs(s_o - s_me) < behind + ahead:
+                    return False
+        return True
+
+    def _step_lane_change(self, v: Vehicle, dt_s: float) -> None:
+        """Signal, start, progress and finish lane changes (cars and trucks on multi-lane roads)."""
+        if v.lc_duration_s > 0:
+            v.lc_elapsed_s += dt_s
+            if v.lc_elapsed_s >= v.lc_duration_s:
+                v.lc_duration_s, v.lc_elapsed_s, v.lc_lat0_m = 0.0, 0.0, 0.0
+            return
+        li = _lane_index(v)
+        lane = self.world.lanes[v.route[li]]
+        remaining = v.lane_starts_m[li] + lane.path.length_m - v.s_m
+        if v.lc_target is not None:
+            v.lc_pending_s -= dt_s
+            if v.lc_pending_s > 0:
+                return
+            target = v.lc_target
+            v.lc_target = None
+            if remaining > 25.0 and self._lane_change_free(v, target):
+                self._start_lane_change(v, target)
+            return
+        if v.is_ego or v.cls not in ("car", "truck") or lane.kind != "lane" or not lane.adjacent:
+            return
+        if remaining < 50.0 or v.speed_mps < 3.0:
+            return
+        if self.rng.random() >= LANE_CHANGE_RATE_HZ * dt_s:
+            return
+        target = int(lane.adjacent[int(self.rng.integers(len(lane.adjacent)))])
+        if self._lane_change_free(v, target):
+            v.lc_target, v.lc_pending_s = target, LANE_CHANGE_SIGNAL_S
+
+    def _start_lane_change(self, v: Vehicle, target: int) -> None:
+        """Move ``v`` onto lane ``target`` (route re-planned from it), keeping its position: the
+        lateral offset to the new lane then decays to zero over the manoeuvre."""
+        xy, _ = self.vehicle_pose(v)
+        lane = self.world.lanes[target]
+        s_new, lat = lane.path.project(xy)
+        v.route = [target]
+        v.path, v.lane_starts_m = _route_path([lane.path])
+        v.s_m = s_new
+        v.lc_lat0_m = lat - v.lateral_m
+        v.lc_elapsed_s = 0.0
+        v.lc_duration_s = float(self.rng.uniform(*LANE_CHANGE_DURATION_S))
+        v.stop_done = set()
+        self._extend_route(v)
+
+    def _update_indicator(self, v: Vehicle) -> None:
+        """Indicator: towards a signalled or running lane change, else towards the turn of the
+        next turning connector within ``INDICATOR_LEAD_M`` (or the one being driven)."""
+        want = 0
+        if v.lc_target is not None:
+            want = _side_of(self.world.lanes[v.lc_target].path, self.vehicle_pose(v)[0])
+        elif v.lc_duration_s > 0:
+            want = 1 if v.lc_lat0_m < 0 else -1
+        else:
+            li = _lane_index(v)
+            for pos in range(li, len(v.route)):
+                lane = self.world.lanes[v.route[pos]]
+                if v.lane_starts_m[pos] - v.s_m > INDICATOR_LEAD_M:
+                    break
+                if lane.kind == "connector" and lane.turn in ("left", "right"):
+                    want = 1 if lane.turn == "left" else -1
+                    break
+        if want != v.indicator:
+            v.indicator, v.indicator_since_s = want, self.time_s
 
     def _junction_clear(self, me: Vehicle, vehicles: list[Vehicle], P: np.ndarray, V: np.ndarray) -> bool:
         w = self.world
@@ -426,6 +560,7 @@ class Traffic:
         return True
 
     def _vehicle_accels(self, vehicles, P, Hd, V, E, is_ped, dt_s) -> np.ndarray:
+        self._span_cache = {}  # _box_span per vehicle: positions do not change within this call
         nv = len(vehicles)
         na = P.shape[0]
         K = LOOKAHEAD_SAMPLES
@@ -438,8 +573,9 @@ class Traffic:
             d = v.extent_m[0] / 2.0 + np.linspace(0.0, look, K)
             ds[i] = d
             q, h = v.path.at(v.s_m + d)
-            if v.lateral_m:
-                q = q + v.lateral_m * np.stack([-np.sin(h), np.cos(h)], axis=1)
+            lat = v.lateral_m + _lane_change_offset(v)[0]  # mid-lane-change: look ahead where it is
+            if lat:
+                q = q + lat * np.stack([-np.sin(h), np.cos(h)], axis=1)
             Q[i], HQ[i] = q, h
             KQ[i] = v.path.curvature_at(v.s_m + d)
             # beyond the route end: no samples
@@ -462,7 +598,8 @@ class Traffic:
             dh = Hd[None, :] - hq
             ext_lat = np.abs(np.sin(dh)) * E[None, :, 0] / 2 + np.abs(np.cos(dh)) * E[None, :, 1] / 2
             ext_lon = np.abs(np.cos(dh)) * E[None, :, 0] / 2 + np.abs(np.sin(dh)) * E[None, :, 1] / 2
-            my_w = np.array([v.extent_m[1] for v in vehicles])[:, None]
+            # mid-lane-change the corridor spans both lanes (the lookahead runs at the current offset)
+            my_w = np.array([v.extent_m[1] + 2.0 * abs(_lane_change_offset(v)[0]) for v in vehicles])[:, None]
             margin = np.where(is_ped[None, :], 0.6, 0.35)
             my_half_len = np.array([v.extent_m[0] / 2.0 for v in vehicles])[:, None]
             gap = ds[ii, k_star] - my_half_len + lon - ext_lon
@@ -545,6 +682,13 @@ class Traffic:
     def _box_span(self, v: Vehicle) -> tuple[float, float] | None:
         """Route arc lengths (entry, exit) of the vehicle centre through the junction box, from
         the vehicle's current position on (None when the route ahead does not enter it)."""
+        cache = self._span_cache
+        key = (id(v), v.s_m)
+        if key not in cache:
+            cache[key] = self._compute_box_span(v)
+        return cache[key]
+
+    def _compute_box_span(self, v: Vehicle) -> tuple[float, float] | None:
         w = self.world
         s_grid = np.arange(v.s_m, min(v.s_m + 80.0, v.path.length_m), 0.5)
         if s_grid.size == 0:
@@ -690,7 +834,7 @@ class Traffic:
                 p.edge, p.forward = p.next_edge, p.next_forward
                 p.next_edge, p.next_forward = self._choose_next_edge(p.edge, p.forward)
                 path = self._edge_path(p.edge, p.forward)
-                s_proj, _ = path.project(p.xy_m)
+                s_proj, p.lateral_m = path.project(p.xy_m)  # offset from the new edge: no jump
             target_speed = p.desired_speed_mps
             remaining = path.length_m - s_proj
             if (p.next_edge is not None and self.world.walk_edges[p.next_edge].kind == "crosswalk"
@@ -748,7 +892,8 @@ class Traffic:
                 lat_target = p.avoid_lat_m  # hold the side until well past each other
             p.lateral_target_m = float(np.clip(lat_target, -lim, lim))
             step = 0.8 * dt_s
-            new_lat = float(np.clip(p.lateral_m + np.clip(p.lateral_target_m - p.lateral_m, -step, step), -lim, lim))
+            # rate-limited also when the ramp narrows towards a node (a hard clip there was a side jump)
+            new_lat = float(p.lateral_m + np.clip(p.lateral_target_m - p.lateral_m, -step, step))
             (_,), (h_here,) = path.at([s_proj])
             # side-step directly (also while standing), then steer along the shifted path
             p.xy_m = p.xy_m + (new_lat - p.lateral_m) * np.array([-np.sin(h_here), np.cos(h_here)])
@@ -775,6 +920,23 @@ class Traffic:
             if abs(lat_new) > max_lat and 0.0 < s_new < path.length_m:
                 (q,), (hq,) = path.at([s_new])
                 p.xy_m = q + np.sign(lat_new) * max_lat * np.array([-np.sin(hq), np.cos(hq)])
+
+
+def _lane_change_offset(v: Vehicle) -> tuple[float, float]:
+    """Lateral offset (m, + left) from the route's lane during a lane change and its rate (m/s):
+    a half-cosine from ``lc_lat0_m`` to zero over ``lc_duration_s``."""
+    if v.lc_duration_s <= 0:
+        return 0.0, 0.0
+    u = min(v.lc_elapsed_s / v.lc_duration_s, 1.0)
+    off = v.lc_lat0_m * 0.5 * (1.0 + np.cos(np.pi * u))
+    rate = -v.lc_lat0_m * 0.5 * np.pi * np.sin(np.pi * u) / v.lc_duration_s
+    return float(off), float(rate)
+
+
+def _side_of(path: Path, xy_m: np.ndarray) -> int:
+    """+1 when ``path`` lies to the left of a point heading along it, -1 to the right."""
+    _, lat = path.project(xy_m)
+    return 1 if lat < 0 else -1
 
 
 def _lane_index(v: Vehicle) -> int:

@@ -10,12 +10,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
+#: ``BoxSet.lamps`` bits: brake lights, left and right turn indicators (lit at this instant).
+LAMP_BRAKE = 1
+LAMP_LEFT = 2
+LAMP_RIGHT = 4
+
 
 @dataclass(frozen=True)
 class BoxSet:
     """B boxes: ``centre_m`` (B, 3) odom, ``yaw_rad`` (B,), ``half_extent_m`` (B, 3) half of
     length/width/height, ``label`` (B,) Cityscapes train id, ``colour_rgb`` (B, 3) float 0..255,
-    ``reflectivity`` (B,) LiDAR intensity scale 0..1, ``source_id`` (B,) agent id or -1."""
+    ``reflectivity`` (B,) LiDAR intensity scale 0..1, ``source_id`` (B,) agent id or -1,
+    ``lamps`` (B,) uint8 bit mask of lit lamps (``LAMP_*``; seen by the RGB camera only) or None
+    (none lit)."""
 
     centre_m: np.ndarray
     yaw_rad: np.ndarray
@@ -24,6 +31,7 @@ class BoxSet:
     colour_rgb: np.ndarray
     reflectivity: np.ndarray
     source_id: np.ndarray
+    lamps: np.ndarray | None = None
 
     @property
     def count(self) -> int:
@@ -36,8 +44,12 @@ class BoxSet:
 
     @staticmethod
     def concat(sets: list["BoxSet"]) -> "BoxSet":
-        return BoxSet(*[np.concatenate([getattr(s, f) for s in sets], axis=0) for f in
-                        ("centre_m", "yaw_rad", "half_extent_m", "label", "colour_rgb", "reflectivity", "source_id")])
+        fields = [np.concatenate([getattr(s, f) for s in sets], axis=0) for f in
+                  ("centre_m", "yaw_rad", "half_extent_m", "label", "colour_rgb", "reflectivity", "source_id")]
+        lamps = None
+        if any(s.lamps is not None for s in sets):
+            lamps = np.concatenate([s.lamps if s.lamps is not None else np.zeros(s.count, np.uint8) for s in sets])
+        return BoxSet(*fields, lamps=lamps)
 
     def footprint_corners(self) -> np.ndarray:
         """(B, 4, 2) footprint corners in odom (m), counter-clockwise."""
@@ -85,15 +97,3 @@ def intersect_box(origin_m: np.ndarray, dirs: np.ndarray, centre_m: np.ndarray, 
                 np.minimum(tf, hi, out=tf)
         hit = (tf >= tn) & (tn > 1e-6)
     return np.where(hit, tn, np.inf)
-
-
-def box_normals(points_m: np.ndarray, centre_m: np.ndarray, yaw_rad: float, half_extent_m: np.ndarray) -> np.ndarray:
-    """Outward face normals (N, 3) in odom of points (N, 3) lying on one box's surface."""
-    c, s = float(np.cos(yaw_rad)), float(np.sin(yaw_rad))
-    rel = np.asarray(points_m, dtype=np.float64) - centre_m
-    local = np.stack([c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1], rel[:, 2]], axis=1)
-    ratio = np.abs(local) / np.maximum(half_extent_m, 1e-6)
-    axis = np.argmax(ratio, axis=1)
-    nl = np.zeros_like(local)
-    nl[np.arange(len(local)), axis] = np.sign(local[np.arange(len(local)), axis])
-    return np.stack([c * nl[:, 0] - s * nl[:, 1], s * nl[:, 0] + c * nl[:, 1], nl[:, 2]], axis=1)

@@ -3,6 +3,10 @@ Cityscapes-train-id label image that agree exactly with the geometry.
 
 Pixel (row r, col c) is the ray through image point (u, v) = (c, r): integer coordinates are
 pixel centres, as in ``core.camera.PinholeCamera.project``.
+
+Lit vehicle lamps (``BoxSet.lamps``: brake lights on the rear face, turn indicators at the four
+corners of the signalled side) are painted into the RGB image only: the label image, the LiDAR
+and the tracks do not carry them (a camera-only cue).
 """
 
 from __future__ import annotations
@@ -11,7 +15,7 @@ import numpy as np
 
 from crossmodal_ros.core.camera import PinholeCamera
 from crossmodal_ros.core.types import CITYSCAPES_TRAIN_IDS
-from crossmodal_ros.sim.boxes import BoxSet
+from crossmodal_ros.sim.boxes import LAMP_BRAKE, LAMP_LEFT, LAMP_RIGHT, BoxSet
 from crossmodal_ros.sim.raycast import cast_box_into, cast_ground, hit_normals
 from crossmodal_ros.sim.world import GroundRaster
 
@@ -19,6 +23,39 @@ SKY = CITYSCAPES_TRAIN_IDS["sky"]
 SUN_DIR = np.array([0.35, 0.25, 0.9]) / np.linalg.norm([0.35, 0.25, 0.9])
 MAX_GROUND_M = 300.0
 MAX_BOX_M = 160.0
+BRAKE_RGB = np.array([255.0, 24.0, 24.0], np.float32)
+INDICATOR_RGB = np.array([255.0, 165.0, 0.0], np.float32)
+#: Lamp geometry in the box frame: height band above the box bottom (m), brake lamp width from
+#: the side (m), indicator size from the corner along the length and the width (m).
+LAMP_Z_M = (0.55, 0.95)
+BRAKE_LAMP_W_M = 0.5
+INDICATOR_L_M, INDICATOR_W_M = 0.35, 0.3
+
+
+def paint_lamps(rgb_px: np.ndarray, hit_pts: np.ndarray, box_idx: np.ndarray, boxes: BoxSet) -> None:
+    """In place: colour the pixels (rows of ``rgb_px``, hit points ``hit_pts`` (P, 3) odom on
+    boxes ``box_idx``) that fall on a lit lamp of their box."""
+    lamps = boxes.lamps[box_idx]
+    lit = lamps != 0
+    if not lit.any():
+        return
+    b = box_idx[lit]
+    c, s = np.cos(boxes.yaw_rad[b]), np.sin(boxes.yaw_rad[b])
+    rel = hit_pts[lit] - boxes.centre_m[b]
+    x = c * rel[:, 0] + s * rel[:, 1]
+    y = -s * rel[:, 0] + c * rel[:, 1]
+    half = boxes.half_extent_m[b]
+    z = rel[:, 2] + half[:, 2]
+    band = (z > LAMP_Z_M[0]) & (z < LAMP_Z_M[1])
+    rear = x < -half[:, 0] + 0.05
+    brake = band & rear & (np.abs(y) > half[:, 1] - BRAKE_LAMP_W_M) & ((lamps[lit] & LAMP_BRAKE) != 0)
+    corner = band & (np.abs(x) > half[:, 0] - INDICATOR_L_M)
+    left = corner & (y > half[:, 1] - INDICATOR_W_M) & ((lamps[lit] & LAMP_LEFT) != 0)
+    right = corner & (y < -half[:, 1] + INDICATOR_W_M) & ((lamps[lit] & LAMP_RIGHT) != 0)
+    sub = rgb_px[lit]
+    sub[brake] = BRAKE_RGB
+    sub[left | right] = INDICATOR_RGB
+    rgb_px[lit] = sub
 
 
 class CameraRenderer:
@@ -89,6 +126,10 @@ class CameraRenderer:
             bld = boxes.label[bi] == CITYSCAPES_TRAIN_IDS["building"]
             band = (np.floor(hit_pts[:, 2] / 1.5) % 2 == 1) & (np.floor((hit_pts[:, 0] + hit_pts[:, 1]) / 1.2) % 2 == 0)
             rgb[bh] = np.where((bld & band)[:, None], rgb[bh] * 0.6, rgb[bh])
+            if boxes.lamps is not None:
+                px = rgb[bh]
+                paint_lamps(px, hit_pts, bi, boxes)
+                rgb[bh] = px
         hit = np.isfinite(hits.t)
         haze = (1.0 - np.exp(-np.where(hit, hits.t, 0.0) / 350.0)).astype(np.float32)
         rgb += (np.array([190.0, 200.0, 215.0], np.float32) - rgb) * haze[..., None]

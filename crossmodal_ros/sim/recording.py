@@ -6,6 +6,7 @@ Output directory layout (``generate_recording(out_dir, ...)``)::
     out_dir/ground_truth.npz   exact agent states, tracker association, ego poses (see below)
     out_dir/extrinsics.yaml    sensor rig (SensorRig.to_dict())
     out_dir/scenario.json      seed, layout, duration, agent counts, sim version, epoch
+    out_dir/lane_graph.json    the lanes and walk paths the simulator drove with (``sim.lane_graph``)
 
 Topics (10 Hz, header stamp = bag time = ``EPOCH_NS + k * 100 ms``):
 ``/sensing/lidar/points`` (PointCloud2, ``lidar``), ``/sensing/camera/front/image_raw`` (rgb8),
@@ -21,14 +22,16 @@ width_m, height_m`` (one row per agent and stamp, odom, box centre on the ground
 A MarkerArray has no header: a frame without tracks is an empty array whose bag time is the
 stamp. Randomness: one ``SeedSequence(seed)`` spawns independent generators for the world,
 traffic, LiDAR, camera, tracker and scenario choices, so e.g. ``camera=False`` leaves the traffic
-and LiDAR of a seed unchanged. PointCloud2 ``point_step`` is 20 (2 pad bytes after ``ring``).
+and LiDAR of a seed unchanged. The sensor noise of frame ``f`` comes from its own generator
+(``SeedSequence(seed, spawn_key=(stream, f))``), so a frame renders the same whether or not the
+frames before it were rendered (``sim.generation`` renders only the frames a dataset uses). PointCloud2 ``point_step`` is 20 (2 pad bytes after ``ring``).
 """
 
 from __future__ import annotations
 
 import json
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -40,14 +43,17 @@ from crossmodal_ros.data import bag_messages as msgs
 from crossmodal_ros.sim.agents import Traffic
 from crossmodal_ros.sim.boxes import BoxSet
 from crossmodal_ros.sim.camera_render import CameraRenderer
+from crossmodal_ros.sim.lane_graph import write_lane_graph
 from crossmodal_ros.sim.lidar import Lidar
 from crossmodal_ros.data.sensor_rig import BASE_FRAME, CAMERA_FRAME, LIDAR_FRAME, ODOM_FRAME, SensorRig
-from crossmodal_ros.sim.tracker import Tracker
+from crossmodal_ros.sim.tracker import Tracker, TrackerOutput
 from crossmodal_ros.sim.world import LAYOUTS, build_world
 
 LOG = logging.getLogger(__name__)
 
-SIM_VERSION = "1.0"
+#: 2.0: lane changes, occlusion in the tracker, turn indicators and brake lights (RGB only),
+#: per-frame sensor noise generators, lane_graph.json; the no-op random draw at spawn removed.
+SIM_VERSION = "2.0"
 EPOCH_NS = 1_700_000_000 * 1_000_000_000
 FRAME_DT_S = 0.1
 FRAME_DT_NS = 100_000_000
@@ -77,6 +83,7 @@ class RecordingPaths:
     ground_truth_path: Path
     extrinsics_path: Path
     scenario_path: Path
+    lane_graph_path: Path
 
 
 def agent_counts(total: int, rng: np.random.Generator) -> dict[str, int]:
@@ -89,13 +96,33 @@ def agent_counts(total: int, rng: np.random.Generator) -> dict[str, int]:
     return {"car": cars, "truck": heavy - bus, "bus": bus, "cyclist": cyc, "pedestrian": peds}
 
 
+#: ``SeedSequence(seed).spawn`` order of the scenario's random streams.
+STREAMS = ("world", "traffic", "lidar", "camera", "tracker", "misc", "brightness")
+
+
+@dataclass
+class FrameState:
+    """What traffic and tracker give at one frame (everything but the sensor images/clouds):
+    ``ego`` = (x, y, yaw, speed, yaw_rate) of base_link in odom, ``boxes`` static + agents."""
+
+    frame: int
+    stamp_ns: int
+    states: dict
+    ego: tuple
+    boxes: BoxSet
+    T_odom_from_base: np.ndarray
+    tracks: TrackerOutput
+    brightness: float
+    sensors: dict = field(default_factory=dict)  # "lidar": (pts, inten, ring), "camera": (rgb, label, depth)
+
+
 class Scenario:
     """World + traffic + sensors of one seed, stepped frame by frame (10 Hz)."""
 
     def __init__(self, seed: int, layout: str | None = None, num_agents: int | None = None, beams: int = 32,
                  camera: bool = True, rig: SensorRig | None = None):
         ss = np.random.SeedSequence(int(seed))
-        g_world, g_traffic, g_lidar, g_cam, g_track, g_misc = (np.random.default_rng(s) for s in ss.spawn(6))
+        g_world, g_traffic, _, _, g_track, g_misc, g_bright = (np.random.default_rng(s) for s in ss.spawn(len(STREAMS)))
         self.seed = int(seed)
         self.layout = layout if layout is not None else str(LAYOUTS[int(g_misc.integers(len(LAYOUTS)))])
         total = int(num_agents) if num_agents is not None else int(g_misc.integers(24, 41))
@@ -106,7 +133,7 @@ class Scenario:
         self.lidar = Lidar(self.rig)
         self.camera = CameraRenderer(self.rig.camera()) if camera else None
         self.tracker = Tracker(g_track)
-        self.rng_lidar, self.rng_cam, self.rng_misc = g_lidar, g_cam, g_misc
+        self.rng_brightness = g_bright
         self.brightness = float(g_misc.uniform(0.85, 1.15))
         self.frame = 0
         self._prev_yaw: float | None = None
@@ -119,27 +146,151 @@ class Scenario:
         x, y, yaw, _ = self.traffic.ego_base_link()
         return se3_from_xyz_rpy((x, y, 0.0), (0.0, 0.0, yaw))
 
-    def sense(self) -> dict:
-        """Everything observed at the current frame (before stepping)."""
+    def frame_rng(self, stream: str, frame: int) -> np.random.Generator:
+        """The generator of ``stream`` (``"lidar"``, ``"camera"``) for frame ``frame`` alone."""
+        key = STREAMS.index(stream)
+        return np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(key, int(frame))))
+
+    def observe(self) -> FrameState:
+        """Traffic state, ego and tracks at the current frame (before stepping); no sensors."""
         tr = self.traffic
         x, y, yaw, speed = tr.ego_base_link()
         yaw_rate = 0.0 if self._prev_yaw is None else float(np.angle(np.exp(1j * (yaw - self._prev_yaw)))) / FRAME_DT_S
         self._prev_yaw = yaw
         states = tr.agent_states()
         boxes = BoxSet.concat([self.world.static_boxes, tr.boxes()])
-        T_ob = self.T_odom_from_base()
-        out = {"stamp_ns": self.stamp_ns, "states": states, "ego": (x, y, yaw, speed, yaw_rate), "boxes": boxes}
-        out["lidar"] = self.lidar.scan(T_ob @ self.rig.T_ego_from_lidar, boxes, self.world.raster, self.rng_lidar)
         if self.camera is not None:
-            self.brightness = float(np.clip(self.brightness + self.rng_cam.normal(0.0, 0.01), 0.8, 1.2))
-            out["camera"] = self.camera.render(T_ob @ self.rig.T_ego_from_camera, boxes, self.world.raster, self.rng_cam,
-                                               self.brightness)
-        out["tracks"] = self.tracker.update(states, np.array([x, y]))
+            self.brightness = float(np.clip(self.brightness + self.rng_brightness.normal(0.0, 0.01), 0.8, 1.2))
+        tracks = self.tracker.update(states, np.array([x, y]), boxes)
+        return FrameState(frame=self.frame, stamp_ns=self.stamp_ns, states=states, ego=(x, y, yaw, speed, yaw_rate),
+                          boxes=boxes, T_odom_from_base=self.T_odom_from_base(), tracks=tracks,
+                          brightness=self.brightness)
+
+    def render(self, fs: FrameState) -> FrameState:
+        """Fill ``fs.sensors`` with the LiDAR sweep and (with a camera) the images of its frame."""
+        T_ob = fs.T_odom_from_base
+        fs.sensors["lidar"] = self.lidar.scan(T_ob @ self.rig.T_ego_from_lidar, fs.boxes, self.world.raster,
+                                              self.frame_rng("lidar", fs.frame))
+        if self.camera is not None:
+            fs.sensors["camera"] = self.camera.render(T_ob @ self.rig.T_ego_from_camera, fs.boxes, self.world.raster,
+                                                      self.frame_rng("camera", fs.frame), fs.brightness)
+        return fs
+
+    def sense(self) -> dict:
+        """Everything observed at the current frame (before stepping)."""
+        fs = self.render(self.observe())
+        out = {"stamp_ns": fs.stamp_ns, "states": fs.states, "ego": fs.ego, "boxes": fs.boxes,
+               "tracks": fs.tracks, "lidar": fs.sensors["lidar"]}
+        if "camera" in fs.sensors:
+            out["camera"] = fs.sensors["camera"]
         return out
 
     def advance(self) -> None:
         self.traffic.step(FRAME_DT_S)
         self.frame += 1
+
+
+def recording_topics(camera: bool) -> list[str]:
+    """Topics of a recording, in the order each frame's messages are written."""
+    return [TOPIC_ODOM, TOPIC_LIDAR] + ([TOPIC_CAMERA_INFO, TOPIC_IMAGE, TOPIC_SEMANTIC] if camera else []) + [TOPIC_TRACKS]
+
+
+def frame_messages(sc: Scenario, fs: FrameState) -> list[tuple[str, object]]:
+    """(topic, rosbags message) of one frame in write order; sensor topics only where ``fs``
+    was rendered (``Scenario.render``)."""
+    st = fs.stamp_ns
+    x, y, yaw, speed, yaw_rate = fs.ego
+    out = [(TOPIC_ODOM, msgs.odometry(st, x, y, yaw, speed, yaw_rate, ODOM_FRAME, BASE_FRAME))]
+    if "lidar" in fs.sensors:
+        pts, inten, ring = fs.sensors["lidar"]
+        out.append((TOPIC_LIDAR, msgs.pointcloud2(st, LIDAR_FRAME, pts, inten, ring)))
+    if sc.camera is not None:
+        out.append((TOPIC_CAMERA_INFO, msgs.camera_info(st, CAMERA_FRAME, sc.rig.K, sc.rig.image_width_px,
+                                                        sc.rig.image_height_px)))
+        if "camera" in fs.sensors:
+            rgb, label, _ = fs.sensors["camera"]
+            out.append((TOPIC_IMAGE, msgs.image(st, CAMERA_FRAME, rgb, "rgb8")))
+            out.append((TOPIC_SEMANTIC, msgs.image(st, CAMERA_FRAME, label, "mono8")))
+    out.append((TOPIC_TRACKS, tracks_message(fs)))
+    return out
+
+
+def tracks_message(fs: FrameState):
+    """The tracks message of one frame (MarkerArray in odom)."""
+    return msgs.tracked_objects(fs.stamp_ns, ODOM_FRAME, fs.tracks)
+
+
+class GroundTruthLog:
+    """Collects the ``ground_truth.npz`` arrays frame by frame (see the module docstring)."""
+
+    def __init__(self):
+        self._rows: list[dict] = []
+        self._stamps: list[np.ndarray] = []
+        self._assoc: tuple[list, list, list] = ([], [], [])
+        self._ego: list[tuple] = []
+
+    def add(self, fs: FrameState) -> None:
+        st = fs.stamp_ns
+        self._rows.append(fs.states)
+        self._stamps.append(np.full(len(fs.states["agent_id"]), st, np.int64))
+        self._assoc[0].append(np.full(len(fs.tracks.track_id), st, np.int64))
+        self._assoc[1].append(fs.tracks.track_id)
+        self._assoc[2].append(fs.tracks.agent_id)
+        self._ego.append((st, fs.ego[0], fs.ego[1], fs.ego[2]))
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        gt = {"stamp_ns": np.concatenate(self._stamps)}
+        for k in self._rows[0]:
+            gt[k] = np.concatenate([r[k] for r in self._rows])
+        gt["assoc_stamp_ns"] = np.concatenate(self._assoc[0])
+        gt["assoc_track_id"] = np.concatenate(self._assoc[1]).astype(np.int64)
+        gt["assoc_agent_id"] = np.concatenate(self._assoc[2]).astype(np.int64)
+        ego = np.array(self._ego, dtype=np.float64)
+        gt["ego_stamp_ns"] = np.array([r[0] for r in self._ego], np.int64)
+        gt["ego_x_m"], gt["ego_y_m"], gt["ego_yaw_rad"] = ego[:, 1], ego[:, 2], ego[:, 3]
+        return gt
+
+
+def write_sidecars(out_dir: Path, sc: Scenario, gt: dict[str, np.ndarray], duration_s: float, n_frames: int,
+                   extra: dict | None = None) -> RecordingPaths:
+    """Write ``ground_truth.npz``, ``extrinsics.yaml``, ``scenario.json`` and ``lane_graph.json``
+    of a recording into ``out_dir``; ``extra`` adds keys to ``scenario.json``."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    gt_path = out_dir / "ground_truth.npz"
+    np.savez_compressed(gt_path, **gt)
+    ext_path = out_dir / "extrinsics.yaml"
+    ext_path.write_text(yaml.safe_dump(sc.rig.to_dict(), sort_keys=False))
+    topics = recording_topics(sc.camera is not None)
+    scen_path = out_dir / "scenario.json"
+    scen_path.write_text(json.dumps({
+        "version": SIM_VERSION, "seed": int(sc.seed), "layout": sc.layout, "duration_s": float(duration_s),
+        "frames": n_frames, "frame_dt_s": FRAME_DT_S, "epoch_ns": EPOCH_NS, "agent_counts": sc.counts,
+        "lanes_per_direction": sc.world.lanes_per_direction, "beams": int(sc.rig.lidar_beams),
+        "camera": sc.camera is not None, "topics": {t: TOPIC_TYPES[t] for t in topics}, **(extra or {}),
+    }, indent=2))
+    lg_path = write_lane_graph(sc.world, out_dir / "lane_graph.json")
+    return RecordingPaths(out_dir=out_dir, bag_path=out_dir / "bag", ground_truth_path=gt_path,
+                          extrinsics_path=ext_path, scenario_path=scen_path, lane_graph_path=lg_path)
+
+
+class BagSink:
+    """Writes frame messages into a rosbag2 (CDR, Jazzy typestore)."""
+
+    def __init__(self, bag_path: Path, storage: str, camera: bool):
+        plugin = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}[storage]
+        self._writer = Writer(bag_path, version=9, storage_plugin=plugin)
+        self._writer.open()
+        ts = msgs.TYPESTORE
+        self._conns = {t: self._writer.add_connection(t, TOPIC_TYPES[t], typestore=ts) for t in recording_topics(camera)}
+
+    def write(self, stamp_ns: int, messages: list[tuple[str, object]]) -> None:
+        for topic, msg in messages:
+            self._writer.write(self._conns[topic], stamp_ns,
+                               bytes(msgs.TYPESTORE.serialize_cdr(msg, TOPIC_TYPES[topic])))
+
+    def close(self) -> None:
+        self._writer.close()
 
 
 def generate_recording(out_dir: Path, seed: int, duration_s: float, storage: str = "mcap", layout: str | None = None,
@@ -150,64 +301,17 @@ def generate_recording(out_dir: Path, seed: int, duration_s: float, storage: str
     bag_path = out_dir / "bag"
     if bag_path.exists():
         raise FileExistsError(f"{bag_path} exists; choose an empty output directory")
-    plugin = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}[storage]
     sc = Scenario(seed, layout=layout, num_agents=num_agents, beams=beams, camera=camera)
     n_frames = max(1, int(round(duration_s / FRAME_DT_S)))
     LOG.info("scenario seed=%d layout=%s counts=%s frames=%d", seed, sc.layout, sc.counts, n_frames)
-    ts = msgs.TYPESTORE
-    gt_rows: list[dict] = []
-    gt_stamps: list[np.ndarray] = []
-    assoc = ([], [], [])
-    ego_rows = []
-    K = sc.rig.K
-    W, H = sc.rig.image_width_px, sc.rig.image_height_px
-    with Writer(bag_path, version=9, storage_plugin=plugin) as writer:
-        topics = [TOPIC_LIDAR, TOPIC_TRACKS, TOPIC_ODOM] + ([TOPIC_IMAGE, TOPIC_SEMANTIC, TOPIC_CAMERA_INFO] if camera else [])
-        conns = {t: writer.add_connection(t, TOPIC_TYPES[t], typestore=ts) for t in topics}
-
-        def write(topic, stamp, msg):
-            writer.write(conns[topic], stamp, bytes(ts.serialize_cdr(msg, TOPIC_TYPES[topic])))
-
+    log = GroundTruthLog()
+    sink = BagSink(bag_path, storage, camera)
+    try:
         for _ in range(n_frames):
-            obs = sc.sense()
-            st = obs["stamp_ns"]
-            x, y, yaw, speed, yaw_rate = obs["ego"]
-            write(TOPIC_ODOM, st, msgs.odometry(st, x, y, yaw, speed, yaw_rate, ODOM_FRAME, BASE_FRAME))
-            pts, inten, ring = obs["lidar"]
-            write(TOPIC_LIDAR, st, msgs.pointcloud2(st, LIDAR_FRAME, pts, inten, ring))
-            if camera:
-                rgb, label, _ = obs["camera"]
-                write(TOPIC_CAMERA_INFO, st, msgs.camera_info(st, CAMERA_FRAME, K, W, H))
-                write(TOPIC_IMAGE, st, msgs.image(st, CAMERA_FRAME, rgb, "rgb8"))
-                write(TOPIC_SEMANTIC, st, msgs.image(st, CAMERA_FRAME, label, "mono8"))
-            tracks = obs["tracks"]
-            write(TOPIC_TRACKS, st, msgs.tracked_objects(st, ODOM_FRAME, tracks))
-            gt_rows.append(obs["states"])
-            gt_stamps.append(np.full(len(obs["states"]["agent_id"]), st, np.int64))
-            assoc[0].append(np.full(len(tracks.track_id), st, np.int64))
-            assoc[1].append(tracks.track_id)
-            assoc[2].append(tracks.agent_id)
-            ego_rows.append((st, x, y, yaw))
+            fs = sc.render(sc.observe())
+            sink.write(fs.stamp_ns, frame_messages(sc, fs))
+            log.add(fs)
             sc.advance()
-    gt = {"stamp_ns": np.concatenate(gt_stamps)}
-    for k in gt_rows[0]:
-        gt[k] = np.concatenate([r[k] for r in gt_rows])
-    gt["assoc_stamp_ns"] = np.concatenate(assoc[0])
-    gt["assoc_track_id"] = np.concatenate(assoc[1]).astype(np.int64)
-    gt["assoc_agent_id"] = np.concatenate(assoc[2]).astype(np.int64)
-    ego = np.array(ego_rows, dtype=np.float64)
-    gt["ego_stamp_ns"] = np.array([r[0] for r in ego_rows], np.int64)
-    gt["ego_x_m"], gt["ego_y_m"], gt["ego_yaw_rad"] = ego[:, 1], ego[:, 2], ego[:, 3]
-    gt_path = out_dir / "ground_truth.npz"
-    np.savez_compressed(gt_path, **gt)
-    ext_path = out_dir / "extrinsics.yaml"
-    ext_path.write_text(yaml.safe_dump(sc.rig.to_dict(), sort_keys=False))
-    scen_path = out_dir / "scenario.json"
-    scen_path.write_text(json.dumps({
-        "version": SIM_VERSION, "seed": int(seed), "layout": sc.layout, "duration_s": float(duration_s),
-        "frames": n_frames, "frame_dt_s": FRAME_DT_S, "epoch_ns": EPOCH_NS, "agent_counts": sc.counts,
-        "lanes_per_direction": sc.world.lanes_per_direction, "storage": storage, "beams": int(beams),
-        "camera": bool(camera), "topics": {t: TOPIC_TYPES[t] for t in topics},
-    }, indent=2))
-    return RecordingPaths(out_dir=out_dir, bag_path=bag_path, ground_truth_path=gt_path, extrinsics_path=ext_path,
-                          scenario_path=scen_path)
+    finally:
+        sink.close()
+    return write_sidecars(out_dir, sc, log.arrays(), duration_s, n_frames, {"storage": storage})

@@ -48,7 +48,7 @@ class Lane:
     ``successors`` are lane indices; a lane without successors leaves the world.
     ``stop_at_end``: a stop line at the end (vehicles halt, then gap-accept).
     ``spawn``: starts at the world boundary (new vehicles enter here).
-    ``offset_m`` lateral offset of the centre line from the road centre line (for cyclists).
+    ``adjacent``: parallel lanes of the same road and direction (lane-change targets).
     """
 
     path: Path
@@ -59,6 +59,7 @@ class Lane:
     spawn: bool = False
     arm: int = -1
     turn: str = "straight"
+    adjacent: list[int] = field(default_factory=list)
 
 
 @dataclass
@@ -219,6 +220,7 @@ def build_world(layout: str, rng: np.random.Generator) -> World:
     inbound: dict[int, list[int]] = {}
     outbound: dict[int, list[int]] = {}
     for r in roads:
+        first = len(lanes)
         for k in range(n):
             fwd = Path.from_points(r.centre.offset(-(k + 0.5) * w))
             bwd = Path.from_points(r.centre.offset((k + 0.5) * w)[::-1])
@@ -230,6 +232,11 @@ def build_world(layout: str, rng: np.random.Generator) -> World:
             else:
                 lanes.append(Lane(fwd, "lane", speed_limit, spawn=True))
                 lanes.append(Lane(bwd, "lane", speed_limit, spawn=True))
+        for k in range(n - 1):  # lanes alternate fwd, bwd: lane k of a direction is first + 2k (+1)
+            for d in (0, 1):
+                a, b = first + 2 * k + d, first + 2 * (k + 1) + d
+                lanes[a].adjacent.append(b)
+                lanes[b].adjacent.append(a)
     arms = sorted(inbound)
     minor_arms = {1, 3} if layout == "four_way" else ({1} if layout == "t_junction" else set())
     if junction:

@@ -2,10 +2,15 @@
 
     crossmodal-dataset build BAG... --out DIR [--stride-s 0.4] [--config inputs.yaml]
                        [--set key=value ...] [--modalities bev,frontal] [--workers N] [--overwrite]
+    crossmodal-dataset generate --split {train,val,test} --recordings N --out DIR [--duration-s S]
+                       [--seed-base SEED] [--workers 2] [--keep-bags] [--config inputs.yaml] [--set k=v]
     crossmodal-dataset info DIR
 
 Each BAG is a rosbag2 directory (or .mcap/.db3 file) with ``ground_truth.npz`` and
 ``extrinsics.yaml`` inside or beside it (what ``crossmodal-sim`` writes). One process per bag.
+``generate`` runs the simulator and writes the samples directly (``sim.generation``: same readers,
+windows and rasterisation as ``build``; no bags unless --keep-bags); it resumes where a previous
+run stopped (finished recordings are skipped). Default seeds: ``sim.generation.CORPUS_SEED_BASE``.
 """
 
 from __future__ import annotations
@@ -55,6 +60,21 @@ def main(argv=None) -> int:
     b.add_argument("--shard-size", type=int, default=256)
     b.add_argument("--no-progress", action="store_true")
     b.add_argument("--overwrite", action="store_true", help="replace a dataset already in --out")
+    g = sub.add_parser("generate", help="simulate recordings and write their samples directly")
+    g.add_argument("--split", required=True, choices=("train", "val", "test"))
+    g.add_argument("--recordings", type=int, required=True, help="number of recordings (seeds)")
+    g.add_argument("--out", required=True, help="dataset directory (created; resumed when it exists)")
+    g.add_argument("--duration-s", type=float, default=60.0, help="simulated seconds per recording")
+    g.add_argument("--seed-base", type=int, default=None, help="first seed (default: per split)")
+    g.add_argument("--workers", type=int, default=2, help="processes")
+    g.add_argument("--keep-bags", action="store_true", help="also write each recording's rosbag2")
+    g.add_argument("--agents", type=int, default=None, help="agents per scenario (default: random 24-40)")
+    g.add_argument("--stride-s", type=float, default=0.4, help="time between extracted windows (s)")
+    g.add_argument("--config", help="YAML InputsConfig")
+    g.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key")
+    g.add_argument("--modalities", default="bev,frontal")
+    g.add_argument("--shard-size", type=int, default=256)
+    g.add_argument("--no-progress", action="store_true")
     i = sub.add_parser("info", help="print a dataset's summary")
     i.add_argument("dir")
     args = parser.parse_args(argv)
@@ -68,6 +88,22 @@ def main(argv=None) -> int:
 
     from crossmodal_ros.core.flow import FlowMethodUnavailable
     from crossmodal_ros.data.dataset import build_dataset
+
+    if args.command == "generate":
+        from crossmodal_ros.sim.generation import GenerationConfig, generate_split, split_seeds
+        try:
+            config = _config(args)
+            gen = GenerationConfig(duration_s=args.duration_s, num_agents=args.agents, stride_s=args.stride_s,
+                                   shard_size=args.shard_size, keep_bag=args.keep_bags)
+            seeds = split_seeds(args.split, args.recordings, args.seed_base)
+            desc = generate_split(args.split, seeds, args.out, gen, config,
+                                  tuple(m for m in args.modalities.split(",") if m), workers=args.workers,
+                                  progress=not args.no_progress)
+        except (ConfigError, FlowMethodUnavailable, ValueError) as err:
+            print(f"crossmodal-dataset: {err}", file=sys.stderr)
+            return 2
+        print(_summary(desc))
+        return 0
 
     try:
         config = _config(args)

@@ -18,10 +18,8 @@ def test_same_seed_identical_bytes(tmp_path, short_recording):
     a, b = _raw(short_recording.bag_path), _raw(again.bag_path)
     assert len(a) == len(b) == 120
     assert sorted(a) == sorted(b)
-    assert again.ground_truth_path.read_bytes() == short_recording.ground_truth_path.read_bytes() or True
-    import numpy as np
-    ga, gb = np.load(again.ground_truth_path), np.load(short_recording.ground_truth_path)
-    assert all(np.array_equal(ga[k], gb[k]) for k in ga.files)
+    assert again.ground_truth_path.read_bytes() == short_recording.ground_truth_path.read_bytes()
+    assert again.lane_graph_path.read_bytes() == short_recording.lane_graph_path.read_bytes()
 
 
 def test_other_seed_differs(tmp_path):
