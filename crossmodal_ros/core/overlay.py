@@ -149,3 +149,22 @@ def T_ego_from_output(ego_xyyaw: np.ndarray | None) -> np.ndarray:
     x, y, yaw = (float(v) for v in ego_xyyaw)
     c, s = np.cos(yaw), np.sin(yaw)
     return np.array([[c, s, -(c * x + s * y)], [-s, c, s * x - c * y], [0.0, 0.0, 1.0]])
+
+
+def cycle_overlay(pipeline, predictions: Predictions, max_modes: int = 6, line_width_px: int = 2
+                  ) -> tuple[int, str, np.ndarray] | None:
+    """(stamp_ns, camera frame id, RGB pixels) of the overlay for one cycle's predictions: the
+    newest camera image (``pipeline``: a ``core.windows.InputPipeline``), its CameraInfo and the
+    extrinsics; None without an image or a CameraInfo. The ego pose at the image's stamp moves the odometry-frame modes into the ego
+    frame (identity without odometry)."""
+    camera = pipeline.camera
+    image = pipeline.images.latest()
+    if camera is None or image is None:
+        return None
+    odom = pipeline.odometry.latest()
+    ego = pipeline.ego_pose_at(int(image.stamp_ns)) if odom is not None and odom.frame_id == predictions.frame_id \
+        else None
+    f = pipeline.inputs.frontal
+    pixels = render_overlay(image.pixels, predictions, camera, T_ego_from_output(ego), max_modes, line_width_px,
+                            (f.width_px, f.height_px))
+    return int(image.stamp_ns), str(image.frame_id), pixels

@@ -8,6 +8,7 @@ import numpy as np
 from builtin_interfaces.msg import Duration, Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point
+from sensor_msgs.msg import CompressedImage, Image
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -201,3 +202,20 @@ def diagnostic_array(statuses: list[Status], stamp_ns: int, hardware_id: str) ->
             values=[KeyValue(key=k, value=v) for k, v in s.values.items()],
         ))
     return out
+
+
+def image_msg(stamp_ns: int, frame_id: str, pixels_rgb: np.ndarray) -> Image:
+    """sensor_msgs/Image rgb8 of an (H, W, 3) uint8 array."""
+    h, w = pixels_rgb.shape[:2]
+    msg = Image(height=int(h), width=int(w), encoding="rgb8", is_bigendian=0, step=int(w) * 3)
+    msg.header.stamp, msg.header.frame_id = time_msg(stamp_ns), frame_id
+    msg.data = np.ascontiguousarray(pixels_rgb, dtype=np.uint8).tobytes()
+    return msg
+
+
+def compressed_image_msg(stamp_ns: int, frame_id: str, jpeg: bytes) -> CompressedImage:
+    """sensor_msgs/CompressedImage of JPEG bytes (format as image_transport's compressed plugin writes)."""
+    msg = CompressedImage(format="rgb8; jpeg compressed bgr8")
+    msg.header.stamp, msg.header.frame_id = time_msg(stamp_ns), frame_id
+    msg.data = jpeg
+    return msg

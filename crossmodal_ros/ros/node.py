@@ -20,7 +20,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
-from sensor_msgs.msg import CameraInfo, Image, PointCloud2
+from sensor_msgs.msg import CameraInfo, CompressedImage, Image, PointCloud2
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
@@ -30,9 +30,11 @@ from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
 from crossmodal_ros.core.engine import CycleResult, PredictionEngine
 from crossmodal_ros.core.gc_freeze import freeze_startup_objects
 from crossmodal_ros.core.markers import line_strips, text_labels
+from crossmodal_ros.core.overlay import cycle_overlay, encode_jpeg
+from crossmodal_ros.core.predicted_objects import cycle_predicted_objects, predicted_objects_cdr
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.inference.predictor_loading import PredictorLoadError, load_predictor
-from crossmodal_ros.ros.conversions import diagnostic_array, marker_array_cdr
+from crossmodal_ros.ros.conversions import compressed_image_msg, diagnostic_array, image_msg, marker_array_cdr
 from crossmodal_ros.ros.params import declare_node_parameters, on_set_parameters
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
@@ -92,6 +94,7 @@ class PredictorNode(Node):
         self.create_subscription(Odometry, t.odometry, self._locked(self.engine.on_odometry), RELIABLE, **intake)
         self.markers_pub = self.create_publisher(MarkerArray, t.markers, RELIABLE)
         self.branch_pub = self.create_publisher(String, t.active_branch, LATCHED)
+        self._planner_outputs(t)
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, RELIABLE)
         cycle = {"callback_group": self._cycle_group}
         if self.config.cycle.trigger == "timer":
@@ -115,6 +118,55 @@ class PredictorNode(Node):
         with self._lock:
             self.config = config
             self.engine.apply_runtime_config(config)
+
+    def _planner_outputs(self, t) -> None:
+        """PredictedObjects on ``topics.predicted_objects`` (needs ``autoware_perception_msgs``) and the
+        camera overlay on ``topics.overlay`` (+ ``/compressed``), each only when its topic is set."""
+        self.objects_pub = None
+        if t.predicted_objects:
+            try:
+                from autoware_perception_msgs.msg import PredictedObjects
+            except ImportError as err:
+                raise ConfigError(f"parameter 'topics.predicted_objects' = {t.predicted_objects!r}: package "
+                                  f"'autoware_perception_msgs' is not installed ({err}); leave it empty") from None
+            self.objects_pub = self.create_publisher(PredictedObjects, t.predicted_objects, RELIABLE)
+        self.overlay_pub = self.overlay_jpeg_pub = None
+        self._overlay_pred = None
+        self._overlay_drawn_ns: int | None = None
+        if t.overlay:
+            self.overlay_pub = self.create_publisher(Image, t.overlay, qos_profile_sensor_data)
+            if self.config.overlay.compressed:
+                self.overlay_jpeg_pub = self.create_publisher(CompressedImage, t.overlay.rstrip("/") + "/compressed",
+                                                              qos_profile_sensor_data)
+            # its own timer (default callback group): drawn from the last cycle's result, never inside a cycle
+            self.create_timer(1.0 / self.config.overlay.rate_hz, self._on_overlay_timer)
+
+    def _publish_planner_outputs(self, pred) -> None:
+        if self.overlay_pub is not None:
+            self._overlay_pred = pred
+        if self.objects_pub is not None:
+            # the tracks buffer is written only by the tracks callback, in this callback's group
+            data = cycle_predicted_objects(self.engine.pipeline, pred)
+            if data is not None:
+                self.objects_pub.publish(predicted_objects_cdr(data))
+
+    def _on_overlay_timer(self) -> None:
+        pred = self._overlay_pred
+        if pred is None or pred.stamp_ns == self._overlay_drawn_ns:
+            return
+        try:
+            cfg = self.config.overlay
+            drawn = cycle_overlay(self.engine.pipeline, pred, cfg.max_modes, cfg.line_width_px)
+            self._overlay_drawn_ns = pred.stamp_ns
+            if drawn is None:
+                return
+            stamp_ns, frame_id, pixels = drawn
+            self.overlay_pub.publish(image_msg(stamp_ns, frame_id, pixels))
+            if self.overlay_jpeg_pub is not None:
+                self.overlay_jpeg_pub.publish(compressed_image_msg(stamp_ns, frame_id,
+                                                                   encode_jpeg(pixels, cfg.jpeg_quality)))
+        except Exception as err:  # noqa: BLE001 - a drawing bug must not take the node down
+            self.engine.record_problem("overlay_error", f"overlay failed: {type(err).__name__}: {err}")
 
     # ---------------------------------------------------------------- cycles
     def _on_tracks(self, msg) -> None:
@@ -155,6 +207,7 @@ class PredictorNode(Node):
             # CDR bytes built directly (10x faster than rclpy Marker/Point objects + serialisation)
             self.markers_pub.publish(marker_array_cdr(strips, pred.stamp_ns, pred.frame_id, cfg.lifetime_s,
                                                       cfg.line_width_m, labels))
+            self._publish_planner_outputs(pred)
         branch = result.decision.branch
         if result.note == "no tracks: status only" and self._last_branch is None:
             pass  # a status-only result before the first cycle has no branch to announce
