@@ -33,6 +33,7 @@ from crossmodal_ros.offline.bag_run import run_bag
 from crossmodal_ros.ros.node_process import spin_in_background, start_predictor, stop_predictor
 from crossmodal_ros.ros.probe import PredictorProbe
 from crossmodal_ros.ros.replay import replay
+from crossmodal_ros.sim.cached_recording import CACHED_DURATION_S, DEMO_SEED, cached_recording
 from crossmodal_ros.viz.birdseye import plot_birdseye
 from crossmodal_ros.viz.timeline import plot_timeline
 
@@ -40,25 +41,6 @@ logger = logging.getLogger("crossmodal-demo")
 REPO = Path(__file__).resolve().parents[2]
 LIDAR_TOPIC, TRACKS_TOPIC, ODOM_TOPIC = DEFAULT_TOPICS[LIDAR], DEFAULT_TOPICS[TRACKS], DEFAULT_TOPICS[ODOMETRY]
 MARKERS_TOPIC = "/crossmodal_predictor/markers"
-
-
-def ensure_recording(cache_dir: Path, seed: int, duration_s: float):
-    """A synthetic recording for the demo, generated once and reused from ``cache_dir``."""
-    from crossmodal_ros.sim import generate_recording
-
-    out = cache_dir / f"demo_seed{seed}_{duration_s:g}s"
-    done = out / "scenario.json"
-    if done.is_file():
-        logger.info("reusing the recording in %s", out)
-    else:
-        logger.info("generating a %.0f s synthetic recording (seed %d) in %s", duration_s, seed, out)
-        if out.exists():
-            import shutil
-
-            shutil.rmtree(out)
-        generate_recording(out, seed=seed, duration_s=duration_s)
-    bag = next(p.parent for p in out.rglob("metadata.yaml"))
-    return out, bag
 
 
 def node_params(extrinsics: dict, checkpoint: str | None) -> list[str]:
@@ -188,9 +170,9 @@ def print_summary(summary: dict, paths: dict) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="crossmodal-demo", description=__doc__.splitlines()[0])
-    p.add_argument("--seed", type=int, default=9_000_007,
+    p.add_argument("--seed", type=int, default=DEMO_SEED,
                    help="scene seed (default outside the train/val/test suite seeds, so the model has not seen it)")
-    p.add_argument("--duration-s", type=float, default=30.0)
+    p.add_argument("--duration-s", type=float, default=CACHED_DURATION_S)
     p.add_argument("--mute-start-s", type=float, default=12.0, help="LiDAR muted from here (s from start)")
     p.add_argument("--mute-end-s", type=float, default=20.0, help="... to here")
     p.add_argument("--out", type=Path, default=REPO / "out" / "demo")
@@ -215,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.bag is not None:
         rec_dir, bag = args.bag.parent, args.bag
     else:
-        rec_dir, bag = ensure_recording(args.cache, args.seed, args.duration_s)
+        rec_dir, bag = cached_recording(args.cache, args.seed, args.duration_s)
     extrinsics_path = next(rec_dir.rglob("extrinsics.yaml"), None)
     extrinsics = yaml.safe_load(extrinsics_path.read_text()) if extrinsics_path else {}
     truth_path = next(rec_dir.rglob("ground_truth.npz"), None)

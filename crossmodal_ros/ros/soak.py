@@ -24,8 +24,10 @@ import time
 from pathlib import Path
 
 import numpy as np
+
 from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
 from crossmodal_ros.core.stamps import NS_PER_S
+from crossmodal_ros.sim.cached_recording import BENCH_SEED, CACHED_DURATION_S, cached_recording
 
 REPO = Path(__file__).resolve().parents[2]
 #: Problem codes that a looping replay causes by design.
@@ -101,16 +103,6 @@ class Monitor:
                 return True
             time.sleep(0.05)
         return False
-
-
-def ensure_recording(cache: Path, seed: int, duration_s: float) -> Path:
-    from crossmodal_ros.sim import generate_recording
-
-    out = cache / f"demo_seed{seed}_{duration_s:g}s"
-    bag = out / "bag"
-    if not bag.exists():
-        generate_recording(out, seed=seed, duration_s=duration_s)
-    return bag
 
 
 def bag_duration_s(bag: Path) -> float:
@@ -195,11 +187,11 @@ def run_soak(bag: Path, recording_minutes: float, rate: float, sample_s: float, 
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="crossmodal-soak", description=__doc__.splitlines()[0])
-    p.add_argument("--bag", type=Path, help="recording to loop (default: the demo's 30 s synthetic one, generated "
-                                            "once into --cache)")
+    p.add_argument("--bag", type=Path, help="recording to loop (default: the 30 s synthetic one of --seed, "
+                                            "generated once into --cache)")
     p.add_argument("--cache", type=Path, default=REPO / ".cache")
-    p.add_argument("--seed", type=int, default=7)
-    p.add_argument("--duration-s", type=float, default=30.0, help="length of the generated recording")
+    p.add_argument("--seed", type=int, default=BENCH_SEED)
+    p.add_argument("--duration-s", type=float, default=CACHED_DURATION_S, help="length of the generated recording")
     p.add_argument("--recording-minutes", type=float, default=30.0, help="recording time to play (default 30)")
     p.add_argument("--rate", type=float, default=4.0, help="replay speed factor (default 4)")
     p.add_argument("--sample-s", type=float, default=5.0, help="RSS/load sampling period, wall seconds")
@@ -215,7 +207,7 @@ def main(argv: list[str] | None = None) -> int:
         print("error: --rate and --recording-minutes must be > 0", file=sys.stderr)
         return 2
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    bag = args.bag or ensure_recording(args.cache, args.seed, args.duration_s)
+    bag = args.bag or cached_recording(args.cache, args.seed, args.duration_s)[1]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     report = run_soak(bag, args.recording_minutes, args.rate, args.sample_s, args.domain_id,
                       args.param, args.out.with_suffix(".node.log"))

@@ -41,9 +41,9 @@ import numpy as np
 from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS, LIDAR, TRACKS
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.offline.workloads import densify_cloud, replicate_tracks
+from crossmodal_ros.sim.cached_recording import BENCH_SEED, CACHED_DURATION_S, cached_recording
 
 REPO = Path(__file__).resolve().parents[2]
-DEFAULT_BAG = REPO / ".cache/demo_seed7_30s/bag"
 VARIANTS = ("lidar", "rgb", "fusion", "single_modal", "constant_velocity")
 #: variant -> (train config for a random-weight model when no checkpoint is given, branch fed)
 VARIANT_CONFIG = {
@@ -180,7 +180,8 @@ def run_cycles(messages, variant: str, predictor, inputs_cfg, agents: int, cycle
             if result is None:
                 continue
             t1 = time.perf_counter()
-            strips = line_strips(result.predictions, max_modes, 0.3) if result.predictions is not None else []
+            if result.predictions is not None:  # timed only: the node builds these markers every cycle
+                line_strips(result.predictions, max_modes, 0.3)
             markers_ms = (time.perf_counter() - t1) * 1e3
             st = dict(result.stage_ms)
             pred_total = st.pop("predictor_total", 0.0)
@@ -264,6 +265,45 @@ def cycle_benchmark(args, checkpoints: dict[str, Path], log) -> dict:
 
 
 # ------------------------------------------------------------------ training throughput
+def usable_batch(batch: dict):
+    """The tensors of a collated batch, or None when it has no past step or no valid future."""
+    import torch
+
+    batch = {k: v for k, v in batch.items() if isinstance(v, torch.Tensor)}
+    if batch["past_valid"].shape[1] == 0 or not bool(batch["future_valid"].any()):
+        return None
+    return batch
+
+
+def timed_training_steps(loader, step, steps: int, warmup: int = 2) -> tuple[int, int, float, float] | None:
+    """Run ``warmup`` + ``steps`` calls of ``step(batch)`` over the usable batches of ``loader``
+    (passed over again as needed) and time the last ``steps``: (windows, agents, wall s, CPU s).
+    None when a whole pass over ``loader`` has no usable batch (nothing to time)."""
+    if steps < 1:
+        raise ValueError("steps must be >= 1")
+    done, windows, agents = 0, 0, 0
+    t_wall = t_cpu = 0.0
+    while done < warmup + steps:
+        used = 0
+        for raw in loader:
+            batch = usable_batch(raw)
+            if batch is None:
+                continue
+            used += 1
+            if done == warmup:
+                t_wall, t_cpu = time.perf_counter(), cpu_s()
+            step(batch)
+            done += 1
+            if done > warmup:
+                windows += int(batch["past_valid"].shape[0])
+                agents += int(batch["agent_mask"].sum()) if "agent_mask" in batch else 0
+            if done >= warmup + steps:
+                break
+        if used == 0:
+            return None
+    return windows, agents, time.perf_counter() - t_wall, cpu_s() - t_cpu
+
+
 def train_benchmark(args, log) -> dict:
     """Windows (and agents) per second of training steps (forward + backward + Adam) of the
     compact config on batches from a synthetic dataset, ``train.batch_size`` windows a batch."""
@@ -290,26 +330,14 @@ def train_benchmark(args, log) -> dict:
     weights = LossWeights.from_config(cfg.train, diversity_on=model.spec.diversity)
     loader = DataLoader(ds, batch_size=cfg.train.batch_size, shuffle=True, collate_fn=collate_samples,
                         num_workers=0, generator=torch.Generator().manual_seed(0))
-    steps, windows, agents = 0, 0, 0
-    t_wall = t_cpu = None
     load0 = os.getloadavg()[0]
-    total_steps = args.train_steps + 2
-    while steps < total_steps:
-        for batch in loader:
-            batch = {k: v for k, v in batch.items() if isinstance(v, torch.Tensor)}
-            if batch["past_valid"].shape[1] == 0 or not bool(batch["future_valid"].any()):
-                continue
-            if steps == 2:  # two warm-up steps
-                t_wall, t_cpu = time.perf_counter(), cpu_s()
-            training_step(model, model.modalities, batch, opt, weights, cfg.train.grad_clip)
-            steps += 1
-            if steps > 2:
-                windows += int(batch["past_valid"].shape[0])
-                agents += int(batch["agent_mask"].sum()) if "agent_mask" in batch else 0
-            if steps >= total_steps:
-                break
-    wall = time.perf_counter() - t_wall
-    cpu = cpu_s() - t_cpu
+    timed = timed_training_steps(
+        loader, lambda batch: training_step(model, model.modalities, batch, opt, weights, cfg.train.grad_clip),
+        args.train_steps)
+    if timed is None:
+        log(f"train: no batch of {data} has both past and future steps; skipped")
+        return {"skipped": f"no usable batch in {data}"}
+    windows, agents, wall, cpu = timed
     r = {"config": "config/train/compact.yaml", "dataset": str(data), "batch_size": cfg.train.batch_size,
          "train_samples": weights.samples, "threads": args.threads, "steps": args.train_steps,
          "windows_per_s": round(windows / wall, 2), "agents_per_s": round(agents / wall, 1),
@@ -413,7 +441,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--agents", type=int, nargs="+", default=[1, 8, 32, 64, 128])
     p.add_argument("--samples", type=int, nargs="+", default=[1, 20])
     p.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=VARIANTS)
-    p.add_argument("--bag", type=Path, default=DEFAULT_BAG, help="synthetic recording (default: the demo's 30 s one)")
+    p.add_argument("--bag", type=Path, default=None,
+                   help=f"recording (default: the {CACHED_DURATION_S:g} s synthetic one of seed {BENCH_SEED}, "
+                        "generated once into .cache/)")
     p.add_argument("--seconds", type=float, default=None, help="use only the first SECONDS of the recording")
     p.add_argument("--cycles", type=int, default=150, help="measured cycles per configuration")
     p.add_argument("--warmup", type=int, default=12, help="cycles before measuring (the first 5 have no full window)")
@@ -422,7 +452,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--checkpoint", type=Path, default=None,
                    help="model for lidar/rgb (default: models/crossmodal_compact.pt, else random compact weights)")
     p.add_argument("--train-data", default=str(REPO / "datasets/synth/train"))
-    p.add_argument("--train-steps", type=int, default=20)
+    p.add_argument("--train-steps", type=int, default=20, help="timed training steps (>= 1)")
     p.add_argument("--dds-agents", type=int, default=32)
     p.add_argument("--dds-seconds", type=float, default=30.0, help="recording seconds replayed for the DDS figures")
     p.add_argument("--dds-cloud-mb", type=float, default=1.2)
@@ -450,6 +480,12 @@ def main(argv: list[str] | None = None) -> int:
             if flag not in given:
                 setattr(args, flag[2:].replace("-", "_"), value)
     args.skip_rss = "rss" in args.skip
+    if args.train_steps < 1 and "train" not in args.skip:
+        print("crossmodal-bench: error: --train-steps must be >= 1 (use --skip train to leave training out)",
+              file=sys.stderr)
+        return 2
+    if args.bag is None:
+        args.bag = cached_recording(REPO / ".cache", BENCH_SEED, CACHED_DURATION_S)[1]
 
     def log(text: str) -> None:
         print(f"[crossmodal-bench {time.strftime('%H:%M:%S')} load {os.getloadavg()[0]:.2f}] {text}", flush=True)

@@ -65,3 +65,41 @@ def test_bench_dds_part(tiny_bag, tmp_path):
     assert {"p50_ms", "p99_ms", "dropped", "overruns"} <= set(r["dds"])
     assert r["dds"]["markers_received"] > 0
     assert "rss_growth_pct" in r
+
+
+def fake_batch(past_steps: int, future_valid: bool, windows: int = 2):
+    import torch
+
+    return {"past_valid": torch.ones(windows, past_steps), "future_valid": torch.full((windows, 3), future_valid),
+            "agent_mask": torch.ones(windows, 3, dtype=torch.bool), "name": "not a tensor"}
+
+
+@pytest.mark.timeout(20)
+def test_training_steps_stop_when_every_batch_is_skipped():
+    calls = []
+    loader = [fake_batch(0, True), fake_batch(5, False)]  # no past steps / no valid future
+    assert bench.timed_training_steps(loader, calls.append, steps=3) is None
+    assert calls == []
+
+
+def test_training_steps_pass_over_the_loader_again_and_time_only_the_measured_steps():
+    calls = []
+    loader = [fake_batch(5, True, windows=2), fake_batch(0, True)]
+    windows, agents, wall_s, cpu_s = bench.timed_training_steps(loader, calls.append, steps=3, warmup=2)
+    assert len(calls) == 5 and all(set(b) == {"past_valid", "future_valid", "agent_mask"} for b in calls)
+    assert (windows, agents) == (3 * 2, 3 * 6) and wall_s >= 0 and cpu_s >= 0
+
+
+def test_zero_train_steps_is_an_error_not_a_crash(tmp_path, capsys):
+    assert bench.main(["--json", str(tmp_path / "b.json"), "--skip", "cycle", "dds", "rss",
+                       "--train-steps", "0", "--bag", str(tmp_path)]) == 2
+    assert "--train-steps must be >= 1" in capsys.readouterr().err
+
+
+def test_without_bag_the_benchmark_recording_is_generated_or_reused(tmp_path, monkeypatch):
+    calls = []
+    monkeypatch.setattr(bench, "cached_recording", lambda cache, seed, duration_s: calls.append(
+        (cache, seed, duration_s)) or (tmp_path / "rec", tmp_path / "rec" / "bag"))
+    assert bench.main(["--json", str(tmp_path / "b.json"), "--skip", "cycle", "dds", "rss", "train"]) == 0
+    assert calls == [(bench.REPO / ".cache", 7, 30.0)]
+    assert json.loads((tmp_path / "b.json").read_text())["settings"]["bag"] == str(tmp_path / "rec" / "bag")
