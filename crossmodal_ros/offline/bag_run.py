@@ -19,7 +19,8 @@ from crossmodal_ros.core.diagnostics import cycle_statuses
 from crossmodal_ros.core.engine import PredictionEngine
 from crossmodal_ros.core.lane_following import LANE_FOLLOWING, LaneFollowingPredictor
 from crossmodal_ros.core.lane_graph import LaneGraph
-from crossmodal_ros.core.markers import line_strips
+from crossmodal_ros.core.markers import line_strips, text_labels
+from crossmodal_ros.core.predicted_objects import cycle_predicted_objects, predicted_objects_cdr
 from crossmodal_ros.core.muting import MuteWindow, is_muted
 from crossmodal_ros.core.node_config import NodeConfig
 from crossmodal_ros.core.readers import header_stamp_ns
@@ -101,7 +102,7 @@ def run_bag(bag: Path, config: NodeConfig, mutes: list[MuteWindow], out_bag: Pat
     shadows = shadow_predictors(bag, tuple(baselines), model_name, inputs.predicted_steps)
     baseline_cycles: dict[str, list[CycleRecord]] = {name: [] for name in shadows}
     tracks_stamps, lidar_stamps = [], []
-    writer = PredictionBagWriter(out_bag) if out_bag is not None else None
+    writer = PredictionBagWriter(out_bag, t.predicted_objects) if out_bag is not None else None
     with AnyReader([bag]) as reader:
         start_ns = reader.start_time
         conns = [c for c in reader.connections if c.topic in handlers or c.topic == t.tracked_objects]
@@ -131,8 +132,11 @@ def run_bag(bag: Path, config: NodeConfig, mutes: list[MuteWindow], out_bag: Pat
                                                            shadow.step(window, result.decision.branch)))
             if writer is not None:
                 strips = line_strips(pred, config.markers.max_modes, config.markers.height_m)
+                labels = text_labels(pred, config.markers.height_m) if config.markers.text else ()
+                objects = cycle_predicted_objects(engine.pipeline, pred)
                 writer.write_cycle(pred.stamp_ns, pred.frame_id, strips, config.markers, result.decision.branch,
-                                   cycle_statuses(result, engine.problems, engine.cycles, engine.overruns, model_name))
+                                   cycle_statuses(result, engine.problems, engine.cycles, engine.overruns, model_name),
+                                   predicted_objects_cdr(objects) if objects is not None else None, labels)
     if writer is not None:
         writer.close()
     metrics = None
