@@ -81,13 +81,17 @@ def valid_step_indices(valid: np.ndarray) -> np.ndarray:
 
 
 def filter_window(model: MotionModel, past_xy: np.ndarray, past_valid: np.ndarray, dt_s: float,
-                  meas_std: np.ndarray, noise_params: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                  meas_std: np.ndarray, noise_params: np.ndarray, innovations: dict | None = None
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Filter each agent's observed positions (see the module docstring).
 
     ``past_xy`` (A, T, 2) positions at steps ``dt_s`` apart, ``past_valid`` (A, T) bool,
     ``meas_std`` (A,) position noise std (same unit as ``past_xy``), ``noise_params`` (A, p)
     process-noise parameters of ``model``. Returns ``(state (A, n), covariance (A, n, n),
     last_valid_step (A,))``; agents without any valid step have NaN states and step -1.
+    ``innovations``, when given, receives per agent the sum of the normalised innovation squares
+    ``nu^T S^-1 nu`` (``"nis"`` (A,)) and the number of updates (``"updates"`` (A,)), for the
+    maximum-likelihood noise scale (``tools/fit_kalman.py``).
     """
     xy = np.asarray(past_xy, dtype=np.float64)
     valid = np.asarray(past_valid, dtype=bool) & np.isfinite(xy).all(-1)
@@ -117,6 +121,8 @@ def filter_window(model: MotionModel, past_xy: np.ndarray, past_valid: np.ndarra
         sel = np.flatnonzero(few)
         x[sel] = model.init_from_fewer(init_xy[sel], init_t[sel], count[sel])
         cov[sel] = 0.0
+    if innovations is not None:
+        innovations["nis"], innovations["updates"] = np.zeros(a), np.zeros(a, np.int64)
     if not full.any():
         return x, cov, last
 
@@ -134,7 +140,11 @@ def filter_window(model: MotionModel, past_xy: np.ndarray, past_valid: np.ndarra
         ps = np.einsum("aij,ajk,alk->ail", f, cov[upd], f) + model.process_noise(xs, gap_s, params[upd])
         innov = xy[upd, step] - xs[:, :2]
         s_mat = ps[:, :2, :2] + meas_var[upd, None, None] * np.eye(2)
-        gain = np.einsum("aij,ajk->aik", ps[:, :, :2], np.linalg.inv(s_mat))  # (U, n, 2)
+        s_inv = np.linalg.inv(s_mat)
+        gain = np.einsum("aij,ajk->aik", ps[:, :, :2], s_inv)  # (U, n, 2)
+        if innovations is not None:
+            innovations["nis"][upd] += np.einsum("ai,aij,aj->a", innov, s_inv, innov)
+            innovations["updates"][upd] += 1
         x[upd] = xs + np.einsum("aij,aj->ai", gain, innov)
         ikh = np.eye(n)[None] - gain @ h
         ps = np.einsum("aij,ajk->aik", ikh, ps)

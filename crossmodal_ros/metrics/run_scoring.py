@@ -28,8 +28,15 @@ import numpy as np
 
 from crossmodal_ros.core.run_summary import CycleRecord
 from crossmodal_ros.metrics.displacement import best_of_n, displacement_errors
-from crossmodal_ros.metrics.evaluation import (GROUND_TRUTH, AgentTable, EvaluationRecords, add_smoothness,
-                                               nan_safe, score_modes, results_from_errors)
+from crossmodal_ros.metrics.evaluation import (
+    GROUND_TRUTH,
+    AgentTable,
+    EvaluationRecords,
+    add_smoothness,
+    nan_safe,
+    results_from_errors,
+    score_modes,
+)
 from crossmodal_ros.metrics.forecasting import K_MODES
 
 #: (track_id, stamp_ns, true future (T, 2), class id) -> keep the row?

@@ -203,7 +203,8 @@ def results_to_markdown(results: dict[str, Any]) -> str:
             for method, k_key, cell in k_rows:
                 vals = [f"{_fmt(cell['minADE'][h])} / {_fmt(cell['minFDE'][h])} / {_fmt(cell['MR'][h], 3)} / "
                         f"{_fmt(cell['brier_minFDE'][h])}" for h in horizons]
-                lines.append(f"| {method} | {k_key.split('=')[1]} | " + " | ".join(vals) + f" | {cell['count']} |")
+                lines.append(f"| {method} | {cell.get('num_modes', k_key.split('=')[1])} | " + " | ".join(vals)
+                             + f" | {cell['count']} |")
             lines.append("")
         sm = smoothness_markdown(results, view)
         if sm:
