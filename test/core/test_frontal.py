@@ -72,3 +72,13 @@ def test_projected_box_rect_and_render():
                                 np.zeros(2), np.array([0, 3]), cam)
     assert imgs.shape == (5, 125, 414) and imgs.dtype == np.uint8
     assert set(np.unique(imgs[0])) == {0, 255}  # the agent behind the camera is not drawn
+
+
+def test_frontal_target_in_range_is_the_image_grown_by_the_margin():
+    from crossmodal_ros.core.frontal import frontal_target_in_range
+
+    # 200 x 100 image grown by half its size on every side: u in [-100, 300], v in [-50, 150]
+    px = np.array([[[-100.0, 0.0], [-100.5, 0.0], [300.0, 150.0], [300.5, 10.0], [10.0, -50.5], [10.0, 150.0]]])
+    assert frontal_target_in_range(px, 200, 100).tolist() == [[True, False, True, False, False, True]]
+    edge = np.array([[0.0, 0.0], [200.0, 100.0], [-0.5, 5.0]])
+    assert frontal_target_in_range(edge, 200, 100, margin=0.0).tolist() == [True, True, False]
