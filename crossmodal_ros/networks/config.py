@@ -28,6 +28,8 @@ class ModelConfig:
     cnn_channels: tuple[int, ...] = (8, 16, 32, 64)
     cnn_kernel: int = 5
     cnn_strides: tuple[int, ...] = (3, 3, 2, 2)
+    # Average-pool both rasters by this factor before the CNNs (1 = full resolution).
+    cnn_input_pool: int = 1
     # Node features (d_V = node_dim; d_E must equal d_V because the GNN adds h + f).
     node_dim: int = 64
     node_mlp_layers: int = 2
@@ -44,8 +46,39 @@ class ModelConfig:
     bev_scale_m: float = 10.0
     frontal_scale_px: float = 20.0
     flow_scale_px: float = 4.0
-    # Decoder output = offset from the last observed position minus the constant-velocity offset.
+    # Decoder output = offset from the last observed position minus a kinematic prior's offset
+    # (``cv_residual``; off = raw offsets). The prior is a straight line at constant speed:
+    # ``prior: constant_velocity`` from the last two valid observations (session 1-2 models),
+    # ``least_squares`` a line fitted to the last ``prior_fit_steps`` valid observations (it
+    # smooths tracker noise: the strongest kinematic baseline for pedestrians).
     cv_residual: bool = True
+    prior: str = "constant_velocity"
+    prior_fit_steps: int = 5
+    # Agent-centric frame (top-down view only): each target's inputs, neighbours and future are
+    # rotated into the heading of its prior velocity (identity below ``agent_frame_min_speed_mps``).
+    agent_frame: bool = False
+    agent_frame_min_speed_mps: float = 0.5
+    # Decoder output basis: ``steps`` (one free offset per future step, as the paper) or
+    # ``polynomial`` (coefficients of (t/T)^1..(t/T)^degree per axis: smooth by construction).
+    decoder_basis: str = "steps"
+    decoder_poly_degree: int = 4
+
+
+PRIORS: tuple[str, ...] = ("constant_velocity", "least_squares")
+DECODER_BASES: tuple[str, ...] = ("steps", "polynomial")
+
+
+def validate_model_config(cfg: ModelConfig) -> ModelConfig:
+    """Raise ``ValueError`` naming the key when a choice or size is out of range; returns ``cfg``."""
+    if cfg.prior not in PRIORS:
+        raise ValueError(f"model.prior must be one of {PRIORS}, got {cfg.prior!r}")
+    if cfg.decoder_basis not in DECODER_BASES:
+        raise ValueError(f"model.decoder_basis must be one of {DECODER_BASES}, got {cfg.decoder_basis!r}")
+    if cfg.prior_fit_steps < 2:
+        raise ValueError(f"model.prior_fit_steps must be >= 2, got {cfg.prior_fit_steps}")
+    if cfg.decoder_poly_degree < 1:
+        raise ValueError(f"model.decoder_poly_degree must be >= 1, got {cfg.decoder_poly_degree}")
+    return cfg
 
 
 def model_config_from_dict(data: dict) -> ModelConfig:

@@ -67,15 +67,38 @@ class PosteriorEncoder(nn.Module):
         return mu, logvar.clamp(LOGVAR_MIN, LOGVAR_MAX)
 
 
+def polynomial_basis(pred_steps: int, degree: int) -> torch.Tensor:
+    """(T, degree) basis ``(t / T)^d`` for future steps t = 1..T and d = 1..degree: every
+    combination is zero at the present (t = 0) and smooth in t."""
+    t = torch.arange(1, pred_steps + 1, dtype=torch.float32) / pred_steps
+    return torch.stack([t**d for d in range(1, degree + 1)], dim=-1)
+
+
 class TrajectoryDecoder(nn.Module):
     """p_m(y_m | z, c_m): z (B, K, N, latent) + c (B, K, cond) -> (B, K, N, T, 2) normalised
-    offsets from the last observed position."""
+    offsets from the last observed position.
 
-    def __init__(self, pred_steps: int, cond_dim: int, hidden: tuple[int, ...], latent_dim: int):
+    ``basis="steps"``: the MLP outputs one offset per future step (paper). ``"polynomial"``: it
+    outputs ``poly_degree`` coefficients per axis of :func:`polynomial_basis`, so a decoded
+    trajectory cannot zig-zag from step to step whatever z is."""
+
+    def __init__(self, pred_steps: int, cond_dim: int, hidden: tuple[int, ...], latent_dim: int,
+                 basis: str = "steps", poly_degree: int = 4):
         super().__init__()
         self.pred_steps = pred_steps
-        self.net = ConditionedMLP(latent_dim, cond_dim, hidden, pred_steps * 2, nn.ReLU)
+        if basis == "polynomial":
+            self.register_buffer("basis", polynomial_basis(pred_steps, poly_degree), persistent=False)
+            out_dim = poly_degree * 2
+        elif basis == "steps":
+            self.basis = None
+            out_dim = pred_steps * 2
+        else:
+            raise ValueError(f"unknown decoder basis {basis!r}")
+        self.net = ConditionedMLP(latent_dim, cond_dim, hidden, out_dim, nn.ReLU)
 
     def forward(self, z: torch.Tensor, c: torch.Tensor) -> torch.Tensor:
         out = self.net(z, c)
-        return out.reshape(*out.shape[:-1], self.pred_steps, 2)
+        if self.basis is None:
+            return out.reshape(*out.shape[:-1], self.pred_steps, 2)
+        coeffs = out.reshape(*out.shape[:-1], 2, -1)  # (..., 2, degree)
+        return torch.einsum("td,...ad->...ta", self.basis, coeffs)

@@ -9,7 +9,9 @@
   ``Omega``.
 - :class:`ExternalEncoder`: ``f_E = f_T + f_S`` and the per-agent look-ups: agent i takes the
   cell of the ``d_C`` grid under its raster position at the last observed step (``F``) and
-  the cell of the third-block grid (``Omega``).
+  the cell of the third-block grid (``Omega``). With ``input_pool`` p > 1 both rasters are
+  average-pooled p x p before the CNNs (p^2 fewer convolution operations; flow is divided
+  by p so it stays a displacement in the pooled raster's pixels).
 
 Grid look-up: a raster pixel (row, col) of an H x W raster maps to grid cell
 (floor(row * h / H), floor(col * w / W)), clamped to the grid, as the paper's example
@@ -128,22 +130,29 @@ class ExternalEncoder(nn.Module):
     """``f_E = CNN_3D(O) + CNN_2D(S)`` and per-agent look-ups of ``F`` and ``Omega``."""
 
     def __init__(self, static_channels: int, num_flow_steps: int, channels: tuple[int, ...],
-                 strides: tuple[int, ...], kernel: int, flow_scale_px: float):
+                 strides: tuple[int, ...], kernel: int, flow_scale_px: float, input_pool: int = 1):
         super().__init__()
         self.cnn3d = FlowCNN3D(num_flow_steps, channels, strides, kernel, flow_scale_px)
         self.cnn2d = StaticCNN2D(static_channels, channels, strides, kernel)
         self.omega_channels = channels[2]
+        self.input_pool = int(input_pool)
 
     def forward(self, static: torch.Tensor, flow_px: torch.Tensor, row_px: torch.Tensor, col_px: torch.Tensor
                 ) -> tuple[torch.Tensor, torch.Tensor]:
         """``row_px``/``col_px`` (B, K): raster position of every agent at its last observed
         step. Returns ``F`` (B, K, d_E) and ``Omega`` (B, K, channels[2])."""
+        raster_hw = (static.shape[-2], static.shape[-1])
+        if self.input_pool > 1:
+            p = self.input_pool
+            static = nn.functional.avg_pool2d(static, p, ceil_mode=True)
+            b, t, c, h, w = flow_px.shape
+            flow_px = nn.functional.avg_pool2d(flow_px.reshape(b, t * c, h, w), p, ceil_mode=True) / p
+            flow_px = flow_px.reshape(b, t, c, *flow_px.shape[-2:])
         f_s, omega_map = self.cnn2d(static)
         f_t = self.cnn3d(flow_px)
         if f_t.shape[-2:] != f_s.shape[-2:]:
             raise ValueError(f"f_T grid {tuple(f_t.shape[-2:])} != f_S grid {tuple(f_s.shape[-2:])}")
         f_e = f_t + f_s
-        raster_hw = (static.shape[-2], static.shape[-1])
         cell_e = grid_cell_index(row_px, col_px, raster_hw, (f_e.shape[-2], f_e.shape[-1]))
         cell_o = grid_cell_index(row_px, col_px, raster_hw, (omega_map.shape[-2], omega_map.shape[-1]))
         return gather_cells(f_e, cell_e), gather_cells(omega_map, cell_o)

@@ -16,13 +16,18 @@ through one batched pass.
 Output parameterisation: the decoder predicts, per future step, the offset from the
 target's last observed (valid) position, divided by the modality scale
 (``bev_scale_m`` metres, ``frontal_scale_px`` pixels); with ``cv_residual`` (default) it
-predicts that offset minus the constant-velocity offset (a residual on a CV prior). :meth:`SharedCrossModalModel.predict`
-returns absolute positions in the modality's frame and units.
+predicts that offset minus a kinematic prior's offset (``ModelConfig.prior``: constant
+velocity, or a least-squares line through the last observations). With ``agent_frame`` the
+top-down branch works in each target's own frame (x along its prior velocity): its past,
+its neighbours' relative positions and its future are rotated before they enter the
+networks, and decoded offsets are rotated back (:class:`AgentFrame`).
+:meth:`SharedCrossModalModel.predict` returns absolute positions in the modality's frame and units.
 """
 
 from __future__ import annotations
 
 import logging
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -64,6 +69,55 @@ def fill_invalid_steps(past: torch.Tensor, valid: torch.Tensor) -> tuple[torch.T
     return filled, filled[..., -1, :]
 
 
+def last_valid_index(valid: torch.Tensor) -> torch.Tensor:
+    """(..., T) bool -> (...) index of the last valid step (-1 when none)."""
+    steps = torch.arange(valid.shape[-1], device=valid.device).expand_as(valid)
+    return torch.where(valid, steps, torch.full_like(steps, -1)).max(-1).values
+
+
+def least_squares_line(past: torch.Tensor, valid: torch.Tensor, fit_steps: int
+                       ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Least-squares line ``p(t) = p_mean + v (t - t_mean)`` through the last ``fit_steps`` valid
+    observations. ``past`` (B, K, T, 2), ``valid`` (B, K, T) -> (p_mean (B, K, 2), t_mean (B, K)
+    in steps, v (B, K, 2) per step; zero with fewer than two valid observations)."""
+    dtype = past.dtype
+    from_end = torch.flip(torch.cumsum(torch.flip(valid.to(torch.int64), [-1]), -1), [-1])
+    w = (valid & (from_end <= fit_steps)).to(dtype)
+    steps = torch.arange(past.shape[-2], device=past.device, dtype=dtype)
+    sw = w.sum(-1).clamp(min=1e-6)
+    t_mean = (w * steps).sum(-1) / sw
+    p_mean = (w.unsqueeze(-1) * past).sum(-2) / sw.unsqueeze(-1)
+    dt = (steps - t_mean.unsqueeze(-1)) * w
+    sxx = (dt * dt).sum(-1)
+    sxy = (dt.unsqueeze(-1) * (past - p_mean.unsqueeze(-2))).sum(-2)
+    v = torch.where((sxx > 1e-6).unsqueeze(-1), sxy / sxx.clamp(min=1e-6).unsqueeze(-1), torch.zeros_like(sxy))
+    return p_mean, t_mean, v
+
+
+@dataclass
+class AgentFrame:
+    """Per-target kinematic prior and frame of one modality for one batch.
+
+    ``prior_n`` (B, K, T_pred, 2): the prior's future offsets from the last observed position,
+    normalised, in the window (modality) frame. ``rot`` (B, K, 2, 2) or ``None`` (identity): its
+    columns are the target frame's x and y axes in the window frame."""
+
+    prior_n: torch.Tensor
+    rot: torch.Tensor | None = None
+
+    def to_agent(self, v: torch.Tensor) -> torch.Tensor:
+        """Window-frame vectors (B, K, ..., 2) -> target-frame components."""
+        if self.rot is None:
+            return v
+        return torch.einsum("bk...i,bkij->bk...j", v, self.rot)
+
+    def to_window(self, v: torch.Tensor) -> torch.Tensor:
+        """Target-frame vectors (B, K, ..., 2) -> window-frame components."""
+        if self.rot is None:
+            return v
+        return torch.einsum("bk...j,bkij->bk...i", v, self.rot)
+
+
 class ModalityBranch(nn.Module):
     """Condition ``c_m`` and CVAE of one modality."""
 
@@ -76,6 +130,10 @@ class ModalityBranch(nn.Module):
         self.use_env = spec.use_env
         self.use_soc = spec.use_soc
         self.cv_residual = bool(cfg.cv_residual)
+        self.prior = cfg.prior
+        self.prior_fit_steps = int(cfg.prior_fit_steps)
+        self.agent_frame_on = bool(cfg.agent_frame) and modality == "bev"
+        self.agent_frame_min_step = float(cfg.agent_frame_min_speed_mps) * inputs_cfg.dt_s  # metres per step
         self.inputs_cfg = inputs_cfg
         self.scale = float(cfg.bev_scale_m if modality == "bev" else cfg.frontal_scale_px)
         if modality == "bev":
@@ -87,7 +145,8 @@ class ModalityBranch(nn.Module):
             if cfg.cnn_channels[-1] != d:
                 raise ValueError(f"cnn_channels[-1] (d_E={cfg.cnn_channels[-1]}) must equal node_dim ({d}): the GNN adds h + f")
             self.external = ExternalEncoder(static_channels, inputs_cfg.observed_steps - 1, tuple(cfg.cnn_channels),
-                                            tuple(cfg.cnn_strides), cfg.cnn_kernel, cfg.flow_scale_px)
+                                            tuple(cfg.cnn_strides), cfg.cnn_kernel, cfg.flow_scale_px,
+                                            cfg.cnn_input_pool)
             omega_channels = cfg.cnn_channels[2]
         else:
             self.external = None
@@ -97,7 +156,8 @@ class ModalityBranch(nn.Module):
         self.gnn = GraphTargetGNN(d, cfg.gnn_dim, cfg.gnn_mlp_layers, cfg.gnn_rounds, cfg.cond_dim)
         steps = inputs_cfg.predicted_steps
         self.encoder = PosteriorEncoder(steps, cfg.cond_dim, tuple(cfg.encoder_hidden), cfg.latent_dim)
-        self.decoder = TrajectoryDecoder(steps, cfg.cond_dim, tuple(cfg.decoder_hidden), cfg.latent_dim)
+        self.decoder = TrajectoryDecoder(steps, cfg.cond_dim, tuple(cfg.decoder_hidden), cfg.latent_dim,
+                                         cfg.decoder_basis, cfg.decoder_poly_degree)
 
     # -- geometry ---------------------------------------------------------------------------
     def raster_px(self, pos: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -116,9 +176,13 @@ class ModalityBranch(nn.Module):
         return mask
 
     # -- condition --------------------------------------------------------------------------
-    def condition(self, batch: dict[str, torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    def condition(self, batch: dict[str, torch.Tensor], frame: AgentFrame | None = None
+                  ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """-> ``c`` (B, K, cond_dim), last observed position (B, K, 2) in the modality's
-        units, agent mask (B, K)."""
+        units, agent mask (B, K). ``frame``: :meth:`agent_frame` of ``batch`` when the caller
+        already has it."""
+        if frame is None:
+            frame = self.agent_frame(batch)
         past_key, static_key, flow_key, _ = MODALITY_KEYS[self.modality]
         valid = batch["past_valid"]
         past, last = fill_invalid_steps(batch[past_key], valid)
@@ -134,13 +198,17 @@ class ModalityBranch(nn.Module):
             f, omega = self.external(batch[static_key], batch[flow_key], row[..., -1], col[..., -1])
         else:
             f, omega = torch.zeros(*mask.shape, self.gnn.readout.in_features, device=past.device), None
-        h_k = self.target_encoder(target_step_features(past_n, last_n, abs_n, valid), omega)
+        past_rel_n = frame.to_agent(past_n - last_n.unsqueeze(-2))
+        h_k = self.target_encoder(target_step_features(past_rel_n, torch.zeros_like(last_n), abs_n, valid), omega)
         neighbor_idx = batch["neighbor_idx"]
         if self.neighbour_encoder is not None and neighbor_idx.shape[-1] > 0:
             b, k, m = neighbor_idx.shape
             idx = neighbor_idx.clamp(min=0)
             nb_mask = (neighbor_idx >= 0) & torch.gather(mask.unsqueeze(1).expand(b, k, k), 2, idx) & mask.unsqueeze(-1)
-            h_j = self.neighbour_encoder(relative_step_features(past_n, valid, neighbor_idx))
+            rel = relative_step_features(past_n, valid, neighbor_idx)
+            if frame.rot is not None:  # x^k - x^j and its step change in target k's frame
+                rel = torch.cat([frame.to_agent(rel[..., 0:2]), frame.to_agent(rel[..., 2:4]), rel[..., 4:]], dim=-1)
+            h_j = self.neighbour_encoder(rel)
             f_j = torch.gather(f.unsqueeze(1).expand(b, k, k, f.shape[-1]), 2,
                                idx.unsqueeze(-1).expand(b, k, m, f.shape[-1]))
         else:
@@ -150,20 +218,43 @@ class ModalityBranch(nn.Module):
         c = self.gnn(h_k, f, h_j, f_j, nb_mask)
         return c, last, mask
 
-    def baseline_offsets(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
-        """Normalised constant-velocity offsets (B, K, T_pred, 2) from the last valid observed
-        position (velocity from the last two valid observations, as
-        :func:`crossmodal_ros.core.constant_velocity.constant_velocity_forecast`); zeros when
-        ``cv_residual`` is off. The decoder predicts the residual on top of it."""
+    def agent_frame(self, batch: dict[str, torch.Tensor]) -> AgentFrame:
+        """The kinematic prior (``ModelConfig.prior``) and, with ``agent_frame``, each target's
+        frame (x along the prior's velocity; identity below the minimum speed)."""
         past = batch[MODALITY_KEYS[self.modality][0]]
+        valid = batch["past_valid"]
         b, k, t, _ = past.shape
         steps_pred = self.inputs_cfg.predicted_steps
+        rot = None
+        if self.prior == "least_squares" and (self.cv_residual or self.agent_frame_on):
+            p_mean, t_mean, vel_per_step = least_squares_line(past, valid, self.prior_fit_steps)
+            ahead = (t - 1) + torch.arange(1, steps_pred + 1, device=past.device, dtype=past.dtype)
+            fit = p_mean.unsqueeze(-2) + vel_per_step.unsqueeze(-2) * (ahead - t_mean.unsqueeze(-1)).unsqueeze(-1)
+            _, last = fill_invalid_steps(past, valid)
+            prior_n = (fit - last.unsqueeze(-2)) / self.scale
+        else:
+            prior_n, vel_per_step = self._constant_velocity_offsets(past, valid)
         if not self.cv_residual:
-            return past.new_zeros(b, k, steps_pred, 2)
-        valid = batch["past_valid"]
+            prior_n = past.new_zeros(b, k, steps_pred, 2)
+        if self.agent_frame_on:
+            speed = vel_per_step.norm(dim=-1, keepdim=True)
+            moving = speed > self.agent_frame_min_step
+            e_x = torch.where(moving, vel_per_step / speed.clamp(min=1e-9), torch.tensor([1.0, 0.0], dtype=past.dtype))
+            e_y = torch.stack([-e_x[..., 1], e_x[..., 0]], dim=-1)
+            rot = torch.stack([e_x, e_y], dim=-1)
+        return AgentFrame(prior_n, rot)
+
+    def _constant_velocity_offsets(self, past: torch.Tensor, valid: torch.Tensor
+                                   ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Normalised constant-velocity offsets (B, K, T_pred, 2) from the last valid observed
+        position (velocity from the last two valid observations, as
+        :func:`crossmodal_ros.core.constant_velocity.constant_velocity_forecast`) and that
+        velocity (B, K, 2) per step, in the modality's units."""
+        b, k, t, _ = past.shape
+        steps_pred = self.inputs_cfg.predicted_steps
         steps = torch.arange(t, device=past.device).expand_as(valid)
         neg = torch.full_like(steps, -1)
-        li = torch.where(valid, steps, neg).max(-1).values  # (B, K) last valid index
+        li = last_valid_index(valid)
         pi = torch.where(valid & (steps < li.unsqueeze(-1)), steps, neg).max(-1).values
         x_last = torch.gather(past, 2, li.clamp(min=0).reshape(b, k, 1, 1).expand(b, k, 1, 2)).squeeze(2)
         x_prev = torch.gather(past, 2, pi.clamp(min=0).reshape(b, k, 1, 1).expand(b, k, 1, 2)).squeeze(2)
@@ -171,13 +262,23 @@ class ModalityBranch(nn.Module):
         vel_per_step = torch.where((pi >= 0).unsqueeze(-1), (x_last - x_prev) / gap, torch.zeros_like(x_last))
         lead = (t - 1 - li).clamp(min=0).to(past.dtype)  # steps from the last valid one to the window's end
         ahead = lead.unsqueeze(-1) + torch.arange(1, steps_pred + 1, device=past.device, dtype=past.dtype)
-        return vel_per_step.unsqueeze(-2) * ahead.unsqueeze(-1) / self.scale
+        return vel_per_step.unsqueeze(-2) * ahead.unsqueeze(-1) / self.scale, vel_per_step
 
-    def target(self, batch: dict[str, torch.Tensor], last: torch.Tensor, baseline: torch.Tensor) -> torch.Tensor:
+    def baseline_offsets(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
+        """The prior's normalised offsets (B, K, T_pred, 2) in the window frame (zeros when
+        ``cv_residual`` is off); the decoder predicts the residual on top of it."""
+        return self.agent_frame(batch).prior_n
+
+    def target(self, batch: dict[str, torch.Tensor], last: torch.Tensor, frame: AgentFrame) -> torch.Tensor:
         """What the decoder reconstructs: normalised future offsets from the last observed
-        position minus the constant-velocity baseline, (B, K, T_pred, 2)."""
+        position minus the prior's, in the target's frame, (B, K, T_pred, 2)."""
         future = batch[MODALITY_KEYS[self.modality][3]]
-        return (future - last.unsqueeze(-2)) / self.scale - baseline
+        return frame.to_agent((future - last.unsqueeze(-2)) / self.scale - frame.prior_n)
+
+    def positions(self, decoded: torch.Tensor, last: torch.Tensor, frame: AgentFrame) -> torch.Tensor:
+        """Decoder output (B, K, N, T_pred, 2) -> absolute positions in the modality's frame and units."""
+        offsets = frame.to_window(decoded) + frame.prior_n.unsqueeze(2)
+        return offsets * self.scale + last.unsqueeze(2).unsqueeze(2)
 
 
 class SharedCrossModalModel(nn.Module):
@@ -205,16 +306,18 @@ class SharedCrossModalModel(nn.Module):
 
     # -- conditions -------------------------------------------------------------------------
     def conditions(self, batch: dict[str, torch.Tensor], modalities: tuple[str, ...]
-                   ) -> dict[str, tuple[torch.Tensor, torch.Tensor, torch.Tensor]]:
-        """``{m: (c_m, last_m, mask_m)}`` for the requested output modalities. With fusion, every
-        c_m is the fusion of all branches' conditions (a modality's part is zero for agents
-        it does not see) and every modality's inputs are required."""
+                   ) -> dict[str, tuple[torch.Tensor, torch.Tensor, torch.Tensor, AgentFrame]]:
+        """``{m: (c_m, last_m, mask_m, frame_m)}`` for the requested output modalities. With
+        fusion, every c_m is the fusion of all branches' conditions (a modality's part is zero
+        for agents it does not see) and every modality's inputs are required."""
+        needed = modalities if self.fuse is None else self.modalities
+        frames = {m: self.branches[m].agent_frame(batch) for m in needed}
+        raw = {m: (*self.branches[m].condition(batch, frames[m]), frames[m]) for m in needed}
         if self.fuse is None:
-            return {m: self.branches[m].condition(batch) for m in modalities}
-        raw = {m: self.branches[m].condition(batch) for m in self.modalities}
+            return raw
         parts = [raw[m][0] * raw[m][2].unsqueeze(-1).to(raw[m][0].dtype) for m in self.modalities]
         fused = self.fuse(torch.cat(parts, dim=-1))
-        return {m: (fused, raw[m][1], raw[m][2]) for m in modalities}
+        return {m: (fused, *raw[m][1:]) for m in modalities}
 
     # -- training ---------------------------------------------------------------------------
     def forward(self, batch: dict[str, torch.Tensor], num_samples: int = 1, cross_terms: bool | None = None,
@@ -233,8 +336,8 @@ class SharedCrossModalModel(nn.Module):
         views, posteriors = {}, {}
         for m in self.modalities:
             branch = self.branches[m]
-            c, last, mask = conds[m]
-            target = branch.target(batch, last, branch.baseline_offsets(batch))
+            c, last, mask, frame = conds[m]
+            target = branch.target(batch, last, frame)
             step_mask = future_valid & mask.unsqueeze(-1)
             if m == "frontal":
                 if "frontal_future_in_front" in batch:
@@ -280,15 +383,14 @@ class SharedCrossModalModel(nn.Module):
             b = inputs["past_valid"].shape[0]
             return (torch.zeros(b, 0, num_samples, self.inputs_cfg.predicted_steps, 2),
                     torch.zeros(b, 0, dtype=torch.bool))
-        c, last, mask = self.conditions(inputs, (modality,))[modality]
+        c, last, mask, frame = self.conditions(inputs, (modality,))[modality]
         b, k, _ = c.shape
         if num_samples == 1:
             z = c.new_zeros(b, k, 1, self.latent_dim)
         else:
             z = torch.randn(b, k, num_samples, self.latent_dim, generator=generator, device=c.device)
         branch = self.branches[modality]
-        offsets = (branch.decoder(z, c) + branch.baseline_offsets(inputs).unsqueeze(2)) * branch.scale
-        return offsets + last.reshape(b, k, 1, 1, 2), mask
+        return branch.positions(branch.decoder(z, c), last, frame), mask
 
     def predict_window(self, inputs: ModelInputs, modality: str, num_samples: int = 1,
                        generator: torch.Generator | None = None) -> np.ndarray:

@@ -12,16 +12,17 @@ from __future__ import annotations
 import dataclasses
 import logging
 
+from crossmodal_ros.core.bev import BASE_CHANNELS
 from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.core.types import STATIC_LABELS
 from crossmodal_ros.networks.model import SharedCrossModalModel, TrajectoryOnlyModel
 from crossmodal_ros.networks.variants import variant_spec
-from crossmodal_ros.networks.config import MODALITIES, ModelConfig
+from crossmodal_ros.networks.config import MODALITIES, ModelConfig, validate_model_config
 
 LOG = logging.getLogger(__name__)
 
 #: Point-cloud channels of the BEV static map before the semantic labels (occupancy, height, ground).
-BEV_GEOMETRY_CHANNELS = 3
+BEV_GEOMETRY_CHANNELS = len(BASE_CHANNELS)
 
 
 def bev_static_channels(inputs_cfg: InputsConfig) -> int:
@@ -49,7 +50,7 @@ def resolve_model_config(cfg: ModelConfig, inputs_cfg: InputsConfig) -> ModelCon
             changes["bev_static_channels"] = bev_static_channels(inputs_cfg)
         if cfg.frontal_static_channels == 0:
             changes["frontal_static_channels"] = frontal_static_channels(inputs_cfg)
-    return dataclasses.replace(cfg, **changes) if changes else cfg
+    return validate_model_config(dataclasses.replace(cfg, **changes) if changes else cfg)
 
 
 def build_model(cfg: ModelConfig, inputs_cfg: InputsConfig) -> SharedCrossModalModel:

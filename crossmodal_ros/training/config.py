@@ -49,6 +49,10 @@ class TrainConfig:
     cross_weight: float = 1.0
     modality_weights: tuple[float, ...] = (1.0, 1.0)  # per ModelConfig.modalities
     val_samples: int = 10  # N for the validation minADE used to pick the best checkpoint
+    # Probability that a training window's BEV semantic-label channels are zeroed, as they are
+    # on a stack without a semantic-label topic (most real stacks): the LiDAR branch learns
+    # to work with and without them.
+    semantic_dropout: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -25,6 +25,7 @@ from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.metrics.evaluation import evaluate, results_from_errors
 from crossmodal_ros.networks.registry import build_model, resolve_model_config
 from crossmodal_ros.inference.checkpoint import load_checkpoint, make_checkpoint, save_checkpoint
+from crossmodal_ros.training.augment import drop_semantic_channels
 from crossmodal_ros.training.config import ExperimentConfig
 from crossmodal_ros.training.losses import LossWeights, total_loss
 
@@ -114,7 +115,7 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
     out_dir = Path(tc.out_dir)
     model_cfg = resolve_model_config(cfg.model, inputs_cfg)
     model = build_model(model_cfg, inputs_cfg)
-    opt = torch.optim.Adam(model.parameters(), lr=tc.lr, weight_decay=tc.weight_decay)
+    opt = torch.optim.Adam(model.parameters(), lr=tc.lr, weight_decay=tc.weight_decay, foreach=True)
     step, epoch, best_score, best_metrics = 0, 0, float("inf"), {}
     last_path = out_dir / "last.pt"
     if tc.resume and last_path.is_file():
@@ -134,6 +135,7 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
         net = torch.nn.parallel.DistributedDataParallel(model, find_unused_parameters=True)
     sampler = torch.utils.data.distributed.DistributedSampler(train_set, seed=tc.seed) if world > 1 else None
     g = torch.Generator().manual_seed(tc.seed + rank)
+    augment_g = torch.Generator().manual_seed(tc.seed + 7919 + rank)
     loader = DataLoader(train_set, batch_size=tc.batch_size, shuffle=sampler is None, sampler=sampler,
                         collate_fn=collate_fn, num_workers=tc.num_workers, generator=g, drop_last=False)
     val_loader = (DataLoader(val_set, batch_size=tc.batch_size, shuffle=False, collate_fn=collate_fn,
@@ -179,6 +181,7 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
                     break
             if empty:
                 continue  # no agent with a target in this batch
+            batch = drop_semantic_channels(batch, tc.semantic_dropout, augment_g)
             parts = training_step(net, model.modalities, batch, opt, weights, tc.grad_clip)
             step += 1
             if rank == 0:
