@@ -1,0 +1,133 @@
+"""Calibration of the published mode probabilities: ``python -m crossmodal_ros.tools.calibration
+--data TEST --fit-data VAL --checkpoint C --out docs/results/calibration``.
+
+The model's N samples per agent (top-down view) become K modes with cluster-mass probabilities
+(``core.modes.select_modes``, what the node publishes); a temperature on the mass is fitted on
+``--fit-data`` (validation; never the evaluation split) and both the plain mass (T = 1) and the
+fitted temperature are reported on ``--data``: top-1 = best rate, brier-minFDE_K against the same
+modes with uniform probabilities (recording-level bootstrap interval), reliability table and
+diagram. Writes ``OUT.json``, ``OUT.md`` and ``OUT.png`` (metrics/calibration.py).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+from pathlib import Path
+
+import numpy as np
+
+from crossmodal_ros.core.modes import select_modes
+from crossmodal_ros.metrics.calibration import ModeSet, calibration_report, fit_temperature, plot_reliability
+
+LOG = logging.getLogger("crossmodal_ros.tools.calibration")
+
+
+def collect(model, data_dir: str, num_samples: int, num_modes: int, batch_size: int, max_batches: int,
+            seed: int) -> tuple[ModeSet, float]:
+    """The model's modes, cluster masses and the true futures of every evaluated agent of a dataset."""
+    import torch
+    from torch.utils.data import DataLoader
+    from tqdm import tqdm
+
+    from crossmodal_ros.data.dataset import TrajectoryDataset, collate_samples
+    from crossmodal_ros.inference.checkpoint import check_preprocessing
+    from crossmodal_ros.metrics.evaluation import eval_mask
+    from crossmodal_ros.tools.evaluate import IndexedDataset
+
+    data = TrajectoryDataset(data_dir)
+    check_preprocessing(model.inputs_cfg, data.inputs_config)
+    loader = DataLoader(IndexedDataset(data), batch_size=batch_size, shuffle=False, collate_fn=collate_samples)
+    generator = torch.Generator().manual_seed(seed)
+    parts: dict[str, list] = {"modes": [], "mass": [], "gt": [], "recording": [], "class_ids": []}
+    total = min(len(loader), max_batches) if max_batches else len(loader)
+    with torch.no_grad():
+        for j, batch in enumerate(tqdm(loader, total=total, desc=f"modes {Path(data_dir).name}", unit="batch")):
+            if max_batches and j >= max_batches:
+                break
+            batch = {k: v for k, v in batch.items() if isinstance(v, torch.Tensor)}
+            if "bev_future_m" not in batch:
+                continue
+            mask = eval_mask(batch, "bev", model.inputs_cfg)
+            if not bool(mask.any()):
+                continue
+            pos, _ = model.predict(batch, "bev", num_samples, generator=generator)
+            m = select_modes(pos[mask].numpy(), num_modes)
+            rows = torch.nonzero(mask)[:, 0].numpy()
+            parts["modes"].append(m.trajectories.astype(np.float64))
+            parts["mass"].append(m.mass.astype(np.float64))
+            parts["gt"].append(batch["bev_future_m"][mask].numpy().astype(np.float64))
+            parts["recording"].append(np.array([data.samples[int(i)]["bag"] for i in batch["sample_index"].numpy()[rows]],
+                                               dtype=object))
+            parts["class_ids"].append(batch["class_ids"][mask].numpy())
+    if not parts["modes"]:
+        raise SystemExit(f"no evaluable agents in {data_dir}")
+    return ModeSet(**{k: np.concatenate(v) for k, v in parts.items()}), data.inputs_config.dt_s
+
+
+def to_markdown(result: dict) -> str:
+    lines = [f"## Mode calibration on `{result['data']}`", "",
+             f"Model `{result['checkpoint']}`, N = {result['num_samples']} samples -> K = {result['num_modes']} modes "
+             f"(cluster mass); temperature fitted on `{result['fit_data'] or '-'}`: "
+             f"T = {result['fitted_temperature']}.", "",
+             "| probabilities | agents | top-1 = best | chance | brier-minFDE | uniform | improvement [95 % CI] | "
+             "max gap (bins >= 5 %) | ECE |", "|---|---|---|---|---|---|---|---|---|"]
+    for name, r in result["reports"].items():
+        lo, hi = r["brier_improvement_ci95"]
+        lines.append(f"| {name} | {r['agents']} | {r['top1_is_best']:.3f} | {r['top1_chance']:.3f} | "
+                     f"{r['brier_minFDE']:.3f} | {r['brier_minFDE_uniform']:.3f} | "
+                     f"{100 * r['brier_improvement']:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}] | "
+                     f"{r['max_gap_bins_over_5pct']:.3f} | {r['ece']:.3f} |")
+    lines += ["", "Reliability (T = fitted): bin, share of the modes, mean predicted, observed best-mode frequency", "",
+              "| bin | share | predicted | observed |", "|---|---|---|---|"]
+    rel = result["reports"][next(reversed(result["reports"]))]["reliability"]
+    for r in rel:
+        if r["count"]:
+            lines.append(f"| {r['bin'][0]:.1f}-{r['bin'][1]:.1f} | {100 * r['share']:.1f} % | {r['predicted']:.3f} | "
+                         f"{r['observed']:.3f} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="crossmodal-calibration", description=__doc__.splitlines()[0])
+    p.add_argument("--data", required=True, help="dataset to report on (the test split)")
+    p.add_argument("--fit-data", default=None, help="dataset the temperature is fitted on (validation)")
+    p.add_argument("--checkpoint", required=True)
+    p.add_argument("--out", type=Path, required=True, help="output prefix: OUT.json, OUT.md, OUT.png")
+    p.add_argument("--num-samples", type=int, default=20)
+    p.add_argument("--num-modes", type=int, default=6)
+    p.add_argument("--batch-size", type=int, default=8)
+    p.add_argument("--max-batches", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0)
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    from crossmodal_ros.inference.checkpoint import load_checkpoint, model_from_checkpoint
+
+    model = model_from_checkpoint(load_checkpoint(args.checkpoint))
+    temperature, scores = 1.0, {}
+    if args.fit_data:
+        fit, dt_s = collect(model, args.fit_data, args.num_samples, args.num_modes, args.batch_size,
+                            args.max_batches, args.seed)
+        temperature, scores = fit_temperature(fit, dt_s)
+        LOG.info("fitted temperature %.4g on %s (%d agents)", temperature, args.fit_data, len(fit.gt))
+    ms, dt_s = collect(model, args.data, args.num_samples, args.num_modes, args.batch_size, args.max_batches,
+                       args.seed + 1)
+    reports = {"cluster mass (T = 1)": calibration_report(ms, dt_s, 1.0)}
+    if args.fit_data:
+        reports[f"fitted T = {temperature:g}"] = calibration_report(ms, dt_s, temperature)
+    result = {"data": args.data, "fit_data": args.fit_data, "checkpoint": args.checkpoint,
+              "num_samples": args.num_samples, "num_modes": args.num_modes, "fitted_temperature": temperature,
+              "temperature_scores_on_fit_data": scores, "reports": reports}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    Path(f"{args.out}.json").write_text(json.dumps(result, indent=2))
+    md = to_markdown(result)
+    Path(f"{args.out}.md").write_text(md)
+    plot_reliability(f"{args.out}.png", reports, f"mode calibration on {Path(args.data).name} "
+                     f"(N={args.num_samples}, K={args.num_modes})")
+    print(md)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
