@@ -34,6 +34,7 @@ setup(
             "crossmodal-dataset = crossmodal_ros.tools.dataset:main",
             "crossmodal-train = crossmodal_ros.tools.train:main",
             "crossmodal-eval = crossmodal_ros.tools.evaluate:main",
+            "crossmodal-compare = crossmodal_ros.tools.compare:main",
             "crossmodal-bench = crossmodal_ros.tools.bench:main",
             "crossmodal-import = crossmodal_ros.tools.import_data:main",
             "crossmodal-soak = crossmodal_ros.ros.soak:main",

@@ -1,0 +1,171 @@
+"""Paired comparison of two evaluations with a recording-level bootstrap: ``crossmodal-compare A.json B.json``.
+
+    crossmodal-compare A.json B.json [--metric minFDE --horizon 4s --by class]
+                       [--method-a M --method-b M] [--block-a N=1 --block-b N=1] [--json OUT --markdown OUT]
+
+Reads the per-agent errors saved beside each JSON (same path, ``.npz``: written by
+``crossmodal-eval``, ``evaluate_eth_ucy`` and ``av2-score``), pairs the rows of method A in A.json
+with those of method B in B.json by (recording, stamp, track id), and reports the mean of A - B
+over the paired agents with a 95 % interval from ``scipy.stats.bootstrap`` (BCa) that resamples
+whole recordings (windows of one recording overlap in time and share agents, so agents are
+not independent). Negative = A has the smaller error. ``A.json`` may equal ``B.json`` to compare
+two methods of one evaluation.
+
+Metrics: ``minADE``, ``minFDE`` (block ``N=<n>``, default ``N=1``; or ``K=6``), ``MR`` and
+``brier_minFDE`` (block ``K=6``). Markdown and JSON out.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+from scipy.stats import bootstrap
+
+from crossmodal_ros.core.types import AGENT_CLASSES
+from crossmodal_ros.metrics.displacement import HORIZONS_S, horizon_label
+
+BASELINE_NAMES = ("constant_velocity", "kalman_cv", "kalman_ctrv", "lane_following")
+K_ONLY = {"MR": "miss", "brier_minFDE": "brier_minFDE"}
+
+
+def load_rows(json_path: str | Path, method: str, block: str, metric: str, view: str) -> dict:
+    """Per-agent values of one method's metric: ``keys`` (A,) of (recording, stamp, track),
+    ``values`` (A, H), ``class_id`` (A,), ``recording`` (A,)."""
+    npz = Path(json_path).with_suffix(".npz")
+    if not npz.is_file():
+        raise FileNotFoundError(f"{npz}: no per-agent errors beside {json_path}")
+    with np.load(npz, allow_pickle=False) as data:
+        key = f"{view}/{method}/{block}/{K_ONLY.get(metric, metric)}"
+        if key not in data.files:
+            have = sorted({"/".join(k.split("/")[1:3]) for k in data.files if k.count("/") == 3 and k.startswith(view + "/")})
+            raise KeyError(f"{npz}: no {key}; methods/blocks there: {have}")
+        rec = data[f"{view}/recording"].astype(str)
+        stamp, track, cls = data[f"{view}/stamp_ns"], data[f"{view}/track_id"], data[f"{view}/class_id"]
+        values = np.asarray(data[key], dtype=np.float64)
+    keys = [f"{r}|{int(s)}|{int(t)}" for r, s, t in zip(rec, stamp, track)]
+    return {"keys": np.asarray(keys), "values": values, "class_id": cls, "recording": rec}
+
+
+def methods_in(json_path: str | Path) -> list[str]:
+    data = json.loads(Path(json_path).read_text())
+    return [m for m in data if not m.startswith("_")]
+
+
+def paired_difference(a: np.ndarray, b: np.ndarray, recording: np.ndarray, resamples: int = 9999,
+                      seed: int = 0, confidence: float = 0.95) -> dict:
+    """Mean of ``a - b`` over agents and its bootstrap interval resampling recordings (not agents):
+    the statistic of a resample is sum(a - b) / count over the agents of the drawn recordings."""
+    d = np.asarray(a, dtype=np.float64) - np.asarray(b, dtype=np.float64)
+    ok = np.isfinite(d)
+    d, recording = d[ok], np.asarray(recording)[ok]
+    names, inv = np.unique(recording, return_inverse=True)
+    sums = np.bincount(inv, weights=d, minlength=len(names))
+    counts = np.bincount(inv, minlength=len(names)).astype(np.float64)
+    out = {"difference": float(d.mean()) if d.size else None, "mean_a": float(np.asarray(a)[ok].mean()) if d.size else None,
+           "mean_b": float(np.asarray(b)[ok].mean()) if d.size else None, "agents": int(d.size),
+           "recordings": int(len(names)), "ci_low": None, "ci_high": None, "confidence": confidence}
+    if len(names) < 2 or np.allclose(sums / np.maximum(counts, 1), (sums / np.maximum(counts, 1))[0]):
+        return out  # no spread between recordings: no interval to give
+
+    def statistic(idx, axis=-1):
+        idx = idx.astype(np.int64)
+        return sums[idx].sum(axis=axis) / counts[idx].sum(axis=axis)
+
+    res = bootstrap((np.arange(len(names), dtype=np.float64),), statistic, n_resamples=resamples,
+                    confidence_level=confidence, method="BCa", vectorized=True, random_state=np.random.default_rng(seed))
+    low, high = res.confidence_interval
+    if not (np.isfinite(low) and np.isfinite(high)):  # BCa can fail on tiny samples: percentile instead
+        res = bootstrap((np.arange(len(names), dtype=np.float64),), statistic, n_resamples=resamples,
+                        confidence_level=confidence, method="percentile", vectorized=True,
+                        random_state=np.random.default_rng(seed))
+        low, high = res.confidence_interval
+    out["ci_low"], out["ci_high"] = float(low), float(high)
+    return out
+
+
+def compare(a_json: str, b_json: str, method_a: str, method_b: str, metric: str, horizon: str, block_a: str,
+            block_b: str, view: str = "bev", by_class: bool = False, resamples: int = 9999, seed: int = 0) -> dict:
+    """The comparison (see the module docstring) as a dict, one entry per group ("all", classes)."""
+    h = [horizon_label(t) for t in HORIZONS_S].index(horizon)
+    ra = load_rows(a_json, method_a, block_a, metric, view)
+    rb = load_rows(b_json, method_b, block_b, metric, view)
+    common, ia, ib = np.intersect1d(ra["keys"], rb["keys"], return_indices=True)
+    if common.size == 0:
+        raise ValueError("the two evaluations share no (recording, stamp, track) rows: not the same targets")
+    va, vb = ra["values"][ia], rb["values"][ib]
+    va, vb = (va[:, h], vb[:, h]) if va.ndim == 2 else (va, vb)
+    rec, cls = ra["recording"][ia], ra["class_id"][ia]
+    groups = {"all": np.ones(len(common), bool)}
+    if by_class:
+        groups.update({c: cls == i for i, c in enumerate(AGENT_CLASSES) if (cls == i).any()})
+    out = {"a": {"json": str(a_json), "method": method_a, "block": block_a},
+           "b": {"json": str(b_json), "method": method_b, "block": block_b},
+           "metric": metric, "horizon": horizon, "view": view, "paired_agents": int(len(common)),
+           "unpaired": {"a": int(len(ra["keys"]) - len(common)), "b": int(len(rb["keys"]) - len(common))},
+           "bootstrap": {"unit": "recording", "method": "BCa", "resamples": resamples, "seed": seed}, "groups": {}}
+    for g, m in groups.items():
+        out["groups"][g] = paired_difference(va[m], vb[m], rec[m], resamples, seed)
+    return out
+
+
+def to_markdown(result: dict) -> str:
+    a, b = result["a"], result["b"]
+    la, lb = f"{a['method']} {a['block']}", f"{b['method']} {b['block']}"
+    lines = [f"{result['metric']}@{result['horizon']} ({result['view']}), A = {la} ({a['json']}), "
+             f"B = {lb} ({b['json']}); 95 % interval: bootstrap over recordings", "",
+             "| agents | A | B | A - B | 95 % interval | recordings | paired agents |", "|---|---|---|---|---|---|---|"]
+
+    def f(v, d=3):
+        return "-" if v is None else f"{v:.{d}f}"
+
+    for g, r in result["groups"].items():
+        ci = f"[{f(r['ci_low'])}, {f(r['ci_high'])}]" if r["ci_low"] is not None else "-"
+        lines.append(f"| {g} | {f(r['mean_a'])} | {f(r['mean_b'])} | {f(r['difference'])} | {ci} | "
+                     f"{r['recordings']} | {r['agents']} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="crossmodal-compare", description=__doc__.splitlines()[0])
+    p.add_argument("a_json")
+    p.add_argument("b_json")
+    p.add_argument("--metric", default="minFDE", choices=["minADE", "minFDE", "MR", "brier_minFDE"])
+    p.add_argument("--horizon", default="4s", choices=[horizon_label(t) for t in HORIZONS_S])
+    p.add_argument("--by", default=None, choices=["class"], help="also per class")
+    p.add_argument("--method-a", default=None, help="default: A's first non-baseline method")
+    p.add_argument("--method-b", default=None, help="default: the same name in B, or constant_velocity within one file")
+    p.add_argument("--block-a", default=None, help="N=<n> or K=6 (default N=1; K=6 for MR/brier)")
+    p.add_argument("--block-b", default=None)
+    p.add_argument("--view", default="bev")
+    p.add_argument("--resamples", type=int, default=9999)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", default=None, help="write the comparison JSON here")
+    p.add_argument("--markdown", default=None, help="write the Markdown here")
+    args = p.parse_args(argv)
+    try:
+        in_a = methods_in(args.a_json)
+        method_a = args.method_a or next((m for m in in_a if m not in BASELINE_NAMES), in_a[0])
+        same_file = Path(args.a_json).resolve() == Path(args.b_json).resolve()
+        method_b = args.method_b or ("constant_velocity" if same_file else method_a)
+        default_block = "K=6" if args.metric in K_ONLY else "N=1"
+        result = compare(args.a_json, args.b_json, method_a, method_b, args.metric, args.horizon,
+                         args.block_a or default_block, args.block_b or default_block, args.view, args.by == "class",
+                         args.resamples, args.seed)
+    except (FileNotFoundError, KeyError, ValueError) as err:
+        print(f"crossmodal-compare: {err}", file=sys.stderr)
+        return 2
+    md = to_markdown(result)
+    if args.json:
+        Path(args.json).write_text(json.dumps(result, indent=2))
+    if args.markdown:
+        Path(args.markdown).write_text(md + "\n")
+    print(md)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,67 @@
+"""crossmodal-compare: a known paired difference is recovered with a recording-level interval."""
+
+import json
+
+import numpy as np
+
+from crossmodal_ros.tools.compare import compare, main, paired_difference
+
+
+def write_eval(path, errors_by_method, recording, stamps, tracks, classes):
+    arrays = {"bev/recording": np.asarray(recording).astype(str), "bev/stamp_ns": np.asarray(stamps),
+              "bev/track_id": np.asarray(tracks), "bev/class_id": np.asarray(classes)}
+    for method, fde in errors_by_method.items():
+        arrays[f"bev/{method}/N=1/minFDE"] = np.repeat(np.asarray(fde)[:, None], 4, axis=1)
+    np.savez(path.with_suffix(".npz"), **arrays)
+    path.write_text(json.dumps({m: {} for m in errors_by_method}))
+    return path
+
+
+def synthetic(seed=0, recordings=30, per=20, shift=0.3):
+    rng = np.random.default_rng(seed)
+    rec = np.repeat([f"r{i}" for i in range(recordings)], per)
+    level = np.repeat(rng.normal(0, 1.0, recordings), per)  # recording-level difficulty (shared)
+    b = 3.0 + level + rng.normal(0, 0.5, rec.size)
+    a = b + shift + np.repeat(rng.normal(0, 0.2, recordings), per) + rng.normal(0, 0.1, rec.size)
+    return a, b, rec
+
+
+def test_a_known_difference_is_recovered_inside_the_interval():
+    a, b, rec = synthetic()
+    r = paired_difference(a, b, rec, resamples=2000)
+    assert r["ci_low"] < 0.3 < r["ci_high"]
+    assert abs(r["difference"] - 0.3) < 0.1 and r["ci_high"] - r["ci_low"] < 0.4
+    assert r["recordings"] == 30 and r["agents"] == 600
+
+
+def test_resampling_whole_recordings_widens_the_interval_over_agents():
+    a, b, rec = synthetic()
+    by_recording = paired_difference(a, b, rec, resamples=2000)
+    by_agent = paired_difference(a, b, np.arange(len(a)).astype(str), resamples=2000)
+    assert (by_recording["ci_high"] - by_recording["ci_low"]) > 1.5 * (by_agent["ci_high"] - by_agent["ci_low"])
+
+
+def test_cli_pairs_rows_across_two_files_by_recording_stamp_and_track(tmp_path, capsys):
+    a, b, rec = synthetic(shift=-0.5)
+    n = len(a)
+    stamps, tracks = np.arange(n) * 10, np.arange(n) % 7
+    classes = np.where(np.arange(n) % 2, 3, 0)  # pedestrians and cars
+    order = np.random.default_rng(1).permutation(n)  # B's rows in another order, one row missing
+    fa = write_eval(tmp_path / "a.json", {"model": a}, rec, stamps, tracks, classes)
+    fb = write_eval(tmp_path / "b.json", {"model": b[order][1:]}, rec[order][1:], stamps[order][1:], tracks[order][1:],
+                    classes[order][1:])
+    out = tmp_path / "cmp.json"
+    assert main([str(fa), str(fb), "--by", "class", "--resamples", "999", "--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    assert res["paired_agents"] == n - 1 and res["unpaired"] == {"a": 1, "b": 0}
+    assert res["groups"]["all"]["ci_low"] < -0.5 < res["groups"]["all"]["ci_high"]
+    assert set(res["groups"]) == {"all", "car", "pedestrian"}
+    assert "| all |" in capsys.readouterr().out
+
+
+def test_two_methods_of_one_file(tmp_path):
+    a, b, rec = synthetic(shift=1.0)
+    f = write_eval(tmp_path / "e.json", {"model": a, "constant_velocity": b}, rec, np.arange(len(a)), np.zeros(len(a), int),
+                   np.zeros(len(a), int))
+    r = compare(str(f), str(f), "model", "constant_velocity", "minFDE", "4s", "N=1", "N=1", resamples=999)
+    assert r["groups"]["all"]["ci_low"] > 0.5
