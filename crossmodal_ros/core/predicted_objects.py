@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from crossmodal_ros.core.geometry import quaternion_from_yaw
+from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import CLASS_ID, Predictions, TrackedObjects
 
 #: Autoware ObjectClassification label of each project class (BICYCLE for cyclists).
@@ -44,7 +45,6 @@ MAX_PATHS = 10
 MAX_PATH_POSES = 100
 #: A step shorter than this (metres) keeps the previous yaw (standstill: no direction).
 STANDSTILL_STEP_M = 0.05
-NS = 1_000_000_000
 
 
 @dataclass(frozen=True)
@@ -243,7 +243,7 @@ def predicted_objects_cdr(data: PredictedObjectsData) -> bytes:
     """``autoware_perception_msgs/msg/PredictedObjects`` CDR bytes of ``data`` (covariances zero,
     acceleration zero). Decodes with the message definitions (tested with ``rosbags``)."""
     w = _Cdr()
-    w.pack(4, "iI", int(data.stamp_ns // NS), int(data.stamp_ns % NS))
+    w.pack(4, "iI", int(data.stamp_ns // NS_PER_S), int(data.stamp_ns % NS_PER_S))
     w.string(data.frame_id)
     w.pack(4, "I", len(data.objects))
     for obj in data.objects:
@@ -265,8 +265,8 @@ def predicted_objects_cdr(data: PredictedObjectsData) -> bytes:
             if len(path.poses):
                 w.align(8)
                 w.buf += np.ascontiguousarray(path.poses, dtype="<f8").tobytes()
-            step_ns = round(path.time_step_s * NS)
-            w.pack(4, "iIf", step_ns // NS, step_ns % NS, float(path.confidence))
+            step_ns = round(path.time_step_s * NS_PER_S)
+            w.pack(4, "iIf", step_ns // NS_PER_S, step_ns % NS_PER_S, float(path.confidence))
         w.pack(1, "B", int(obj.shape_type))
         w.pack(4, "I", len(obj.footprint))
         if len(obj.footprint):

@@ -126,7 +126,7 @@ def calibration_report(ms: ModeSet, dt_s: float, temperature: float = 1.0) -> di
     rel = reliability(probs, pub, best)
     big = [r for r in rel if r["share"] >= 0.05 and r["count"]]
     return {
-        "agents": int(len(best)), "recordings": int(len(np.unique(ms.recording.astype(str)))),
+        "agents": len(best), "recordings": len(np.unique(ms.recording.astype(str))),
         "temperature": float(temperature),
         "published_modes_mean": float(pub.sum(axis=1).mean()),
         "top1_is_best": float((top == best).mean()),

@@ -19,7 +19,12 @@ from pathlib import Path
 import numpy as np
 
 from crossmodal_ros.core.modes import select_modes
-from crossmodal_ros.metrics.calibration import ModeSet, calibration_report, fit_temperature, plot_reliability
+from crossmodal_ros.metrics.calibration import (
+    ModeSet,
+    calibration_report,
+    fit_temperature,
+    plot_reliability,
+)
 
 LOG = logging.getLogger("crossmodal_ros.tools.calibration")
 
@@ -102,7 +107,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
-    from crossmodal_ros.inference.checkpoint import load_checkpoint, model_from_checkpoint
+    from crossmodal_ros.inference.checkpoint import (
+        load_checkpoint,
+        model_from_checkpoint,
+    )
 
     model = model_from_checkpoint(load_checkpoint(args.checkpoint))
     temperature, scores = 1.0, {}

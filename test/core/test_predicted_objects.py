@@ -6,7 +6,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from crossmodal_ros.core.geometry import quaternion_from_yaw, se2_matrix, yaw_from_quaternion
+from crossmodal_ros.core.geometry import (
+    quaternion_from_yaw,
+    se2_matrix,
+    yaw_from_quaternion,
+)
 from crossmodal_ros.core.predicted_objects import (
     build_predicted_objects,
     path_yaws,

@@ -2,7 +2,12 @@
 
 import numpy as np
 
-from crossmodal_ros.metrics.calibration import ModeSet, calibration_report, fit_temperature, reliability
+from crossmodal_ros.metrics.calibration import (
+    ModeSet,
+    calibration_report,
+    fit_temperature,
+    reliability,
+)
 
 
 def straight(end_y: float) -> np.ndarray:

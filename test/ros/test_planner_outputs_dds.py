@@ -6,12 +6,16 @@ import time
 import cv2
 import numpy as np
 import pytest
+from bagbuilders import write_tiny_bag
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CompressedImage, Image
 
-from bagbuilders import write_tiny_bag
-from crossmodal_ros.ros.node_process import spin_in_background, start_predictor, stop_predictor
+from crossmodal_ros.ros.node_process import (
+    spin_in_background,
+    start_predictor,
+    stop_predictor,
+)
 from crossmodal_ros.ros.probe import PredictorProbe
 from crossmodal_ros.ros.replay import replay
 
