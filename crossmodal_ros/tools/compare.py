@@ -67,7 +67,7 @@ def paired_difference(a: np.ndarray, b: np.ndarray, recording: np.ndarray, resam
     counts = np.bincount(inv, minlength=len(names)).astype(np.float64)
     out = {"difference": float(d.mean()) if d.size else None, "mean_a": float(np.asarray(a)[ok].mean()) if d.size else None,
            "mean_b": float(np.asarray(b)[ok].mean()) if d.size else None, "agents": int(d.size),
-           "recordings": int(len(names)), "ci_low": None, "ci_high": None, "confidence": confidence}
+           "recordings": len(names), "ci_low": None, "ci_high": None, "confidence": confidence}
     if len(names) < 2 or np.allclose(sums / np.maximum(counts, 1), (sums / np.maximum(counts, 1))[0]):
         return out  # no spread between recordings: no interval to give
 
@@ -104,7 +104,7 @@ def compare(a_json: str, b_json: str, method_a: str, method_b: str, metric: str,
         groups.update({c: cls == i for i, c in enumerate(AGENT_CLASSES) if (cls == i).any()})
     out = {"a": {"json": str(a_json), "method": method_a, "block": block_a},
            "b": {"json": str(b_json), "method": method_b, "block": block_b},
-           "metric": metric, "horizon": horizon, "view": view, "paired_agents": int(len(common)),
+           "metric": metric, "horizon": horizon, "view": view, "paired_agents": len(common),
            "unpaired": {"a": int(len(ra["keys"]) - len(common)), "b": int(len(rb["keys"]) - len(common))},
            "bootstrap": {"unit": "recording", "method": "BCa", "resamples": resamples, "seed": seed}, "groups": {}}
     for g, m in groups.items():
@@ -115,8 +115,8 @@ def compare(a_json: str, b_json: str, method_a: str, method_b: str, metric: str,
 def to_markdown(result: dict) -> str:
     a, b = result["a"], result["b"]
     la, lb = f"{a['method']} {a['block']}", f"{b['method']} {b['block']}"
-    lines = [f"{result['metric']}@{result['horizon']} ({result['view']}), A = {la} ({a['json']}), "
-             f"B = {lb} ({b['json']}); 95 % interval: bootstrap over recordings", "",
+    lines = [(f"{result['metric']}@{result['horizon']} ({result['view']}), A = {la} ({a['json']}), "
+              f"B = {lb} ({b['json']}); 95 % interval: bootstrap over recordings"), "",
              "| agents | A | B | A - B | 95 % interval | recordings | paired agents |", "|---|---|---|---|---|---|---|"]
 
     def f(v, d=3):
