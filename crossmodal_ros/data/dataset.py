@@ -39,12 +39,12 @@ from crossmodal_ros.core.flow import flow_method_label
 from crossmodal_ros.core.inputs import MODALITIES, build_model_inputs, fill_targets, frontal_future_px
 from crossmodal_ros.core.model_inputs import InputsConfig, ModelInputs
 from crossmodal_ros.core.node_config import TopicsConfig
+from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.windows import InputPipeline
 from crossmodal_ros.data.bag_reading import ReadStats, feed, read_bag
 from crossmodal_ros.data.ground_truth import GroundTruth, future_targets
 
 LOG = logging.getLogger(__name__)
-NS = 1_000_000_000
 FORMAT_VERSION = 1
 DATASET_JSON = "dataset.json"
 
@@ -186,9 +186,9 @@ class WindowSchedule:
     then tracks messages at least ``stride_s`` after the last one taken (20 ms slack)."""
 
     def __init__(self, config: InputsConfig, stride_s: float = 0.4):
-        self.span_ns = int(round((config.observed_steps - 1) * config.dt_s * NS))
-        self.stride_ns = int(round(stride_s * NS))
-        self.slack_ns = int(0.02 * NS)
+        self.span_ns = int(round((config.observed_steps - 1) * config.dt_s * NS_PER_S))
+        self.stride_ns = int(round(stride_s * NS_PER_S))
+        self.slack_ns = int(0.02 * NS_PER_S)
         self._first_ns: int | None = None
         self._next_ns: int | None = None
 

@@ -30,11 +30,13 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
+from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS
+from crossmodal_ros.core.stamps import NS_PER_S
 
-NS = 1_000_000_000
 REPO = Path(__file__).resolve().parents[2]
 PROFILE = REPO / "config" / "fastdds_large_messages.xml"
-LIDAR = "/sensing/lidar/points"
+LIDAR = DEFAULT_TOPICS["lidar"]  # the topic muted and counted
 BURNER = "import time\nend = time.monotonic() + {s}\nwhile time.monotonic() < end:\n    pass\n"
 
 
@@ -114,7 +116,7 @@ def _probe_node(context, observed: Observed, node_name: str, count_clouds: bool)
             observed.clouds.append((time.monotonic(), stamp_to_ns(msg.header.stamp)))
 
     node.create_subscription(String, f"/{node_name}/active_branch", on_branch, latched)
-    node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diag, QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
     if count_clouds:
         node.create_subscription(PointCloud2, LIDAR, on_cloud, qos_profile_sensor_data)
     return node
@@ -161,7 +163,7 @@ def run_once(bag: Path, domain_id: int, node_profile: str = "default", replay_pr
     restarted_at = None
     try:
         deadline = time.monotonic() + 90.0
-        while probe.count_publishers("/diagnostics") == 0 and time.monotonic() < deadline:
+        while probe.count_publishers(DIAGNOSTICS_TOPIC) == 0 and time.monotonic() < deadline:
             if node.poll() is not None:
                 raise RuntimeError(f"node exited {node.returncode}: {(work / 'node0.log').read_text()[-2000:]}")
             time.sleep(0.05)
@@ -222,7 +224,7 @@ def summarise(observed: Observed, replay_counts: dict, start_ns: int, mutes: lis
         clouds = list(observed.clouds)
     sequence = [b for _, b in branches]
     cycles = [(t, d["branch"]) for t, d in diag if "branch" in d and d["branch"].get("cycles")]
-    stamped = [((t - start_ns) / NS, v["branch"]) for t, v in cycles]
+    stamped = [((t - start_ns) / NS_PER_S, v["branch"]) for t, v in cycles]
     sent = replay_counts.get("sent_s_by_topic", {}).get(LIDAR, [])
     delays = []
     for m in mutes:
@@ -237,7 +239,7 @@ def summarise(observed: Observed, replay_counts: dict, start_ns: int, mutes: lis
                        "back_s": back, "back_after_end_s": round(back - w.end_s, 3) if back and w.end_s else None})
     last_lidar = next((d["input lidar"] for _, d in reversed(diag) if "input lidar" in d), {})
     windows = [parse_mute(m) for m in mutes if parse_mute(m).topic == LIDAR]
-    got = sorted({(s - start_ns) / NS for _, s in clouds})
+    got = sorted({(s - start_ns) / NS_PER_S for _, s in clouds})
     gaps = [(a, b - a) for a, b in itertools.pairwise(got)
             if not any(w.start_s - 0.2 <= b and a <= (w.end_s or 1e9) for w in windows)]
     switch_stamps = [round(t, 2) for (t, b), (_, prev) in zip(stamped[1:], stamped[:-1]) if b != prev]
