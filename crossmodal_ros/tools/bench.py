@@ -54,7 +54,7 @@ VARIANT_CONFIG = {
     "constant_velocity": (None, "lidar"),
 }
 STAGE_ORDER = ("decode", "health_branch", "window", "bev_static", "bev_flow", "frontal_static", "frontal_px",
-               "frontal_flow", "network", "post", "markers")
+               "frontal_flow", "network", "modes", "post", "markers", "predicted_objects", "overlay_off_cycle")
 
 
 # ------------------------------------------------------------------ machine / stats
@@ -158,6 +158,8 @@ def run_cycles(messages, variant: str, predictor, inputs_cfg, agents: int, cycle
     from crossmodal_ros.core.engine import PredictionEngine
     from crossmodal_ros.core.markers import line_strips
     from crossmodal_ros.core.node_config import NodeConfig
+    from crossmodal_ros.core.overlay import cycle_overlay, encode_jpeg
+    from crossmodal_ros.core.predicted_objects import cycle_predicted_objects, predicted_objects_cdr
 
     config = NodeConfig()
     tp = config.topics
@@ -183,6 +185,18 @@ def run_cycles(messages, variant: str, predictor, inputs_cfg, agents: int, cycle
             if result.predictions is not None:  # timed only: the node builds these markers every cycle
                 line_strips(result.predictions, max_modes, 0.3)
             markers_ms = (time.perf_counter() - t1) * 1e3
+            objects_ms = overlay_ms = 0.0
+            if result.predictions is not None:  # the node builds PredictedObjects in the cycle when enabled
+                t2 = time.perf_counter()
+                objects = cycle_predicted_objects(engine.pipeline, result.predictions)
+                if objects is not None:
+                    predicted_objects_cdr(objects)
+                objects_ms = (time.perf_counter() - t2) * 1e3
+                t3 = time.perf_counter()  # the overlay is drawn in its own timer: timed, not added to the cycle
+                drawn = cycle_overlay(engine.pipeline, result.predictions)
+                if drawn is not None:
+                    encode_jpeg(drawn[2])
+                overlay_ms = (time.perf_counter() - t3) * 1e3
             st = dict(result.stage_ms)
             pred_total = st.pop("predictor_total", 0.0)
             inner = sum(v for k, v in st.items() if k != "window")
@@ -191,13 +205,15 @@ def run_cycles(messages, variant: str, predictor, inputs_cfg, agents: int, cycle
             stage["post"] = max(pred_total - inner, 0.0)
             stage["health_branch"] = max(result.latency_ms - st.get("window", 0.0) - pred_total, 0.0)
             stage["markers"] = markers_ms
+            stage["predicted_objects"] = objects_ms
+            stage["overlay_off_cycle"] = overlay_ms
             decode_ms = 0.0
             done += 1
             if done == warmup:
                 cpu0, wall0 = cpu_s(), time.perf_counter()
             if done <= warmup or result.predictions is None:
                 continue
-            totals.append(stage["decode"] + result.latency_ms + markers_ms)
+            totals.append(stage["decode"] + result.latency_ms + markers_ms + objects_ms)
             for k, v in stage.items():
                 stages_acc.setdefault(k, []).append(v)
             agents_seen.append(result.num_agents)
