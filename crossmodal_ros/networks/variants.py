@@ -1,7 +1,7 @@
 """The model variants of the paper's ablations (Tables 1 and 5) and the trajectory-only model.
 
 A variant name decides which components exist and which loss terms are used; everything
-else (sizes) comes from :class:`crossmodal_ros.training.config.ModelConfig`.
+else (sizes) comes from :class:`crossmodal_ros.networks.config.ModelConfig`.
 
 | name              | Env | Soc | training                           | test-time inputs |
 |-------------------|-----|-----|------------------------------------|------------------|
