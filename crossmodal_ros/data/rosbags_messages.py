@@ -102,12 +102,5 @@ def autoware_typestore() -> Typestore:
     written with it carry the definitions, so Foxglove and Autoware tools decode the topics."""
     global _AUTOWARE_TYPESTORE
     if _AUTOWARE_TYPESTORE is None:
-        from rosbags.typesys import get_types_from_msg
-
-        ts = get_typestore(Stores.ROS2_JAZZY)
-        types: dict = {}
-        for name, text in AUTOWARE_PERCEPTION_MSGS.items():
-            types.update(get_types_from_msg(text, name))
-        ts.register(types)
-        _AUTOWARE_TYPESTORE = ts
+        _AUTOWARE_TYPESTORE = jazzy_typestore_with(AUTOWARE_PERCEPTION_MSGS)
     return _AUTOWARE_TYPESTORE

@@ -16,7 +16,7 @@ from crossmodal_ros.core.readers import (
     stable_track_id,
 )
 from crossmodal_ros.core.types import CLASS_ID
-from crossmodal_ros.data.rosbags_messages import default_message, jazzy_typestore, jazzy_typestore_with
+from crossmodal_ros.data.rosbags_messages import autoware_typestore, default_message, jazzy_typestore, jazzy_typestore_with
 
 from bagbuilders import camera_info_msg, cloud_msg, header, image_msg, odom_msg, tracks_msg
 
@@ -129,18 +129,6 @@ def test_non_normalised_quaternion_gives_the_same_yaw():
         read_odometry(msg)
 
 
-AUTOWARE = {
-    "autoware_perception_msgs/msg/ObjectClassification": "uint8 label\nfloat32 probability",
-    "autoware_perception_msgs/msg/Shape": "uint8 type\ngeometry_msgs/Polygon footprint\ngeometry_msgs/Vector3 dimensions",
-    "autoware_perception_msgs/msg/TrackedObjectKinematics":
-        "geometry_msgs/PoseWithCovariance pose_with_covariance\ngeometry_msgs/TwistWithCovariance twist_with_covariance\n"
-        "geometry_msgs/AccelWithCovariance acceleration_with_covariance\nuint8 orientation_availability\nbool is_stationary",
-    "autoware_perception_msgs/msg/TrackedObject":
-        "unique_identifier_msgs/UUID object_id\nfloat32 existence_probability\n"
-        "autoware_perception_msgs/ObjectClassification[] classification\n"
-        "autoware_perception_msgs/TrackedObjectKinematics kinematics\nautoware_perception_msgs/Shape shape",
-    "autoware_perception_msgs/msg/TrackedObjects": "std_msgs/Header header\nautoware_perception_msgs/TrackedObject[] objects",
-}
 VISION = {
     "vision_msgs/msg/ObjectHypothesis": "string class_id\nfloat64 score",
     "vision_msgs/msg/ObjectHypothesisWithPose": "vision_msgs/ObjectHypothesis hypothesis\ngeometry_msgs/PoseWithCovariance pose",
@@ -162,7 +150,7 @@ def roundtrip(ts, msg, msgtype):
 
 
 def test_autoware_tracked_objects_adapter():
-    ts = jazzy_typestore_with(AUTOWARE)
+    ts = autoware_typestore()  # the project's autoware_perception_msgs definitions
     uuid = np.arange(16, dtype=np.uint8)
     kin = default_message(ts, "autoware_perception_msgs/msg/TrackedObjectKinematics",
                           pose_with_covariance=default_message(ts, "geometry_msgs/msg/PoseWithCovariance", pose=pose(ts, 3.0, 4.0, np.pi / 2)),
