@@ -1,6 +1,7 @@
 """``crossmodal-demo``: the node in its own process, a synthetic recording replayed over DDS with
 the LiDAR muted for a stretch in the middle, a probe recording what the node publishes, then a
-printed summary, a summary JSON, a bird's-eye PNG and a branch/latency timeline PNG.
+printed summary, a summary JSON, a bird's-eye PNG (modes drawn by probability), one camera-overlay
+PNG per branch (the node's ``~/overlay``) and a branch/latency timeline PNG.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from rosbags.highlevel import AnyReader
 from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
 from crossmodal_ros.core.geometry import se2_matrix, transform_points, transform_points_2d, se3_from_xyz_rpy
 from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS, LIDAR, ODOMETRY, TRACKS
+from crossmodal_ros.core.markers import MIN_ALPHA
 from crossmodal_ros.core.muting import MuteWindow
 from crossmodal_ros.core.readers import read_odometry, read_pointcloud2, read_tracks_marker_array, stamp_to_ns
 from crossmodal_ros.core.run_summary import CycleRecord, summarize_run
@@ -41,11 +43,54 @@ logger = logging.getLogger("crossmodal-demo")
 REPO = Path(__file__).resolve().parents[2]
 LIDAR_TOPIC, TRACKS_TOPIC, ODOM_TOPIC = DEFAULT_TOPICS[LIDAR], DEFAULT_TOPICS[TRACKS], DEFAULT_TOPICS[ODOMETRY]
 MARKERS_TOPIC = "/crossmodal_predictor/markers"
+OVERLAY_TOPIC = "/crossmodal_predictor/overlay"
+BRANCH_TOPIC = "/crossmodal_predictor/active_branch"
+
+
+class OverlayCollector(Node):
+    """Keeps every overlay image the node publishes, tagged with the branch announced last."""
+
+    def __init__(self):
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+        from sensor_msgs.msg import Image
+        from std_msgs.msg import String
+
+        super().__init__("crossmodal_demo_overlay")
+        self.branch = "?"
+        self.images: list[tuple[int, str, np.ndarray]] = []  # (stamp_ns, branch, RGB pixels)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.create_subscription(String, BRANCH_TOPIC, self._on_branch, latched)
+        self.create_subscription(Image, OVERLAY_TOPIC, self._on_image, qos_profile_sensor_data)
+
+    def _on_branch(self, msg) -> None:
+        self.branch = str(msg.data)
+
+    def _on_image(self, msg) -> None:
+        if msg.encoding != "rgb8":
+            return
+        pixels = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.step)[:, : msg.width * 3]
+        self.images.append((stamp_to_ns(msg.header.stamp), self.branch, pixels.reshape(msg.height, msg.width, 3).copy()))
+
+
+def write_overlay_pngs(out_dir: Path, images: list, picks: dict[str, int]) -> dict[str, Path]:
+    """``overlay_<branch>.png`` per branch: the image of that branch nearest the picked stamp."""
+    import cv2
+
+    written = {}
+    for branch, stamp in picks.items():
+        cands = [(abs(t - stamp), t, px) for t, b, px in images if b == branch]
+        if cands:
+            _, _, px = min(cands, key=lambda c: c[0])
+            path = out_dir / f"overlay_{branch}.png"
+            cv2.imwrite(str(path), np.ascontiguousarray(px[:, :, ::-1]))
+            written[branch] = path
+    return written
 
 
 def node_params(extrinsics: dict, checkpoint: str | None) -> list[str]:
     """The demo's ``-p`` overrides: diagnostics every cycle, all modes drawn, the recording's rig."""
-    params = ["cycle.diagnostics_period_s:=0.0", "markers.max_modes:=20"]
+    params = ["cycle.diagnostics_period_s:=0.0", "markers.max_modes:=20", f"topics.overlay:={OVERLAY_TOPIC}",
+              "overlay.rate_hz:=2.0", "overlay.compressed:=false"]
     lidar, cam = extrinsics.get("lidar", {}), extrinsics.get("camera_front", {})
     for name, value in (("extrinsics.lidar_xyz_m", lidar.get("xyz_m")), ("extrinsics.lidar_rpy_rad", lidar.get("rpy_rad")),
                         ("extrinsics.camera_xyz_m", cam.get("body_xyz_m")), ("extrinsics.camera_rpy_rad", cam.get("body_rpy_rad"))):
@@ -76,11 +121,22 @@ def cycles_from_outputs(probe: PredictorProbe) -> list[CycleRecord]:
         branch = branch_at.get(t)
         for m in arr.markers[1:]:
             b, _, mode = m.ns.partition("/mode_")
+            if not mode.isdigit():  # text labels (ns <branch>/label)
+                continue
             branch = branch or b
-            modes.setdefault(int(m.id), {})[int(mode)] = np.array([[p.x, p.y] for p in m.points[1:]])
+            # alpha = 0.15 + 0.85 sqrt(p) (core.markers.probability_alpha): the probability back
+            p = ((float(m.color.a) - MIN_ALPHA) / (1.0 - MIN_ALPHA)) ** 2
+            modes.setdefault(int(m.id), {})[int(mode)] = (np.array([[q.x, q.y] for q in m.points[1:]]), p)
         ids = np.array(sorted(modes), dtype=np.int64)
-        traj = np.stack([np.stack([modes[i][r] for r in sorted(modes[i])]) for i in ids]) if len(ids) else None
-        cycles.append(CycleRecord(t, branch or "?", backend.get(t, "?"), latency.get(t), ids, traj))
+        traj = probs = None
+        if len(ids):  # agents with fewer modes (probability-0 modes are not drawn) repeat their last one at p = 0
+            k = max(len(modes[i]) for i in ids)
+            rows = [[modes[i][r] for r in sorted(modes[i])] for i in ids]
+            traj = np.stack([np.stack([r[min(j, len(r) - 1)][0] for j in range(k)]) for r in rows])
+            probs = np.array([[r[j][1] if j < len(r) else 0.0 for j in range(k)] for r in rows])
+            probs = probs / np.maximum(probs.sum(axis=1, keepdims=True), 1e-9)
+        cycles.append(CycleRecord(t, branch or "?", backend.get(t, "?"), latency.get(t), ids, traj,
+                                  probabilities=probs))
     return cycles
 
 
@@ -131,7 +187,7 @@ def birdseye_panel(title, cycle, tracks, ego, truth, bag, T_ego_from_lidar):
     ego_stamps = np.array(sorted(ego))
     pose = ego[int(ego_stamps[np.argmin(np.abs(ego_stamps - cycle.stamp_ns))])]
     past_stamps = stamps[(stamps <= cycle.stamp_ns) & (stamps > cycle.stamp_ns - 2 * NS_PER_S)]
-    past, predicted, true = {}, {}, {}
+    past, predicted, true, probabilities = {}, {}, {}, {}
     for k, tid in enumerate(cycle.track_ids):
         pts = []
         for t in past_stamps:
@@ -142,11 +198,13 @@ def birdseye_panel(title, cycle, tracks, ego, truth, bag, T_ego_from_lidar):
         if pts:
             past[int(tid)] = np.array(pts)
         predicted[int(tid)] = cycle.trajectories[k]
+        if cycle.probabilities is not None:
+            probabilities[int(tid)] = cycle.probabilities[k]
         gt = truth(int(tid), cycle.stamp_ns) if truth else None
         if gt is not None:
             true[int(tid)] = gt
     return {"title": title, "ego_xy": pose.xy_m, "points_xy": cloud_in_odom(bag, cycle.stamp_ns, pose, T_ego_from_lidar),
-            "past": past, "predicted": predicted, "truth": true}
+            "past": past, "predicted": predicted, "truth": true, "probabilities": probabilities}
 
 
 def print_summary(summary: dict, paths: dict) -> None:
@@ -211,6 +269,8 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init(domain_id=args.domain_id)
     probe = PredictorProbe()
     executor = spin_in_background(probe)
+    overlays = OverlayCollector()
+    executor.add_node(overlays)
     try:
         if not probe.wait_for_predictor(60.0):
             logger.error("the node did not come up within 60 s; see %s", node_log)
@@ -256,15 +316,19 @@ def main(argv: list[str] | None = None) -> int:
     T_ego_from_lidar = se3_from_xyz_rpy(extrinsics.get("lidar", {}).get("xyz_m", (1.0, 0.0, 1.8)),
                                         extrinsics.get("lidar", {}).get("rpy_rad", (0.0, 0.0, 0.0)))
     panels = []
+    picks: dict[str, int] = {}
     for branch, t_pick in (("lidar", mute.start_s - 2.0), ("rgb", (mute.start_s + mute.end_s) / 2)):
         candidates = [c for c in cycles if c.branch == branch and c.track_ids is not None and len(c.track_ids)]
         if candidates:
             c = min(candidates, key=lambda c: abs((c.stamp_ns - start_ns) / NS_PER_S - t_pick))
+            picks[branch] = c.stamp_ns
             panels.append(birdseye_panel(f"{branch} branch at t = {(c.stamp_ns - start_ns) / NS_PER_S:.1f} s ({c.backend})",
                                          c, tracks, ego, truth, bag, T_ego_from_lidar))
     paths = {"summary JSON": summary_path, "timeline PNG": timeline_png, "outputs bag": outputs_bag, "node log": node_log}
     if panels:
         paths["bird's-eye PNG"] = plot_birdseye(args.out / "birdseye.png", panels)
+    for branch, path in write_overlay_pngs(args.out, overlays.images, picks).items():
+        paths[f"overlay PNG ({branch})"] = path
     print_summary(summary, paths)
     ok = summary["cycles"] > 0 and summary["silent_cycles"] == 0 and summary["failover_delay_s"] is not None
     return 0 if ok else 1

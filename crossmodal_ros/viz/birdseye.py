@@ -10,11 +10,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from crossmodal_ros.core.markers import probability_alpha  # noqa: E402
+
 
 def plot_birdseye(path: Path, panels: list[dict], extent_m: float = 45.0) -> Path:
     """One subplot per panel. A panel has ``title``, ``ego_xy`` (2,), optional ``points_xy``
-    (N, 2), ``past`` {track: (T, 2)}, ``predicted`` {track: (N, T, 2)}, ``truth`` {track: (T, 2)};
-    all in the odometry frame, metres."""
+    (N, 2), ``past`` {track: (T, 2)}, ``predicted`` {track: (K, T, 2)}, ``truth`` {track: (T, 2)},
+    optional ``probabilities`` {track: (K,)} (the modes are then drawn with alpha and width by
+    probability, as the markers; probability-0 modes left out); all in the odometry frame, metres."""
     fig, axes = plt.subplots(1, len(panels), figsize=(7 * len(panels), 7), squeeze=False)
     for ax, panel in zip(axes[0], panels):
         ex, ey = panel["ego_xy"]
@@ -22,10 +25,17 @@ def plot_birdseye(path: Path, panels: list[dict], extent_m: float = 45.0) -> Pat
         if pts is not None and len(pts):
             ax.scatter(pts[:, 0], pts[:, 1], s=0.3, c="0.6", alpha=0.5, linewidths=0, label="LiDAR points")
         first = True
+        probs = panel.get("probabilities") or {}
         for tid, modes in panel.get("predicted", {}).items():
+            p = probs.get(tid)
             for n, mode in enumerate(modes):
-                ax.plot(mode[:, 0], mode[:, 1], "-", color="tab:red", lw=1.0, alpha=max(0.15, 0.9 - 0.04 * n),
-                        label="predicted" if first else None)
+                if p is not None and p[n] <= 0:
+                    continue
+                alpha = probability_alpha(p[n]) if p is not None else max(0.15, 0.9 - 0.04 * n)
+                lw = 0.6 + 2.4 * np.sqrt(p[n]) if p is not None else 1.0
+                ax.plot(mode[:, 0], mode[:, 1], "-", color="tab:red", lw=lw, alpha=alpha,
+                        label=("predicted modes (alpha, width = probability)" if p is not None else "predicted")
+                        if first else None)
                 first = False
         for i, (tid, past) in enumerate(panel.get("past", {}).items()):
             ax.plot(past[:, 0], past[:, 1], "-o", color="tab:blue", ms=2, lw=1.5, label="past (tracks)" if i == 0 else None)
