@@ -8,12 +8,13 @@ branch the *first* run was on at that cycle (``lidar``, ``rgb``, ``motion_only``
 the part of the view in ``metrics.evaluation``'s layout, so the result is
 ``results[method][block][branch]`` with the usual cells (``per_class`` included) and
 
-- ``N=<n>``: best of the run's ``samples`` (N raw draws) when the cycle carries them, else of its
-  published trajectories (best by ADE at 4 s, as the paper);
+- ``N=1``: the published most probable mode (mode 0) of every method; ``N=<n>``: best of the
+  run's ``samples`` (its N raw draws, best by ADE at 4 s as the paper) when the cycles carry them;
 - ``K=6``: AV2 metrics on the published modes with their probabilities (a kinematic baseline:
   one mode, probability 1), smoothness beside the true futures';
-- ``served``: cycles per backend that produced the scored rows of that method and branch, so a
-  row labelled with a model name says whether the model served it.
+- ``served``: per branch (or view), the scored cycles counted by ``"<branch>: <backend>"``, so a
+  row labelled with a model name says whether the model served it (a model run's
+  ``motion_only`` cycles are served by constant velocity).
 
 ``truth`` is duck-typed (``data.truth_lookup.TruthLookup``): ``truth(track_id, stamp_ns)`` ->
 (T, 2) odom future or None, ``truth.class_of(track_id, stamp_ns)`` -> class id or -1.
@@ -54,9 +55,11 @@ def _rows(cycles: list[CycleRecord]) -> dict[tuple[int, int], tuple[CycleRecord,
 
 
 def score_runs(runs: dict[str, list[CycleRecord]], truth, recording: str = "run", dt_s: float = 0.4, steps: int = 10,
-               k_modes: int = K_MODES, row_filter: RowFilter | None = None) -> tuple[dict, EvaluationRecords]:
-    """``runs``: method name -> its cycles (the first run's branches group the rows). Returns
-    ``(results, records)`` (see the module docstring); ``records`` holds the per-agent rows."""
+               k_modes: int = K_MODES, row_filter: RowFilter | None = None, view: str | None = None
+               ) -> tuple[dict, EvaluationRecords]:
+    """``runs``: method name -> its cycles (the first run's branches group the rows, or all rows go
+    to one ``view`` when given). Returns ``(results, records)`` (see the module docstring);
+    ``records`` holds the per-agent rows."""
     names = list(runs)
     if not names:
         return {}, EvaluationRecords()
@@ -76,7 +79,7 @@ def score_runs(runs: dict[str, list[CycleRecord]], truth, recording: str = "run"
             cls = int(first_cycle.class_ids[first_k])
         if row_filter is not None and not row_filter(tid, stamp, fut, cls):
             continue
-        per_branch.setdefault(first_cycle.branch, []).append((stamp, tid, fut, cls))
+        per_branch.setdefault(view or first_cycle.branch, []).append((stamp, tid, fut, cls))
     records = EvaluationRecords()
     served: dict[tuple[str, str], Counter] = {}
     for branch, rows in sorted(per_branch.items()):
@@ -87,16 +90,20 @@ def score_runs(runs: dict[str, list[CycleRecord]], truth, recording: str = "run"
         add_smoothness(table, GROUND_TRUTH, "future", gt)
         for name in names:
             cyc = [by_run[name][(r[0], r[1])] for r in rows]
-            served[(name, branch)] = Counter(c.backend for c, _ in {id(c): (c, k) for c, k in cyc}.values())
+            served[(name, branch)] = Counter(f"{c.branch}: {c.backend}" for c, _ in {id(c): (c, k) for c, k in cyc}.values())
             modes = _stack([np.asarray(c.trajectories[k], dtype=np.float64)[:, :steps] for c, k in cyc])
             probs = _stack([_probabilities(c, k) for c, k in cyc])
             has_samples = all(c.samples is not None for c, _ in cyc)
-            draws = _stack([np.asarray(c.samples[k], dtype=np.float64)[:, :steps] for c, k in cyc]) if has_samples else modes
-            n = draws.shape[1]
-            ade, fde = displacement_errors(draws, gt, dt_s)
-            a, f, _ = best_of_n(nan_safe(ade), fde)
-            table.add(name, f"N={n}", "minADE", a)
-            table.add(name, f"N={n}", "minFDE", f)
+            blocks = {"N=1": modes[:, :1]}  # the published most probable mode
+            if has_samples:
+                draws = _stack([np.asarray(c.samples[k], dtype=np.float64)[:, :steps] for c, k in cyc])
+                blocks[f"N={draws.shape[1]}"] = draws
+            for block, draws in blocks.items():
+                ade, fde = displacement_errors(draws, gt, dt_s)
+                a, f, _ = best_of_n(nan_safe(ade), fde)
+                table.add(name, block, "minADE", a)
+                table.add(name, block, "minFDE", f)
+            add_smoothness(table, name, "N=1", modes[:, 0])
             score_modes(table, name, modes[:, :k_modes], probs[:, :k_modes], gt, dt_s, k_modes)
     results = results_from_errors(records)
     for (name, branch), counts in served.items():

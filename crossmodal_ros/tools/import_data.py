@@ -2,8 +2,9 @@
 
     crossmodal-import av2 LOG_DIR --out DIR            AV2 sensor log -> DIR/bag + ground_truth.npz + sidecars
     crossmodal-import av2-score DIR --checkpoint C --json J
-                                                       predict-bag engine over DIR/bag (model and constant
-                                                       velocity), minADE/minFDE 1-4 s + SR per class, moving only
+                                                       predict-bag engine over DIR/bag: the model and the
+                                                       baselines on the same cycles, per class, all and moving
+                                                       agents, which branch/backend served the rows (+ .md, .npz)
     crossmodal-import eth-ucy --split train --obs 8 --pred 12 --out DS
                                                        ETH/UCY windows -> TrajectoryDataset (crossmodal-train)
 """
@@ -17,12 +18,12 @@ import sys
 from pathlib import Path
 
 import numpy as np
+
 from crossmodal_ros.core.stamps import NS_PER_S
 
 LOG = logging.getLogger("crossmodal-import")
 #: An agent is "moving" when its true position 4 s ahead is at least this far from its current one.
 MOVING_MIN_DISPLACEMENT_M = 1.0
-SCORED_CLASSES = {"vehicle": ("car", "truck", "bus"), "pedestrian": ("pedestrian",), "cyclist": ("cyclist",)}
 
 
 def _cmd_av2(args) -> int:
@@ -35,97 +36,74 @@ def _cmd_av2(args) -> int:
     return 0
 
 
-def score_cycles(cycles, gt_path: Path, dt_s: float = 0.4, steps: int = 10,
-                 moving_min_m: float = MOVING_MIN_DISPLACEMENT_M) -> dict:
-    """Per scored class group ('vehicle', 'pedestrian', 'cyclist'; moving and all) one
-    ``tables.summarize`` cell (minADE/minFDE 1-4 s, SR 1/1.5/2 m, count) of best-of-N (by ADE@4s)."""
-    from crossmodal_ros.core.types import AGENT_CLASSES
-    from crossmodal_ros.data.truth_lookup import TruthLookup
-    from crossmodal_ros.metrics.displacement import best_of_n, displacement_errors
-    from crossmodal_ros.metrics.tables import summarize
+def moving_filter(truth, moving_min_m: float = MOVING_MIN_DISPLACEMENT_M):
+    """Row filter of ``metrics.run_scoring``: the agent's true position 4 s ahead is at least
+    ``moving_min_m`` from its true position now."""
 
-    truth = TruthLookup(gt_path, steps, dt_s)
-    gt = np.load(gt_path)
-    now = {(int(s), int(a)): (float(x), float(y), int(c)) for s, a, x, y, c in
-           zip(gt["stamp_ns"], gt["agent_id"], gt["x_m"], gt["y_m"], gt["class_id"])}
-    acc: dict[str, list] = {}
-    for c in cycles:
-        if c.trajectories is None or c.track_ids is None:
-            continue
-        for k, tid in enumerate(c.track_ids):
-            fut = truth(int(tid), c.stamp_ns)
-            cur = now.get((int(c.stamp_ns), int(tid)))
-            if fut is None or cur is None:
-                continue
-            modes = np.asarray(c.trajectories[k])[:, :steps]
-            if modes.shape[1] < steps:
-                continue
-            ade, fde = displacement_errors(modes[None], fut[None], dt_s)
-            a, f, _ = best_of_n(ade, fde)
-            cls = AGENT_CLASSES[cur[2]]
-            moving = float(np.hypot(fut[-1, 0] - cur[0], fut[-1, 1] - cur[1])) >= moving_min_m
-            for group, members in SCORED_CLASSES.items():
-                if cls in members:
-                    acc.setdefault(f"{group}/all", []).append((a[0], f[0]))
-                    if moving:
-                        acc.setdefault(f"{group}/moving", []).append((a[0], f[0]))
-    out = {}
-    for key, rows in sorted(acc.items()):
-        a = np.array([r[0] for r in rows])
-        f = np.array([r[1] for r in rows])
-        out[key] = summarize(a, f, "bev")
-    return out
+    def keep(track_id: int, stamp_ns: int, future: np.ndarray, class_id: int) -> bool:
+        now = truth.position_now(track_id, stamp_ns)
+        return now is not None and float(np.hypot(*(future[-1] - now))) >= moving_min_m
+
+    return keep
 
 
-def av2_markdown(results: dict) -> str:
-    """Rows method x class group: minADE / minFDE at 1-4 s and SR at 1 / 2 m (FDE@4s)."""
-    head = ("| method | agents | count | minADE 1/2/3/4 s | minFDE 1/2/3/4 s | SR 1 m | SR 2 m |\n"
-            "|---|---|---|---|---|---|---|")
-    rows = [head]
-    for method, by_n in results.items():
-        if method.startswith("_"):
-            continue
-        for n_key, by_view in by_n.items():
-            if not n_key.startswith("N="):
-                continue
-            for group, c in by_view["bev"].items():
-                ade = " / ".join(f"{c['minADE'][h]:.2f}" for h in ("1s", "2s", "3s", "4s"))
-                fde = " / ".join(f"{c['minFDE'][h]:.2f}" for h in ("1s", "2s", "3s", "4s"))
-                rows.append(f"| {method} {n_key} | {group} | {c['count']} | {ade} | {fde} | "
-                            f"{c['SR']['1.0m']:.2f} | {c['SR']['2.0m']:.2f} |")
-    return "\n".join(rows)
+def model_served(summary_backends: dict, baseline_names) -> int:
+    """Cycles a run's model served (backends other than the kinematic fallbacks)."""
+    return int(sum(n for b, n in summary_backends.items() if b not in baseline_names))
 
 
 def _cmd_av2_score(args) -> int:
     from crossmodal_ros.core.node_config import node_config_from_params_file
-    from crossmodal_ros.offline.bag_run import run_bag
+    from crossmodal_ros.core.predictor import BASELINE_PREDICTORS, CONSTANT_VELOCITY
+    from crossmodal_ros.data.truth_lookup import TruthLookup
+    from crossmodal_ros.metrics.evaluation import EvaluationRecords
+    from crossmodal_ros.metrics.run_scoring import score_runs
+    from crossmodal_ros.metrics.tables import results_to_markdown
+    from crossmodal_ros.offline.bag_run import DEFAULT_BASELINES, run_bag
 
     rec = Path(args.recording)
     bag = rec / "bag" if (rec / "bag").is_dir() else rec
     gt_path = bag.parent / "ground_truth.npz"
+    steps, dt_s = 10, 0.4
+    truth = TruthLookup(gt_path, steps, dt_s)
+    name = args.name if args.checkpoint else CONSTANT_VELOCITY
+    config = node_config_from_params_file(args.params_file, {"model.checkpoint": args.checkpoint or CONSTANT_VELOCITY,
+                                                             "model.num_samples": args.samples})
+    # one engine run: the model (or constant velocity) and every baseline on the very same windows
+    run = run_bag(bag, config, [], None, None, progress=False, baselines=DEFAULT_BASELINES)
+    runs = {name: run.cycles, **run.baseline_cycles}
+    served = model_served(run.summary.get("backends", {}), BASELINE_PREDICTORS)
+    warning = None
+    if args.checkpoint and served == 0:
+        warning = (f"the model never ran: every cycle was served by {sorted(run.summary.get('backends', {}))} "
+                   f"(branches {sorted({c.branch for c in run.cycles})}); the '{name}' rows are that fallback, "
+                   "not the model (a log without LiDAR sweeps runs motion_only)")
+        LOG.warning("WARNING: %s", warning)
+    results_all, rec_all = score_runs(runs, truth, rec.name, dt_s, steps, view="bev")
+    results_moving, rec_moving = score_runs(runs, truth, rec.name, dt_s, steps, view="bev_moving",
+                                            row_filter=moving_filter(truth, args.moving_min_m))
     results: dict = {"_meta": {"recording": str(rec), "moving_min_displacement_m": args.moving_min_m,
-                               "note": "best of N by ADE@4s; a (track, stamp) is scored when its true 4 s future "
-                                       "is inside the log"}}
-    methods = [("constant_velocity", "constant_velocity")]
-    if args.checkpoint:
-        methods.insert(0, (args.name, args.checkpoint))
-    for name, ckpt in methods:
-        config = node_config_from_params_file(args.params_file, {"model.checkpoint": ckpt,
-                                                                 "model.num_samples": args.samples})
-        run = run_bag(bag, config, [], None, None, progress=False)
-        n = 1 if name == "constant_velocity" else args.samples
-        cells = score_cycles(run.cycles, gt_path)
-        results.setdefault(name, {})[f"N={n}"] = {"bev": cells}
-        results[name]["branches"] = dict(run.summary.get("backends", {}))
-        results[name]["branch_timeline"] = run.summary.get("branch_timeline")
-        for key, cell in cells.items():
-            LOG.info("%s N=%d %s: minADE@4s %.2f minFDE@4s %.2f SR2m %.2f (%d)", name, n, key,
-                     cell["minADE"]["4s"], cell["minFDE"]["4s"], cell["SR"]["2.0m"], cell["count"])
-        if args.plot and (name != "constant_velocity" or not args.checkpoint):
-            plot_cycle(run.cycles, gt_path, args.plot, f"{rec.name[:8]}: {name} N={n}", args.plot_time_s)
+                               "model_cycles": served, "backends": run.summary.get("backends", {}),
+                               "branch_timeline": run.summary.get("branch_timeline"), "warning": warning,
+                               "note": "every method on the same (stamp, track) rows: view 'bev' = all agents with "
+                                       "a complete 4 s future, 'bev_moving' = those moving at least "
+                                       f"{args.moving_min_m} m in 4 s; 'served' = branch: backend of the scored "
+                                       "cycles; docs/evaluation.md"}}
+    for part in (results_all, results_moving):
+        for method, blocks in part.items():
+            for block, by_view in blocks.items():
+                results.setdefault(method, {}).setdefault(block, {}).update(by_view)
+    records = EvaluationRecords(tables={**rec_all.tables, **rec_moving.tables})
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)
     Path(args.json).write_text(json.dumps(results, indent=2, default=str))
-    print(av2_markdown(results))
+    np.savez_compressed(Path(args.json).with_suffix(".npz"), **records.to_npz_arrays())
+    md = results_to_markdown({k: v for k, v in results.items() if not k.startswith("_")})
+    if warning:
+        md = f"**WARNING: {warning}**\n\n" + md
+    Path(args.json).with_suffix(".md").write_text(md + "\n")
+    print(md)
+    if args.plot:
+        plot_cycle(run.cycles, gt_path, args.plot, f"{rec.name[:8]}: {name}", args.plot_time_s)
     return 0
 
 

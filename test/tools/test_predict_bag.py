@@ -39,7 +39,7 @@ def test_predict_bag_summary_and_output_bag(tiny_bag, tmp_path):
     assert cv["count"] > 0 and set(cv["per_class"]) >= {"all", "car", "pedestrian"}
     for name in ("kalman_cv", "kalman_ctrv"):  # the baselines on the very same rows
         assert s["metrics"][name]["N=1"]["lidar"]["count"] == cv["count"]
-        assert s["metrics"][name]["served"]["lidar"] == {name: s["metrics"][name]["served"]["lidar"][name]}
+        assert list(s["metrics"][name]["served"]["lidar"]) == [f"lidar: {name}"]
     assert s["metrics"]["constant_velocity"]["K=6"]["lidar"]["num_modes"] == 1
     with AnyReader([out]) as reader:
         topics = {c.topic: c.msgcount for c in reader.connections}
