@@ -1,11 +1,19 @@
-"""Best-of-N ADE/FDE on ETH/UCY (per scene + average), model beside constant velocity.
+"""Best-of-N ADE/FDE on ETH/UCY (per scene + average), model beside the kinematic baselines.
 
     python -m crossmodal_ros.tools.evaluate_eth_ucy --checkpoint C.pt --split val --json out.json
     python -m crossmodal_ros.tools.evaluate_eth_ucy --checkpoint C.pt --split-dir DIR --json out.json
 
-``--checkpoint`` may contain ``{scene}`` (one model per leave-one-out fold) or be one file for
-every scene; without a checkpoint only constant velocity is scored (then give ``--obs/--pred``).
+``--checkpoint`` may contain ``{scene}`` (one model per leave-one-out fold: each scene's folder,
+or each ``--split-dir NAME=DIR``, is scored by the checkpoint of its name, e.g.
+``--checkpoint models/eth_ucy_8_12_{scene}.pt --split-dir eth=/data/eth/test``) or be one file for
+every scene; without a checkpoint only the baselines are scored (then give ``--obs/--pred``).
 The observed/predicted steps come from the checkpoint's ``inputs_config`` (8/12 or 5/10).
+Baselines on the same targets: ``constant_velocity``, ``kalman_cv``, ``kalman_ctrv`` (no lane graph
+here, so no lane following). The Kalman noise comes from ``--kalman-noise`` (default
+``config/kalman_noise_eth_ucy.yaml`` when it exists: fitted by ``tools/fit_kalman.py`` on the
+ETH/UCY training files, ``crossmodal-import eth-ucy --split train``; else the synthetic corpus'
+``config/kalman_noise.yaml`` pedestrian values, and the JSON says so). Per-agent errors (scene,
+frame, pedestrian id, class, per method) go beside the JSON (``.npz``) for ``crossmodal-compare``.
 
 Metrics (the usual protocol): targets are pedestrians present at all ``obs + pred`` frames;
 ADE = mean L2 over all predicted steps, FDE = L2 at the last one; min over the N samples taken
@@ -45,12 +53,18 @@ def per_agent_errors(pred: np.ndarray, gt: np.ndarray) -> tuple[np.ndarray, np.n
 
 
 def score_windows(windows, model, num_samples: int, pred_steps: int, batch_windows: int = 32, seed: int = 0,
-                  num_neighbors: int = 8) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """method -> (minADE per target, minFDE per target) over the windows."""
-    from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
+                  num_neighbors: int = 8, baselines: dict | None = None, rows: dict | None = None
+                  ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """method -> (minADE per target, minFDE per target) over the windows; ``baselines``: name ->
+    forecast ``(past, valid, class_ids, dt_s, steps)`` (default: constant velocity only).
+    ``rows``, when given, receives the targets' ``recording`` (scene file), ``stamp_ns`` (frame),
+    ``track_id`` (pedestrian id) and ``class_id`` in the same order."""
+    from crossmodal_ros.core.predictor import constant_velocity_baseline
     from crossmodal_ros.data.eth_ucy import DT_S, batch_windows as make_batch, target_mask
 
-    out: dict[str, list] = {CV: ([], [])}
+    baselines = baselines or {CV: constant_velocity_baseline}
+    out: dict[str, list] = {name: ([], []) for name in baselines}
+    meta: dict[str, list] = {"recording": [], "stamp_ns": [], "track_id": [], "class_id": []}
     gen = None
     if model is not None:
         import torch
@@ -64,11 +78,17 @@ def score_windows(windows, model, num_samples: int, pred_steps: int, batch_windo
         if not mask.any():
             continue
         gt = batch["bev_future_m"].numpy()[mask]
-        cv = constant_velocity_forecast(batch["bev_past_m"].numpy()[mask], batch["past_valid"].numpy()[mask],
-                                        DT_S, pred_steps)
-        a, f = per_agent_errors(cv, gt)
-        out[CV][0].append(a)
-        out[CV][1].append(f)
+        b_idx = np.nonzero(mask)[0]
+        meta["recording"].append(np.array([chunk[b].source for b in b_idx]))
+        meta["stamp_ns"].append(batch["stamp_ns"].numpy()[b_idx])
+        meta["track_id"].append(batch["track_ids"].numpy()[mask])
+        meta["class_id"].append(batch["class_ids"].numpy()[mask])
+        for name, forecast in baselines.items():
+            traj = forecast(batch["bev_past_m"].numpy()[mask], batch["past_valid"].numpy()[mask],
+                            batch["class_ids"].numpy()[mask], DT_S, pred_steps)
+            a, f = per_agent_errors(traj, gt)
+            out[name][0].append(a)
+            out[name][1].append(f)
         if model is not None:
             import torch
 
@@ -77,6 +97,8 @@ def score_windows(windows, model, num_samples: int, pred_steps: int, batch_windo
             a, f = per_agent_errors(pos.numpy()[mask], gt)
             out["model"][0].append(a)
             out["model"][1].append(f)
+    if rows is not None:
+        rows.update({k: np.concatenate(v) if v else np.zeros(0) for k, v in meta.items()})
     return {k: (np.concatenate(v[0]) if v[0] else np.zeros(0), np.concatenate(v[1]) if v[1] else np.zeros(0))
             for k, v in out.items()}
 
@@ -88,8 +110,9 @@ def cell(ade: np.ndarray | float, fde: np.ndarray | float, horizon: str, count: 
 
 
 def evaluate_sets(sets: dict[str, list[Path]], checkpoint: str | None, obs: int, pred: int, samples: list[int],
-                  seed: int = 0) -> dict:
-    """sets: name -> files. Returns the results dict (see module docstring)."""
+                  seed: int = 0, baselines: dict | None = None, per_agent: dict | None = None) -> dict:
+    """sets: name -> files. Returns the results dict (see module docstring); ``per_agent``, when
+    given, receives the npz arrays (``bev/<meta>``, ``bev/<method>/N=<n>/minADE|minFDE``)."""
     from crossmodal_ros.data.eth_ucy import DT_S, load_windows
 
     horizon = f"{pred * DT_S:g}s"
@@ -116,10 +139,19 @@ def evaluate_sets(sets: dict[str, list[Path]], checkpoint: str | None, obs: int,
             num_neighbors = 8
         windows = load_windows(files, obs, pred)
         for n in samples:
-            errs = score_windows(windows, model, n, pred, seed=seed, num_neighbors=num_neighbors)
+            rows: dict = {}
+            errs = score_windows(windows, model, n, pred, seed=seed, num_neighbors=num_neighbors, baselines=baselines,
+                                 rows=rows)
+            if per_agent is not None:
+                for k, v in rows.items():
+                    if n == samples[0]:
+                        per_agent.setdefault(f"bev/{k}", []).append(v)
             for key, (a, f) in errs.items():
-                method = method_name if key == "model" else CV
+                method = method_name if key == "model" else key
                 per_scene.setdefault((method, n), {})[name] = cell(a, f, horizon)
+                if per_agent is not None:  # one value per agent: the full horizon
+                    per_agent.setdefault(f"bev/{method}/N={n}/minADE", []).append(a)
+                    per_agent.setdefault(f"bev/{method}/N={n}/minFDE", []).append(f)
                 LOG.info("%s N=%d %s: minADE %.3f minFDE %.3f (%d agents)", method, n, name,
                          np.mean(a), np.mean(f), a.size)
     for (method, n), scenes in per_scene.items():
@@ -223,22 +255,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--markdown", default=None)
     p.add_argument("--plot", default=None, help="PNG of one window's predictions (first set)")
     p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--kalman-noise", default=None,
+                   help="Kalman noise YAML (default: config/kalman_noise_eth_ucy.yaml, else config/kalman_noise.yaml)")
     args = p.parse_args(argv)
     logging.basicConfig(level="INFO", format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     import torch
 
     torch.set_num_threads(args.threads)
     obs, pred = args.obs, args.pred
-    if args.checkpoint:
-        from crossmodal_ros.inference.checkpoint import load_checkpoint
-
-        first = args.checkpoint.format(scene=args.scenes[0] if not args.split_dir else "x")
-        if "{scene}" in args.checkpoint and args.split_dir:
-            raise SystemExit("--split-dir needs a single --checkpoint (no {scene})")
-        ic = load_checkpoint(first)["inputs_config"]
-        obs, pred = ic["observed_steps"], ic["predicted_steps"]
-    if obs is None or pred is None:
-        raise SystemExit("without --checkpoint give --obs and --pred")
     if args.split_dir:
         sets = {}
         for item in args.split_dir:
@@ -247,9 +271,23 @@ def main(argv: list[str] | None = None) -> int:
     else:
         root = Path(args.data_root) if args.data_root else default_data_root()
         sets = {s: split_files(root, s, args.split) for s in args.scenes}
+    checkpoints: dict[str, str] = {}
+    if args.checkpoint:
+        from crossmodal_ros.inference.checkpoint import load_checkpoint
+
+        # {scene} takes each set's name: a --split-dir is scored by the model of the fold it names
+        checkpoints = {name: args.checkpoint.format(scene=name) for name in sets}
+        missing = {n: c for n, c in checkpoints.items() if not Path(c).is_file()}
+        if missing:
+            raise SystemExit(f"checkpoint not found for {missing}; with {{scene}} in --checkpoint name each "
+                             "--split-dir NAME=DIR after its fold's scene (e.g. eth=/data/eth/test)")
+        ic = load_checkpoint(next(iter(checkpoints.values())))["inputs_config"]
+        obs, pred = ic["observed_steps"], ic["predicted_steps"]
+    if obs is None or pred is None:
+        raise SystemExit("without --checkpoint give --obs and --pred")
     results = evaluate_sets(sets, args.checkpoint, obs, pred, args.samples, args.seed)
     results["_meta"] = {"obs": obs, "pred": pred, "sets": {k: [str(f) for f in v] for k, v in sets.items()},
-                        "checkpoint": args.checkpoint, "samples": args.samples}
+                        "checkpoint": args.checkpoint, "checkpoints": checkpoints, "samples": args.samples}
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)
     Path(args.json).write_text(json.dumps(results, indent=2))
     table = markdown_table({k: v for k, v in results.items() if k != "_meta"}, max(args.samples))

@@ -148,3 +148,48 @@ def test_real_split_dir_cv_in_expected_range(tmp_path):
     cell = res["constant_velocity"]["N=20"]["bev"]["val"]
     assert 0.3 < cell["minADE"]["4.8s"] < 0.7 and 0.6 < cell["minFDE"]["4.8s"] < 1.5
     assert res["social_stgcnn (published)"]["N=20"]["bev"]["average"]["minADE"]["4.8s"] == 0.44
+
+
+def _tiny_checkpoint(path: Path, zero: bool) -> Path:
+    """An untrained 2/2 trajectory-only checkpoint; ``zero``: every weight 0, so the decoder's
+    residual is 0 and the prediction is exactly the constant-velocity prior."""
+    import torch
+
+    from crossmodal_ros.inference.checkpoint import make_checkpoint, save_checkpoint
+    from crossmodal_ros.networks.registry import build_model, resolve_model_config
+    from crossmodal_ros.training.config import load_experiment_config
+
+    torch.manual_seed(0)
+    cfg = load_experiment_config(str(Path(__file__).resolve().parents[2] / "config/train/eth_ucy.yaml"), [])
+    inputs = eth_ucy.inputs_config(2, 2)
+    model_cfg = resolve_model_config(cfg.model, inputs)
+    model = build_model(model_cfg, inputs)
+    if zero:
+        with torch.no_grad():
+            for p in model.parameters():
+                p.zero_()
+    return save_checkpoint(path, make_checkpoint(model, model_cfg, inputs))
+
+
+def test_scene_checkpoint_pattern_with_split_dirs(tmp_path):
+    """``{scene}`` + ``--split-dir NAME=DIR``: each folder is scored by the checkpoint of its NAME."""
+    folder = tmp_path / "held_out"
+    write_file(folder / "a.txt", tiny_rows())  # ped 1 walks straight: constant velocity is exact
+    _tiny_checkpoint(tmp_path / "m_cv.pt", zero=True)
+    _tiny_checkpoint(tmp_path / "m_rand.pt", zero=False)
+    out = tmp_path / "res.json"
+    ev.main(["--checkpoint", str(tmp_path / "m_{scene}.pt"), "--split-dir", f"cv={folder}",
+             "--split-dir", f"rand={folder}", "--samples", "1", "--json", str(out)])
+    res = json.loads(out.read_text())
+    model = res["trajectory_only"]["N=1"]["bev"]
+    assert model["cv"]["minFDE"]["0.8s"] == 0.0  # zero weights -> the CV prior, exact here
+    assert model["rand"]["minFDE"]["0.8s"] > 0.0  # its own (random) checkpoint, not m_cv.pt
+    assert res["_meta"]["checkpoints"] == {"cv": str(tmp_path / "m_cv.pt"), "rand": str(tmp_path / "m_rand.pt")}
+
+
+def test_scene_checkpoint_pattern_names_missing_fold(tmp_path):
+    folder = tmp_path / "test"
+    write_file(folder / "a.txt", tiny_rows())
+    with pytest.raises(SystemExit, match="NAME=DIR"):
+        ev.main(["--checkpoint", str(tmp_path / "m_{scene}.pt"), "--split-dir", str(folder),
+                 "--json", str(tmp_path / "res.json")])
