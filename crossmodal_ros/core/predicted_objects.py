@@ -91,29 +91,34 @@ def uuid_of_track_id(track_id: int) -> bytes:
     return int(track_id & ((1 << 128) - 1)).to_bytes(16, "big")
 
 
-def path_yaws(xy: np.ndarray, initial_yaw: float, standstill_m: float = STANDSTILL_STEP_M) -> np.ndarray:
-    """(P, 2) positions, path[0] the current one -> (P,) yaw: ``initial_yaw`` at 0, then the
-    direction of each step from the previous point, held where a step is shorter than
-    ``standstill_m`` (the last moving direction, or ``initial_yaw`` before any)."""
+def path_yaws(xy: np.ndarray, initial_yaw, standstill_m: float = STANDSTILL_STEP_M) -> np.ndarray:
+    """(..., P, 2) positions, point 0 the current one -> (..., P) yaw: ``initial_yaw`` (...) at 0,
+    then the direction of each step from the previous point, held where a step is shorter than
+    ``standstill_m`` (the last moving direction, or ``initial_yaw`` before any). Vectorised over
+    the leading dimensions."""
     xy = np.asarray(xy, dtype=np.float64)
-    yaw = np.empty(xy.shape[0])
-    yaw[0] = initial_yaw
-    if xy.shape[0] > 1:
-        d = np.diff(xy, axis=0)
-        moving = np.hypot(d[:, 0], d[:, 1]) >= standstill_m
-        heading = np.arctan2(d[:, 1], d[:, 0])
-        idx = np.where(moving, np.arange(1, xy.shape[0]), 0)
-        last = np.maximum.accumulate(idx)  # index of the last moving step <= i (0 = none yet)
-        yaw[1:] = np.where(last > 0, heading[np.maximum(last, 1) - 1], initial_yaw)
+    init = np.broadcast_to(np.asarray(initial_yaw, dtype=np.float64), xy.shape[:-2])
+    P = xy.shape[-2]
+    yaw = np.empty(xy.shape[:-1])
+    yaw[..., 0] = init
+    if P > 1:
+        d = np.diff(xy, axis=-2)
+        moving = np.hypot(d[..., 0], d[..., 1]) >= standstill_m
+        heading = np.arctan2(d[..., 1], d[..., 0])
+        idx = np.where(moving, np.arange(1, P), 0)
+        last = np.maximum.accumulate(idx, axis=-1)  # index of the last moving step <= i (0 = none yet)
+        held = np.take_along_axis(heading, np.maximum(last, 1) - 1, axis=-1)
+        yaw[..., 1:] = np.where(last > 0, held, init[..., None])
     return yaw
 
 
-def _poses(xy: np.ndarray, z: float, yaw: np.ndarray) -> np.ndarray:
-    q = np.stack([np.zeros_like(yaw), np.zeros_like(yaw), np.sin(yaw / 2.0), np.cos(yaw / 2.0)], axis=1)
-    out = np.empty((xy.shape[0], 7))
-    out[:, :2] = xy
-    out[:, 2] = z
-    out[:, 3:] = q
+def _poses(xy: np.ndarray, z, yaw: np.ndarray) -> np.ndarray:
+    """(..., P, 2), z (...), yaw (..., P) -> (..., P, 7) x, y, z, qx, qy, qz, qw."""
+    out = np.zeros(xy.shape[:-1] + (7,))
+    out[..., :2] = xy
+    out[..., 2] = np.asarray(z, dtype=np.float64)[..., None]
+    out[..., 5] = np.sin(yaw / 2.0)
+    out[..., 6] = np.cos(yaw / 2.0)
     return out
 
 
@@ -142,12 +147,27 @@ def build_predicted_objects(predictions: Predictions | None, tracks: TrackedObje
     xy_out, yaw_out = transform_xy_yaw(T, tracks.xy_m, tracks.yaw_rad)
     det = tracks.details
     row_of: dict[int, int] = {}
-    if predictions is not None:
+    all_poses = probs = None
+    if predictions is not None and predictions.num_agents:
         row_of = {int(t): i for i, t in enumerate(predictions.track_ids)}
         traj = np.asarray(predictions.trajectories, dtype=np.float64)
-        probs = np.asarray(predictions.probabilities, dtype=np.float64)
+        probs = np.asarray(predictions.probabilities, dtype=np.float64).reshape(predictions.num_agents, -1)
         if traj.ndim == 3:
             traj = traj[:, None]
+        # every path of every predicted agent at once: the object's current pose, then the modes
+        obj_of_row = np.full(predictions.num_agents, -1)
+        for i, t in enumerate(tracks.track_ids):
+            r = row_of.get(int(t))
+            if r is not None:
+                obj_of_row[r] = i
+        have = obj_of_row >= 0
+        o = np.where(have, obj_of_row, 0)
+        K = traj.shape[1]
+        start = np.broadcast_to(xy_out[o][:, None, None, :], (len(o), K, 1, 2))
+        pts = np.concatenate([start, traj[:, :, : MAX_PATH_POSES - 1]], axis=2)
+        yaw0 = np.broadcast_to(yaw_out[o][:, None], (len(o), K))
+        all_poses = _poses(pts, np.broadcast_to(tracks.z_m[o][:, None], (len(o), K)), path_yaws(pts, yaw0))
+        finite = np.isfinite(all_poses).all(axis=(2, 3))
     rot = np.arctan2(T[1, 0], T[0, 0])
     objects, filled, stationary = [], 0, 0
     for i in range(tracks.num_objects):
@@ -181,10 +201,15 @@ def build_predicted_objects(predictions: Predictions | None, tracks: TrackedObje
             filled += row is None and cid not in stationary_classes
             modes = [(future, 1.0)]
         else:
-            order = np.argsort(-probs[row], kind="stable")
-            modes = [(traj[row, k], float(probs[row, k])) for k in order if probs[row, k] > 0][:MAX_PATHS]
-            total = sum(p for _, p in modes)
-            modes = [(xy, p / total) for xy, p in modes] if total > 0 else modes
+            order = [k for k in np.argsort(-probs[row], kind="stable") if probs[row, k] > 0 and finite[row, k]]
+            order = order[:MAX_PATHS]
+            total = float(sum(probs[row, k] for k in order))
+            for k in order:
+                poses = all_poses[row, k].copy()
+                poses[0] = pose0
+                paths.append(PredictedPath(poses=poses, time_step_s=time_step,
+                                           confidence=float(probs[row, k] / total) if total > 0 else 0.0))
+            modes = []
         for future, p in modes:
             future = np.asarray(future, dtype=np.float64)[: MAX_PATH_POSES - 1]
             if not np.all(np.isfinite(future)):
