@@ -30,7 +30,6 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import os
 from pathlib import Path
 
 import numpy as np
@@ -60,7 +59,8 @@ def score_windows(windows, model, num_samples: int, pred_steps: int, batch_windo
     ``rows``, when given, receives the targets' ``recording`` (scene file), ``stamp_ns`` (frame),
     ``track_id`` (pedestrian id) and ``class_id`` in the same order."""
     from crossmodal_ros.core.predictor import constant_velocity_baseline
-    from crossmodal_ros.data.eth_ucy import DT_S, batch_windows as make_batch, target_mask
+    from crossmodal_ros.data.eth_ucy import DT_S, target_mask
+    from crossmodal_ros.data.eth_ucy import batch_windows as make_batch
 
     baselines = baselines or {CV: constant_velocity_baseline}
     out: dict[str, list] = {name: ([], []) for name in baselines}
@@ -125,7 +125,10 @@ def evaluate_sets(sets: dict[str, list[Path]], checkpoint: str | None, obs: int,
         if checkpoint:
             path = checkpoint.format(scene=name)
             if path not in models:
-                from crossmodal_ros.inference.checkpoint import load_checkpoint, model_from_checkpoint
+                from crossmodal_ros.inference.checkpoint import (
+                    load_checkpoint,
+                    model_from_checkpoint,
+                )
 
                 ckpt = load_checkpoint(path)
                 ic = ckpt["inputs_config"]
@@ -203,7 +206,8 @@ def plot_window(checkpoint: str, files: list[Path], out_png: str, obs: int, pred
     import torch
 
     from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
-    from crossmodal_ros.data.eth_ucy import DT_S, batch_windows as make_batch, load_windows
+    from crossmodal_ros.data.eth_ucy import DT_S, load_windows
+    from crossmodal_ros.data.eth_ucy import batch_windows as make_batch
     from crossmodal_ros.inference.checkpoint import model_from_checkpoint
 
     windows = load_windows(files, obs, pred)
@@ -237,7 +241,12 @@ def plot_window(checkpoint: str, files: list[Path], out_png: str, obs: int, pred
 
 
 def main(argv: list[str] | None = None) -> int:
-    from crossmodal_ros.data.eth_ucy import SCENES, default_data_root, folder_files, split_files
+    from crossmodal_ros.data.eth_ucy import (
+        SCENES,
+        default_data_root,
+        folder_files,
+        split_files,
+    )
 
     p = argparse.ArgumentParser(prog="python -m crossmodal_ros.tools.evaluate_eth_ucy",
                                 description=__doc__.splitlines()[0])
@@ -285,11 +294,22 @@ def main(argv: list[str] | None = None) -> int:
         obs, pred = ic["observed_steps"], ic["predicted_steps"]
     if obs is None or pred is None:
         raise SystemExit("without --checkpoint give --obs and --pred")
-    results = evaluate_sets(sets, args.checkpoint, obs, pred, args.samples, args.seed)
+    from crossmodal_ros.core.kalman_noise import DEFAULT_NOISE_FILE, load_kalman_noise
+    from crossmodal_ros.core.predictor import baseline_forecasts
+
+    noise_path = Path(args.kalman_noise) if args.kalman_noise else DEFAULT_NOISE_FILE.with_name("kalman_noise_eth_ucy.yaml")
+    if not noise_path.is_file() and not args.kalman_noise:
+        LOG.warning("no %s: the Kalman baselines use the synthetic corpus' noise (%s)", noise_path, DEFAULT_NOISE_FILE)
+        noise_path = DEFAULT_NOISE_FILE
+    baselines = baseline_forecasts(load_kalman_noise(noise_path) if noise_path.is_file() else None)
+    per_agent: dict = {}
+    results = evaluate_sets(sets, args.checkpoint, obs, pred, args.samples, args.seed, baselines, per_agent)
     results["_meta"] = {"obs": obs, "pred": pred, "sets": {k: [str(f) for f in v] for k, v in sets.items()},
-                        "checkpoint": args.checkpoint, "checkpoints": checkpoints, "samples": args.samples}
+                        "checkpoint": args.checkpoint, "checkpoints": checkpoints, "samples": args.samples,
+                        "kalman_noise": str(noise_path) if noise_path.is_file() else "defaults (untuned)"}
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)
     Path(args.json).write_text(json.dumps(results, indent=2))
+    np.savez_compressed(Path(args.json).with_suffix(".npz"), **{k: np.concatenate(v) for k, v in per_agent.items()})
     table = markdown_table({k: v for k, v in results.items() if k != "_meta"}, max(args.samples))
     print(table)
     if args.markdown:
