@@ -239,7 +239,7 @@ class ModalityBranch(nn.Module):
         if self.agent_frame_on:
             speed = vel_per_step.norm(dim=-1, keepdim=True)
             moving = speed > self.agent_frame_min_step
-            e_x = torch.where(moving, vel_per_step / speed.clamp(min=1e-9), torch.tensor([1.0, 0.0], dtype=past.dtype))
+            e_x = torch.where(moving, vel_per_step / speed.clamp(min=1e-9), past.new_tensor([1.0, 0.0]))
             e_y = torch.stack([-e_x[..., 1], e_x[..., 0]], dim=-1)
             rot = torch.stack([e_x, e_y], dim=-1)
         return AgentFrame(prior_n, rot)

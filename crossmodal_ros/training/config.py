@@ -53,6 +53,10 @@ class TrainConfig:
     # on a stack without a semantic-label topic (most real stacks): the LiDAR branch learns
     # to work with and without them.
     semantic_dropout: float = 0.0
+    # Where to train: "auto" (CUDA when available, else CPU), "cpu" or "cuda". Under torchrun the
+    # backend is NCCL on CUDA and gloo on the CPU. ``mixed_precision`` (CUDA only): bfloat16 autocast.
+    device: str = "auto"
+    mixed_precision: bool = False
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,8 @@
 """Plain PyTorch training loop: seeded, tqdm progress, periodic validation, best and last
 checkpoints, resumable from ``<out_dir>/last.pt``; data-parallel over processes with
-``torchrun`` (gloo backend, CPU) when ``WORLD_SIZE`` > 1.
+``torchrun`` when ``WORLD_SIZE`` > 1 (NCCL on CUDA, gloo on the CPU). ``train.device`` picks
+the device (``auto``: CUDA when available); model, batches and loss live there; validation
+runs on a CPU copy of the model (the evaluation code is CPU numpy).
 
 Validation score: minADE@4s (N = ``val_samples``) of the "bev" view when the model has one
 (else its first view); lower is better; ``best.pt`` holds the best so far.
@@ -51,10 +53,23 @@ def seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
-def _distributed() -> tuple[int, int]:
+def resolve_device(name: str) -> torch.device:
+    """``auto`` -> CUDA when available, else CPU; ``cuda`` without a GPU is a clear error. Under
+    torchrun on CUDA each process takes the GPU of its ``LOCAL_RANK``."""
+    if name not in ("auto", "cpu", "cuda"):
+        raise ValueError(f"train.device must be auto, cpu or cuda, got {name!r}")
+    if name == "cpu" or (name == "auto" and not torch.cuda.is_available()):
+        return torch.device("cpu")
+    if not torch.cuda.is_available():
+        raise ValueError("train.device is cuda but torch sees no CUDA device (this torch build is "
+                         f"{torch.__version__}; CPU builds have no CUDA)")
+    return torch.device("cuda", int(os.environ.get("LOCAL_RANK", "0")))
+
+
+def _distributed(device: torch.device) -> tuple[int, int]:
     world = int(os.environ.get("WORLD_SIZE", "1"))
     if world > 1 and not torch.distributed.is_initialized():
-        torch.distributed.init_process_group(backend="gloo")
+        torch.distributed.init_process_group(backend="nccl" if device.type == "cuda" else "gloo")
     rank = torch.distributed.get_rank() if world > 1 else 0
     return rank, world
 
@@ -91,11 +106,14 @@ def validation_metrics(model: torch.nn.Module, loader: DataLoader, cfg: Experime
 
 
 def training_step(net: torch.nn.Module, modalities: tuple[str, ...], batch: dict[str, torch.Tensor],
-                  opt: torch.optim.Optimizer, weights: LossWeights, grad_clip: float) -> dict[str, float]:
+                  opt: torch.optim.Optimizer, weights: LossWeights, grad_clip: float,
+                  autocast_dtype: torch.dtype | None = None) -> dict[str, float]:
     """One optimisation step (forward with ``weights.samples`` posterior samples and the z = 0
-    pass when weighted, loss, backward, optional clipping, ``opt.step()``); returns the loss parts."""
-    outputs = net(batch, num_samples=weights.samples, zero_z=weights.zero_z > 0)
-    loss, parts = total_loss(outputs, weights, modalities)
+    pass when weighted, loss, backward, optional clipping, ``opt.step()``); returns the loss parts.
+    ``autocast_dtype``: run forward and loss under CUDA autocast with that dtype."""
+    with torch.autocast("cuda", dtype=autocast_dtype or torch.bfloat16, enabled=autocast_dtype is not None):
+        outputs = net(batch, num_samples=weights.samples, zero_z=weights.zero_z > 0)
+        loss, parts = total_loss(outputs, weights, modalities)
     opt.zero_grad(set_to_none=True)
     loss.backward()
     if grad_clip > 0:
@@ -108,13 +126,15 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
           collate_fn: Callable, flow_method: str | None = None) -> TrainResult:
     """Train ``cfg.model`` on ``train_set``; checkpoints in ``cfg.train.out_dir``."""
     tc = cfg.train
-    rank, world = _distributed()
+    device = resolve_device(tc.device)
+    rank, world = _distributed(device)
+    autocast_dtype = torch.bfloat16 if tc.mixed_precision and device.type == "cuda" else None
     if tc.torch_threads > 0:
         torch.set_num_threads(tc.torch_threads)
     seed_everything(tc.seed + rank)
     out_dir = Path(tc.out_dir)
     model_cfg = resolve_model_config(cfg.model, inputs_cfg)
-    model = build_model(model_cfg, inputs_cfg)
+    model = build_model(model_cfg, inputs_cfg).to(device)
     opt = torch.optim.Adam(model.parameters(), lr=tc.lr, weight_decay=tc.weight_decay, foreach=True)
     step, epoch, best_score, best_metrics = 0, 0, float("inf"), {}
     last_path = out_dir / "last.pt"
@@ -132,12 +152,14 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
             LOG.info("resumed from %s at epoch %d step %d (best %.4f)", last_path, epoch, step, best_score)
     net: torch.nn.Module = model
     if world > 1:
-        net = torch.nn.parallel.DistributedDataParallel(model, find_unused_parameters=True)
+        net = torch.nn.parallel.DistributedDataParallel(
+            model, device_ids=[device.index] if device.type == "cuda" else None, find_unused_parameters=True)
     sampler = torch.utils.data.distributed.DistributedSampler(train_set, seed=tc.seed) if world > 1 else None
     g = torch.Generator().manual_seed(tc.seed + rank)
     augment_g = torch.Generator().manual_seed(tc.seed + 7919 + rank)
     loader = DataLoader(train_set, batch_size=tc.batch_size, shuffle=sampler is None, sampler=sampler,
-                        collate_fn=collate_fn, num_workers=tc.num_workers, generator=g, drop_last=False)
+                        collate_fn=collate_fn, num_workers=tc.num_workers, generator=g, drop_last=False,
+                        pin_memory=device.type == "cuda")
     val_loader = (DataLoader(val_set, batch_size=tc.batch_size, shuffle=False, collate_fn=collate_fn,
                              num_workers=tc.num_workers) if val_set is not None and rank == 0 else None)
     weights = LossWeights.from_config(tc, diversity_on=model.spec.diversity)
@@ -153,7 +175,11 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
         nonlocal best_score, best_metrics
         if val_loader is None:
             return
-        score, metrics = validation_metrics(model, val_loader, cfg, inputs_cfg.dt_s, tc.val_max_batches)
+        scored = model
+        if device.type != "cpu":  # the evaluation code is CPU numpy: score a CPU copy
+            scored = build_model(model_cfg, inputs_cfg)
+            scored.load_state_dict({k: v.detach().cpu() for k, v in model.state_dict().items()})
+        score, metrics = validation_metrics(scored, val_loader, cfg, inputs_cfg.dt_s, tc.val_max_batches)
         LOG.info("step %d validation score %.4f %s", step, score,
                  {k: round(v, 3) for k, v in metrics.items() if k.endswith("@4s")})
         if score < best_score:
@@ -182,7 +208,9 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
             if empty:
                 continue  # no agent with a target in this batch
             batch = drop_semantic_channels(batch, tc.semantic_dropout, augment_g)
-            parts = training_step(net, model.modalities, batch, opt, weights, tc.grad_clip)
+            if device.type != "cpu":
+                batch = {k: v.to(device, non_blocking=True) for k, v in batch.items()}
+            parts = training_step(net, model.modalities, batch, opt, weights, tc.grad_clip, autocast_dtype)
             step += 1
             if rank == 0:
                 bar.set_postfix(loss=f"{parts['total']:.3f}")
