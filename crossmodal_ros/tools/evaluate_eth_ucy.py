@@ -9,10 +9,11 @@ or each ``--split-dir NAME=DIR``, is scored by the checkpoint of its name, e.g.
 every scene; without a checkpoint only the baselines are scored (then give ``--obs/--pred``).
 The observed/predicted steps come from the checkpoint's ``inputs_config`` (8/12 or 5/10).
 Baselines on the same targets: ``constant_velocity``, ``kalman_cv``, ``kalman_ctrv`` (no lane graph
-here, so no lane following). The Kalman noise comes from ``--kalman-noise`` (default
-``config/kalman_noise_eth_ucy.yaml`` when it exists: fitted by ``tools/fit_kalman.py`` on the
-ETH/UCY training files, ``crossmodal-import eth-ucy --split train``; else the synthetic corpus'
-``config/kalman_noise.yaml`` pedestrian values, and the JSON says so). Per-agent errors (scene,
+here, so no lane following). The Kalman noise comes from ``--kalman-noise`` (may contain
+``{scene}``; default ``config/kalman_noise_eth_ucy_{scene}.yaml``: fitted by ``tools/fit_kalman.py``
+on each leave-one-out fold's training files, ``crossmodal-import eth-ucy --scene S --split
+train``, never on the scene scored; where missing, the synthetic corpus'
+``config/kalman_noise.yaml``, and ``_meta.kalman_noise`` says which file each scene used). Per-agent errors (scene,
 frame, pedestrian id, class, per method) go beside the JSON (``.npz``) for ``crossmodal-compare``.
 
 Metrics (the usual protocol): targets are pedestrians present at all ``obs + pred`` frames;
@@ -110,8 +111,9 @@ def cell(ade: np.ndarray | float, fde: np.ndarray | float, horizon: str, count: 
 
 
 def evaluate_sets(sets: dict[str, list[Path]], checkpoint: str | None, obs: int, pred: int, samples: list[int],
-                  seed: int = 0, baselines: dict | None = None, per_agent: dict | None = None) -> dict:
-    """sets: name -> files. Returns the results dict (see module docstring); ``per_agent``, when
+                  seed: int = 0, baselines=None, per_agent: dict | None = None) -> dict:
+    """sets: name -> files. ``baselines``: name -> forecast, or a function of the set name giving
+    them (one noise file per leave-one-out fold). Returns the results dict (see module docstring); ``per_agent``, when
     given, receives the npz arrays (``bev/<meta>``, ``bev/<method>/N=<n>/minADE|minFDE``)."""
     from crossmodal_ros.data.eth_ucy import DT_S, load_windows
 
@@ -143,8 +145,8 @@ def evaluate_sets(sets: dict[str, list[Path]], checkpoint: str | None, obs: int,
         windows = load_windows(files, obs, pred)
         for n in samples:
             rows: dict = {}
-            errs = score_windows(windows, model, n, pred, seed=seed, num_neighbors=num_neighbors, baselines=baselines,
-                                 rows=rows)
+            errs = score_windows(windows, model, n, pred, seed=seed, num_neighbors=num_neighbors,
+                                 baselines=baselines(name) if callable(baselines) else baselines, rows=rows)
             if per_agent is not None:
                 for k, v in rows.items():
                     if n == samples[0]:
@@ -265,7 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--plot", default=None, help="PNG of one window's predictions (first set)")
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--kalman-noise", default=None,
-                   help="Kalman noise YAML (default: config/kalman_noise_eth_ucy.yaml, else config/kalman_noise.yaml)")
+                   help="Kalman noise YAML, may contain {scene} (default: config/kalman_noise_eth_ucy_{scene}.yaml)")
     args = p.parse_args(argv)
     logging.basicConfig(level="INFO", format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     import torch
@@ -297,16 +299,27 @@ def main(argv: list[str] | None = None) -> int:
     from crossmodal_ros.core.kalman_noise import DEFAULT_NOISE_FILE, load_kalman_noise
     from crossmodal_ros.core.predictor import baseline_forecasts
 
-    noise_path = Path(args.kalman_noise) if args.kalman_noise else DEFAULT_NOISE_FILE.with_name("kalman_noise_eth_ucy.yaml")
-    if not noise_path.is_file() and not args.kalman_noise:
-        LOG.warning("no %s: the Kalman baselines use the synthetic corpus' noise (%s)", noise_path, DEFAULT_NOISE_FILE)
-        noise_path = DEFAULT_NOISE_FILE
-    baselines = baseline_forecasts(load_kalman_noise(noise_path) if noise_path.is_file() else None)
+    template = args.kalman_noise or str(DEFAULT_NOISE_FILE.with_name("kalman_noise_eth_ucy_{scene}.yaml"))
+    noise_files = {}
+    for name in sets:
+        path = Path(template.format(scene=name))
+        if not path.is_file():
+            if args.kalman_noise:
+                raise SystemExit(f"--kalman-noise: {path} does not exist")
+            LOG.warning("no %s: the Kalman baselines on %s use the synthetic corpus' noise (%s)", path, name,
+                        DEFAULT_NOISE_FILE)
+            path = DEFAULT_NOISE_FILE
+        noise_files[name] = path
+
+    def baselines(name: str) -> dict:
+        path = noise_files[name]
+        return baseline_forecasts(load_kalman_noise(path) if path.is_file() else None)
+
     per_agent: dict = {}
     results = evaluate_sets(sets, args.checkpoint, obs, pred, args.samples, args.seed, baselines, per_agent)
     results["_meta"] = {"obs": obs, "pred": pred, "sets": {k: [str(f) for f in v] for k, v in sets.items()},
                         "checkpoint": args.checkpoint, "checkpoints": checkpoints, "samples": args.samples,
-                        "kalman_noise": str(noise_path) if noise_path.is_file() else "defaults (untuned)"}
+                        "kalman_noise": {k: str(v) if v.is_file() else "defaults (untuned)" for k, v in noise_files.items()}}
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)
     Path(args.json).write_text(json.dumps(results, indent=2))
     np.savez_compressed(Path(args.json).with_suffix(".npz"), **{k: np.concatenate(v) for k, v in per_agent.items()})
