@@ -52,8 +52,10 @@ TURN_WEIGHTS = {"straight": 1.0, "left": 1.0, "right": 1.0}
 #: Lane changes: attempts per second of a car or truck on a multi-lane road, the indicator time
 #: before moving (s), the manoeuvre duration range (s), and the free gap needed in the target
 #: lane behind and ahead (m, centre to centre).
-LANE_CHANGE_RATE_HZ = 0.04
+LANE_CHANGE_RATE_HZ = 0.08
 LANE_CHANGE_SIGNAL_S = 1.5
+#: Attempts per second to reach the lane of the intended turn before a junction.
+INTENT_LANE_CHANGE_RATE_HZ = 0.5
 LANE_CHANGE_DURATION_S = (3.0, 4.5)
 LANE_CHANGE_GAP_M = (12.0, 18.0)
 #: Turn indicators come on this far (m) before a turning connector; blink period and on time (s).
@@ -116,6 +118,7 @@ class Vehicle:
     lc_duration_s: float = 0.0  # 0: no manoeuvre in progress
     indicator: int = 0  # +1 left, -1 right, 0 off
     indicator_since_s: float = 0.0
+    intent: str | None = None  # turn wanted at the junction: "straight", "left" or "right"
 
 
 @dataclass
@@ -177,12 +180,31 @@ class Traffic:
         sp = CLASS_SPECS[cls]
         return np.array([self.rng.uniform(*sp.length_m), self.rng.uniform(*sp.width_m), self.rng.uniform(*sp.height_m)])
 
-    def _choose_successor(self, lane_idx: int) -> int | None:
+    def _choose_successor(self, lane_idx: int, intent: str | None = None) -> int | None:
+        """Next lane: the successor turning as ``intent`` when this lane has one, else a random
+        one (``TURN_WEIGHTS``)."""
         succ = self.world.lanes[lane_idx].successors
         if not succ:
             return None
+        matching = [j for j in succ if self.world.lanes[j].turn == intent]
+        if matching:
+            return int(matching[0])
         w = np.array([TURN_WEIGHTS[self.world.lanes[j].turn] for j in succ], dtype=float)
         return int(succ[int(self.rng.choice(len(succ), p=w / w.sum()))])
+
+    def _intent_lane(self, v: Vehicle) -> int | None:
+        """An adjacent lane whose junction successors include ``v``'s intended turn when the
+        current lane's do not (a left turn leaves from the left lane), else None."""
+        lane = self.world.lanes[v.route[_lane_index(v)]]
+        if v.intent is None or lane.kind != "lane" or not lane.successors:
+            return None
+        turns = {self.world.lanes[j].turn for j in lane.successors}
+        if v.intent in turns:
+            return None
+        for a in lane.adjacent:
+            if v.intent in {self.world.lanes[j].turn for j in self.world.lanes[a].successors}:
+                return int(a)
+        return None
 
     def _make_vehicle(self, cls: str, lane_idx: int, s_m: float, speed_frac: float, is_ego=False) -> Vehicle:
         sp = CLASS_SPECS[cls]
@@ -195,18 +217,21 @@ class Traffic:
             v_des = float(min(lane.speed_limit_mps * self.rng.uniform(*sp.speed_factor), sp.max_speed_mps - 0.5))
             lateral = 0.0
         route = [lane_idx]
+        names = list(TURN_WEIGHTS)
+        w = np.array([TURN_WEIGHTS[k] for k in names])
+        intent = str(names[int(self.rng.choice(len(names), p=w / w.sum()))])
         path, starts = _route_path([lane.path])
         veh = Vehicle(agent_id=-1 if is_ego else self._new_id(), cls=cls, extent_m=ext, route=route, path=path,
                       lane_starts_m=starts, s_m=s_m, speed_mps=speed_frac * v_des, desired_speed_mps=v_des,
                       lateral_m=lateral, headway_s=float(self.rng.uniform(1.1, 1.7)),
-                      min_gap_m=float(self.rng.uniform(1.5, 2.5)), is_ego=is_ego)
+                      min_gap_m=float(self.rng.uniform(1.5, 2.5)), is_ego=is_ego, intent=intent)
         self._extend_route(veh)
         return veh
 
     def _extend_route(self, veh: Vehicle, horizon_m: float = 90.0) -> None:
         changed = False
         while veh.path.length_m - veh.s_m < horizon_m:
-            nxt = self._choose_successor(veh.route[-1])
+            nxt = self._choose_successor(veh.route[-1], veh.intent)
             if nxt is None:
                 break
             veh.route.append(nxt)
@@ -495,11 +520,16 @@ class Traffic:
             return
         if v.is_ego or v.cls not in ("car", "truck") or lane.kind != "lane" or not lane.adjacent:
             return
-        if remaining < 50.0 or v.speed_mps < 3.0:
+        if v.speed_mps < 3.0:
             return
-        if self.rng.random() >= LANE_CHANGE_RATE_HZ * dt_s:
-            return
-        target = int(lane.adjacent[int(self.rng.integers(len(lane.adjacent)))])
+        target = self._intent_lane(v)
+        if target is not None:  # into the lane of the intended turn
+            if remaining < 30.0 or self.rng.random() >= INTENT_LANE_CHANGE_RATE_HZ * dt_s:
+                return
+        else:
+            if remaining < 50.0 or self.rng.random() >= LANE_CHANGE_RATE_HZ * dt_s:
+                return
+            target = int(lane.adjacent[int(self.rng.integers(len(lane.adjacent)))])
         if self._lane_change_free(v, target):
             v.lc_target, v.lc_pending_s = target, LANE_CHANGE_SIGNAL_S
 
