@@ -73,10 +73,11 @@ def score_runs(runs: dict[str, list[CycleRecord]], truth, recording: str = "run"
         fut = np.asarray(fut, dtype=np.float64)[:steps]
         if fut.shape[0] < steps:
             continue
-        cls = truth.class_of(tid, stamp) if hasattr(truth, "class_of") else -1
         first_cycle, first_k = by_run[names[0]][(stamp, tid)]
-        if cls < 0 and first_cycle.class_ids is not None:
-            cls = int(first_cycle.class_ids[first_k])
+        # the tracker's class (what the predictors saw, as the datasets store it); else the truth's
+        cls = int(first_cycle.class_ids[first_k]) if first_cycle.class_ids is not None else -1
+        if cls < 0 and hasattr(truth, "class_of"):
+            cls = truth.class_of(tid, stamp)
         if row_filter is not None and not row_filter(tid, stamp, fut, cls):
             continue
         per_branch.setdefault(view or first_cycle.branch, []).append((stamp, tid, fut, cls))
