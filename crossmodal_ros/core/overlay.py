@@ -7,8 +7,9 @@
   the ego frame at the image's stamp and projected through the camera model (CameraInfo K +
   the extrinsics parameters); points behind the camera are skipped (a polyline is split there).
 
-Colour = the turbo colour map of the mode probability (dark blue ~0 -> red 1); line width grows
-with the probability as the markers' does. Drawn with OpenCV (already a dependency) on a copy.
+Colour = a bright hue ramp of the mode probability (cyan ~0 -> green -> yellow -> red 1, full
+saturation and value, so it stands out on asphalt and sky alike); line width grows with the
+probability as the markers' does. Drawn with OpenCV (already a dependency) on a copy.
 Nothing here runs inside a cycle: the node draws from the last cycle's result in its own timer.
 """
 
@@ -26,7 +27,9 @@ from crossmodal_ros.core.types import BRANCH_RGB, Predictions
 #: Pixel coordinates are clipped to this range before drawing (OpenCV takes int32; a point just
 #: in front of the camera projects far outside the image).
 MAX_ABS_PX = 30_000
-_TURBO = cv2.applyColorMap(np.arange(256, dtype=np.uint8)[:, None], cv2.COLORMAP_TURBO)[:, 0, ::-1].copy()  # RGB
+# hue 90 (OpenCV's half-degrees: cyan, 180 deg) at p = 0 down to 0 (red) at p = 1; S = V = 255
+_RAMP = cv2.cvtColor(np.stack([np.round(np.linspace(90, 0, 256)).astype(np.uint8), np.full(256, 255, np.uint8),
+                               np.full(256, 255, np.uint8)], axis=1)[None], cv2.COLOR_HSV2RGB)[0]
 
 
 @dataclass(frozen=True)
@@ -39,10 +42,10 @@ class Stroke:
 
 
 def probability_rgb(probability: float) -> tuple[int, int, int]:
-    """Turbo colour of a probability in [0, 1] (0 dark blue, 0.5 green-yellow, 1 dark red)."""
+    """RGB colour of a probability in [0, 1]: cyan at 0, green, yellow, red at 1."""
     p = round(float(np.clip(probability, 0.0, 1.0)), 6)  # float32 0.3 and float 0.3 give one colour
     i = int(np.floor(p * 255 + 0.5))
-    return tuple(int(c) for c in _TURBO[i])
+    return tuple(int(c) for c in _RAMP[i])
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -66,7 +69,7 @@ def project_ground_paths(paths_xy: np.ndarray, camera: PinholeCamera, T_ego_from
 
 
 def overlay_strokes(predictions: Predictions, camera: PinholeCamera, T_ego_from_output: np.ndarray,
-                    max_modes: int = 6, line_width_px: int = 2, frontal_size: tuple[int, int] = (414, 125)
+                    max_modes: int = 6, line_width_px: int = 3, frontal_size: tuple[int, int] = (414, 125)
                     ) -> list[Stroke]:
     """The strokes of every agent's ``max_modes`` most probable modes (probability-0 modes skipped),
     least probable first (so the likely ones are drawn on top). ``camera`` has the image's size."""
@@ -122,7 +125,7 @@ def draw_strokes(pixels_rgb: np.ndarray, strokes: list[Stroke]) -> np.ndarray:
 
 
 def render_overlay(pixels_rgb: np.ndarray, predictions: Predictions, camera: PinholeCamera,
-                   T_ego_from_output: np.ndarray, max_modes: int = 6, line_width_px: int = 2,
+                   T_ego_from_output: np.ndarray, max_modes: int = 6, line_width_px: int = 3,
                    frontal_size: tuple[int, int] = (414, 125)) -> np.ndarray:
     """The overlay image: ``pixels_rgb`` with every agent's modes drawn. ``camera`` is scaled to
     the image's size here when CameraInfo gave another one."""
@@ -151,7 +154,7 @@ def T_ego_from_output(ego_xyyaw: np.ndarray | None) -> np.ndarray:
     return np.array([[c, s, -(c * x + s * y)], [-s, c, s * x - c * y], [0.0, 0.0, 1.0]])
 
 
-def cycle_overlay(pipeline, predictions: Predictions, max_modes: int = 6, line_width_px: int = 2
+def cycle_overlay(pipeline, predictions: Predictions, max_modes: int = 6, line_width_px: int = 3
                   ) -> tuple[int, str, np.ndarray] | None:
     """(stamp_ns, camera frame id, RGB pixels) of the overlay for one cycle's predictions: the
     newest camera image (``pipeline``: a ``core.windows.InputPipeline``), its CameraInfo and the
