@@ -70,7 +70,7 @@ class OverlayConfig:
     rate_hz: float = 2.0
     compressed: bool = True
     jpeg_quality: int = 80
-    line_width_px: int = 2
+    line_width_px: int = 3
     max_modes: int = 6
 
 
