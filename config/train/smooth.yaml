@@ -30,6 +30,7 @@ model:
   agent_frame_min_speed_mps: 0.5
   decoder_basis: polynomial
   decoder_poly_degree: 4
+  mode_scorer: true
 train:
   seed: 0
   train_data: datasets/corpus_v2/train
@@ -58,3 +59,5 @@ train:
   modality_weights: [1.0, 1.0]
   val_samples: 10
   semantic_dropout: 0.5
+  mode_candidates: 6
+  mode_score_weight: 1.0

@@ -62,6 +62,9 @@ class ModelConfig:
     # ``polynomial`` (coefficients of (t/T)^1..(t/T)^degree per axis: smooth by construction).
     decoder_basis: str = "steps"
     decoder_poly_degree: int = 4
+    # Mode-probability head (networks/cvae.py ModeScorer): scores candidate trajectories given
+    # c_m; the node's mode probabilities are its softmax over the published modes.
+    mode_scorer: bool = False
 
 
 PRIORS: tuple[str, ...] = ("constant_velocity", "least_squares")

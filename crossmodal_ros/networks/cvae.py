@@ -102,3 +102,17 @@ class TrajectoryDecoder(nn.Module):
             return out.reshape(*out.shape[:-1], self.pred_steps, 2)
         coeffs = out.reshape(*out.shape[:-1], 2, -1)  # (..., 2, degree)
         return torch.einsum("td,...ad->...ta", self.basis, coeffs)
+
+
+class ModeScorer(nn.Module):
+    """Mode-probability head: candidate trajectories (B, K, M, T, 2) in the decoder's output space
+    (normalised residual offsets, target frame) + c (B, K, cond) -> logits (B, K, M). A softmax
+    over a target's M candidates is the probability that each is the one closest to the truth
+    at the horizon (trained with cross-entropy, training/losses.py)."""
+
+    def __init__(self, pred_steps: int, cond_dim: int, hidden: tuple[int, ...] = (64, 64)):
+        super().__init__()
+        self.net = ConditionedMLP(pred_steps * 2, cond_dim, hidden, 1, nn.ReLU)
+
+    def forward(self, candidates: torch.Tensor, c: torch.Tensor) -> torch.Tensor:
+        return self.net(candidates.flatten(-2), c).squeeze(-1)

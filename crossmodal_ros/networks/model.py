@@ -35,7 +35,8 @@ from torch import nn
 
 from crossmodal_ros.core.frontal import frontal_target_in_range
 from crossmodal_ros.core.model_inputs import InputsConfig, ModelInputs
-from crossmodal_ros.networks.cvae import PosteriorEncoder, TrajectoryDecoder
+from crossmodal_ros.core.modes import select_modes
+from crossmodal_ros.networks.cvae import ModeScorer, PosteriorEncoder, TrajectoryDecoder
 from crossmodal_ros.networks.encoders import ExternalEncoder, bev_metres_to_raster_px, frontal_px_to_raster_px
 from crossmodal_ros.networks.gnn import GraphTargetGNN
 from crossmodal_ros.networks.node_encoders import (
@@ -158,6 +159,7 @@ class ModalityBranch(nn.Module):
         self.encoder = PosteriorEncoder(steps, cfg.cond_dim, tuple(cfg.encoder_hidden), cfg.latent_dim)
         self.decoder = TrajectoryDecoder(steps, cfg.cond_dim, tuple(cfg.decoder_hidden), cfg.latent_dim,
                                          cfg.decoder_basis, cfg.decoder_poly_degree)
+        self.scorer = ModeScorer(steps, cfg.cond_dim) if cfg.mode_scorer else None
 
     # -- geometry ---------------------------------------------------------------------------
     def raster_px(self, pos: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -280,6 +282,11 @@ class ModalityBranch(nn.Module):
         offsets = frame.to_window(decoded) + frame.prior_n.unsqueeze(2)
         return offsets * self.scale + last.unsqueeze(2).unsqueeze(2)
 
+    def decoded(self, positions: torch.Tensor, last: torch.Tensor, frame: AgentFrame) -> torch.Tensor:
+        """Inverse of :meth:`positions`: absolute positions (B, K, M, T_pred, 2) -> decoder space."""
+        offsets = (positions - last.unsqueeze(2).unsqueeze(2)) / self.scale - frame.prior_n.unsqueeze(2)
+        return frame.to_agent(offsets)
+
 
 class SharedCrossModalModel(nn.Module):
     """Paper §3: per-modality branches sharing one latent space N(0, I)."""
@@ -321,13 +328,15 @@ class SharedCrossModalModel(nn.Module):
 
     # -- training ---------------------------------------------------------------------------
     def forward(self, batch: dict[str, torch.Tensor], num_samples: int = 1, cross_terms: bool | None = None,
-                generator: torch.Generator | None = None, zero_z: bool = False) -> dict:
+                generator: torch.Generator | None = None, zero_z: bool = False, mode_candidates: int = 0) -> dict:
         """Training pass. Returns ``{"views": {m: view}, "cross": {"<dec>|<enc>": view}}`` where a
         view has ``pred`` (B, K, N, T, 2) decoded from N posterior samples and ``target``
         (B, K, T, 2), both normalised offsets from the last observed position minus the
         constant-velocity baseline (differences are those of the trajectories, in normalised units), ``step_mask`` (B, K, T) bool, ``agent_mask`` (B, K) bool, and for
         "views" also ``mu``/``logvar`` (B, K, latent) and, with ``zero_z``, ``pred_zero``
-        (B, K, 1, T, 2) decoded from z = 0 (the N = 1 prediction). Cross entries decode modality ``dec``'s
+        (B, K, 1, T, 2) decoded from z = 0 (the N = 1 prediction), and with a mode scorer and
+        ``mode_candidates`` M > 1 ``mode_candidates`` (B, K, M, T, 2) decoded (without gradient)
+        from z = 0 and M - 1 prior draws with their ``mode_logits`` (B, K, M). Cross entries decode modality ``dec``'s
         future from z ~ q_enc (only agents seen in both)."""
         if cross_terms is None:
             cross_terms = self.spec.cross_terms
@@ -352,6 +361,14 @@ class SharedCrossModalModel(nn.Module):
                         "agent_mask": mask & step_mask.any(-1), "mu": mu, "logvar": logvar}
             if zero_z:
                 views[m]["pred_zero"] = branch.decoder(z.new_zeros(*mu.shape[:-1], 1, mu.shape[-1]), c)
+            if branch.scorer is not None and mode_candidates > 1:
+                # the scorer learns from what test time offers it: z = 0 and prior draws
+                with torch.no_grad():
+                    zc = torch.randn(*mu.shape[:-1], mode_candidates, mu.shape[-1], generator=generator, device=mu.device)
+                    zc[..., 0, :] = 0
+                    candidates = branch.decoder(zc, c)
+                views[m]["mode_candidates"] = candidates
+                views[m]["mode_logits"] = branch.scorer(candidates, c.detach())
         cross = {}
         if cross_terms:
             for m in self.modalities:
@@ -398,6 +415,39 @@ class SharedCrossModalModel(nn.Module):
         batch = {k: torch.from_numpy(np.ascontiguousarray(v)).unsqueeze(0) for k, v in inputs.as_dict().items()}
         positions, _ = self.predict(batch, modality, num_samples, generator)
         return positions[0].numpy().astype(np.float32)
+
+    @torch.no_grad()
+    def predict_window_modes(self, inputs: ModelInputs, modality: str, num_samples: int, num_modes: int,
+                             generator: torch.Generator | None = None
+                             ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """One unbatched window -> (samples (K, N, T_pred, 2), modes (K, M, T_pred, 2), mode
+        probabilities (K, M) or ``None``), units as :meth:`predict`.
+
+        Sample 0 is z = 0 (the N = 1 prediction); the others are prior draws. With a mode
+        scorer, the modes are z = 0 and ``num_modes - 1`` k-means centres of the other samples
+        (``core.modes.select_modes``), ordered by the scorer's softmax, most probable first;
+        without one the probabilities are ``None`` (the caller clusters the samples itself)."""
+        batch = {k: torch.from_numpy(np.ascontiguousarray(v)).unsqueeze(0) for k, v in inputs.as_dict().items()}
+        if batch["past_valid"].shape[1] == 0:
+            empty = np.zeros((0, num_samples, self.inputs_cfg.predicted_steps, 2), np.float32)
+            return empty, empty[:, :num_modes], (np.zeros((0, num_modes), np.float32)
+                                                 if self.branches[modality].scorer is not None else None)
+        c, last, mask, frame = self.conditions(batch, (modality,))[modality]
+        b, k, _ = c.shape
+        z = torch.randn(b, k, num_samples, self.latent_dim, generator=generator, device=c.device)
+        z[..., 0, :] = 0
+        branch = self.branches[modality]
+        samples = branch.positions(branch.decoder(z, c), last, frame)
+        samples_np = samples[0].numpy().astype(np.float32)
+        if branch.scorer is None or num_samples < 2 or num_modes < 2:
+            return samples_np, samples_np[:, :1], None
+        clusters = select_modes(samples_np[:, 1:], num_modes - 1).trajectories
+        modes = np.concatenate([samples_np[:, :1], clusters], axis=1)  # (K, M, T, 2)
+        logits = branch.scorer(branch.decoded(torch.from_numpy(modes).unsqueeze(0), last, frame), c)[0]
+        probs = torch.softmax(logits, dim=-1).numpy()
+        order = np.argsort(-probs, axis=1, kind="stable")
+        rows = np.arange(modes.shape[0])[:, None]
+        return samples_np, modes[rows, order], probs[rows, order].astype(np.float32)
 
 
 class TrajectoryOnlyModel(SharedCrossModalModel):

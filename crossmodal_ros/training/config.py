@@ -53,6 +53,11 @@ class TrainConfig:
     # on a stack without a semantic-label topic (most real stacks): the LiDAR branch learns
     # to work with and without them.
     semantic_dropout: float = 0.0
+    # Mode-probability head (ModelConfig.mode_scorer): cross-entropy over ``mode_candidates``
+    # decoded candidates (z = 0 and prior draws), target = the one closest to the truth at the
+    # horizon; weight ``mode_score_weight``.
+    mode_candidates: int = 6
+    mode_score_weight: float = 1.0
     # Where to train: "auto" (CUDA when available, else CPU), "cpu" or "cuda". Under torchrun the
     # backend is NCCL on CUDA and gloo on the CPU. ``mixed_precision`` (CUDA only): bfloat16 autocast.
     device: str = "auto"

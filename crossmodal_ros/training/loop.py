@@ -112,7 +112,8 @@ def training_step(net: torch.nn.Module, modalities: tuple[str, ...], batch: dict
     pass when weighted, loss, backward, optional clipping, ``opt.step()``); returns the loss parts.
     ``autocast_dtype``: run forward and loss under CUDA autocast with that dtype."""
     with torch.autocast("cuda", dtype=autocast_dtype or torch.bfloat16, enabled=autocast_dtype is not None):
-        outputs = net(batch, num_samples=weights.samples, zero_z=weights.zero_z > 0)
+        outputs = net(batch, num_samples=weights.samples, zero_z=weights.zero_z > 0,
+                      mode_candidates=weights.mode_candidates if weights.mode_score > 0 else 0)
         loss, parts = total_loss(outputs, weights, modalities)
     opt.zero_grad(set_to_none=True)
     loss.backward()

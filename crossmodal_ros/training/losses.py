@@ -14,6 +14,9 @@
 - Cross terms (shared embedding): decoder m reconstructs y_m from z ~ q_m' (best of N).
 - The regulariser is K_max *with* best-of-N reconstruction (paper Eq. 14 and the sentence after
   it); without it (variant ``no_reg``) training is a plain CVAE: one posterior sample, no K_max.
+- Not in the paper: the mode-probability head's cross-entropy (weight ``mode_score``): over M
+  candidates decoded from z = 0 and prior draws, the target is the candidate whose position at
+  the last valid future step is closest to the truth (what brier-minFDE asks of a probability).
 - Not in the paper: the z = 0 term, the squared error of the decoder at the prior's mode z = 0
   (weight ``zero_z``). N = 1 predictions use z = 0; best-of-N training alone makes z = 0 an
   arbitrary member of the sample set, this term makes it the conditional-mean guess.
@@ -64,6 +67,26 @@ def max_pairwise_similarity(pred: torch.Tensor, step_mask: torch.Tensor, sigma_g
     return sim.flatten(-2).max(dim=-1).values
 
 
+def final_step_errors(pred: torch.Tensor, target: torch.Tensor, step_mask: torch.Tensor) -> torch.Tensor:
+    """L2 error at each target's last valid step: pred (..., M, T, 2), target (..., T, 2),
+    step_mask (..., T) -> (..., M) (zero for targets without a valid step)."""
+    steps = torch.arange(step_mask.shape[-1], device=step_mask.device).expand_as(step_mask)
+    last = torch.where(step_mask, steps, torch.zeros_like(steps)).max(-1).values  # (...)
+    idx = last.reshape(*last.shape, 1, 1, 1).expand(*pred.shape[:-2], 1, 2)
+    at_last = torch.gather(pred, -2, idx).squeeze(-2)  # (..., M, 2)
+    truth = torch.gather(target, -2, last.reshape(*last.shape, 1, 1).expand(*target.shape[:-2], 1, 2))
+    return (at_last - truth).norm(dim=-1)
+
+
+def mode_score_loss(logits: torch.Tensor, candidates: torch.Tensor, target: torch.Tensor, step_mask: torch.Tensor,
+                    agent_mask: torch.Tensor) -> torch.Tensor:
+    """Cross-entropy of the mode-probability head: ``logits`` (..., M) against the index of the
+    candidate (..., M, T, 2) closest to ``target`` (..., T, 2) at the last valid step."""
+    best = final_step_errors(candidates, target, step_mask).argmin(-1)
+    ce = torch.nn.functional.cross_entropy(logits.reshape(-1, logits.shape[-1]), best.reshape(-1), reduction="none")
+    return _masked_mean(ce.reshape(best.shape), agent_mask)
+
+
 def _masked_mean(values: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
     m = mask.to(values.dtype)
     return (values * m).sum() / m.sum().clamp(min=1.0)
@@ -81,6 +104,8 @@ class LossWeights:
     modality: tuple[float, ...] = (1.0, 1.0)
     zero_z: float = 0.0
     samples: int = 10  # posterior samples per target in training (1 without the regulariser)
+    mode_candidates: int = 0  # candidates the mode-probability head is trained on (0 = no head term)
+    mode_score: float = 1.0
 
     @staticmethod
     def from_config(train_cfg: TrainConfig, diversity_on: bool = True) -> "LossWeights":
@@ -90,7 +115,8 @@ class LossWeights:
                            diversity=train_cfg.diversity_weight if diversity_on else 0.0,
                            sigma_g=train_cfg.sigma_g, cross=train_cfg.cross_weight,
                            modality=tuple(train_cfg.modality_weights), zero_z=train_cfg.zero_z_weight,
-                           samples=train_cfg.train_samples if diversity_on else 1)
+                           samples=train_cfg.train_samples if diversity_on else 1,
+                           mode_candidates=train_cfg.mode_candidates, mode_score=train_cfg.mode_score_weight)
 
 
 def total_loss(outputs: dict, weights: LossWeights, modalities: tuple[str, ...]) -> tuple[torch.Tensor, dict[str, float]]:
@@ -110,6 +136,10 @@ def total_loss(outputs: dict, weights: LossWeights, modalities: tuple[str, ...])
             recon0 = _masked_mean(sample_errors(v["pred_zero"], v["target"], v["step_mask"])[..., 0], mask)
             term = term + weights.zero_z * recon0
             parts[f"{m}/recon_z0"] = float(recon0.detach())
+        if weights.mode_score > 0 and "mode_logits" in v:
+            ce = mode_score_loss(v["mode_logits"], v["mode_candidates"], v["target"], v["step_mask"], mask)
+            term = term + weights.mode_score * ce
+            parts[f"{m}/mode_ce"] = float(ce.detach())
         if weights.diversity > 0:
             kmax = _masked_mean(max_pairwise_similarity(v["pred"], v["step_mask"], weights.sigma_g), mask)
             term = term + weights.diversity * kmax

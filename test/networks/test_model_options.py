@@ -1,0 +1,122 @@
+"""The session-3 model options on hand-made cases: the least-squares prior, agent-centric frames,
+the polynomial decoder basis and the mode-probability head."""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from crossmodal_ros.core.model_inputs import InputsConfig
+from crossmodal_ros.networks.config import ModelConfig
+from crossmodal_ros.networks.cvae import polynomial_basis
+from crossmodal_ros.networks.model import least_squares_line
+from crossmodal_ros.networks.registry import build_model
+from crossmodal_ros.training.losses import final_step_errors, mode_score_loss
+from crossmodal_ros.training.synthetic_batch import synthetic_batch
+
+INPUTS = InputsConfig()
+TINY = dict(cnn_channels=(4, 4, 8, 16), node_dim=16, gnn_dim=16, cond_dim=16, latent_dim=4,
+            encoder_hidden=(16,), decoder_hidden=(16,))
+
+
+def smooth_cfg(**over) -> ModelConfig:
+    base = dict(variant="full", prior="least_squares", agent_frame=True, decoder_basis="polynomial", mode_scorer=True)
+    return ModelConfig(**{**base, **TINY, **over})
+
+
+def test_least_squares_line_through_noisy_points_is_the_regression_line():
+    past = torch.tensor([[[[0.0, 0.0], [1.0, 0.2], [2.0, -0.2], [3.0, 0.2], [4.0, -0.2]]]])
+    valid = torch.ones(1, 1, 5, dtype=torch.bool)
+    p_mean, t_mean, v = least_squares_line(past, valid, fit_steps=5)
+    assert torch.allclose(p_mean, torch.tensor([[[2.0, 0.0]]]))
+    assert torch.allclose(t_mean, torch.tensor([[2.0]]))
+    # slope of y: sum((t - 2) * y) / sum((t - 2)^2) = (-2*0 - 1*0.2 + 0 + 1*0.2 + 2*-0.2) / 10 = -0.04
+    assert torch.allclose(v, torch.tensor([[[1.0, -0.04]]]), atol=1e-6)
+
+
+def test_least_squares_line_uses_only_the_last_valid_steps():
+    past = torch.tensor([[[[9.0, 9.0], [0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.0]]]])
+    valid = torch.tensor([[[True, True, True, False, True]]])
+    _, _, v = least_squares_line(past, valid, fit_steps=3)  # steps 1, 2, 4 at x = 0, 1, 3
+    assert torch.allclose(v, torch.tensor([[[1.0, 0.0]]]), atol=1e-6)
+
+
+def test_a_single_observation_has_zero_velocity():
+    past = torch.tensor([[[[5.0, 1.0]] * 5]])
+    valid = torch.tensor([[[False, False, False, False, True]]])
+    _, _, v = least_squares_line(past, valid, fit_steps=5)
+    assert torch.all(v == 0)
+
+
+def test_polynomial_basis_is_zero_at_present_and_one_at_the_horizon():
+    basis = polynomial_basis(10, 3)
+    assert basis.shape == (10, 3)
+    assert torch.allclose(basis[-1], torch.ones(3))
+    assert math.isclose(float(basis[0, 1]), 0.01, rel_tol=1e-6)  # (1/10)^2
+
+
+def test_zero_decoder_predicts_the_least_squares_line():
+    model = build_model(smooth_cfg(), INPUTS).eval()
+    for branch in model.branches.values():
+        torch.nn.init.zeros_(branch.decoder.net.out.weight)
+        torch.nn.init.zeros_(branch.decoder.net.out.bias)
+    batch = synthetic_batch(INPUTS, batch_size=1, num_agents=3, with_targets=False)
+    t = torch.arange(5, dtype=torch.float32)
+    batch["bev_past_m"][0, 0] = torch.stack([2.0 * t, 0.5 * t], dim=-1)  # 5 m/s, 1.25 m/s per 0.4 s step
+    batch["past_valid"][0, 0] = True
+    got = model.predict(batch, "bev", 1)[0][0, 0, 0]
+    ahead = 4 + torch.arange(1, 11, dtype=torch.float32)
+    assert torch.allclose(got, torch.stack([2.0 * ahead, 0.5 * ahead], dim=-1), atol=1e-4)
+
+
+def test_agent_frame_makes_the_top_down_prediction_rotation_equivariant():
+    """Rotating an isolated agent's whole past rotates its prediction (no Env/Soc, so nothing else
+    in the scene breaks the symmetry)."""
+    torch.manual_seed(0)
+    model = build_model(smooth_cfg(variant="trajectory_only", modalities=("bev",)), INPUTS).eval()
+    batch = synthetic_batch(INPUTS, batch_size=1, num_agents=1, modalities=("bev",), with_rasters=False,
+                            with_targets=False)
+    t = torch.arange(5, dtype=torch.float32)
+    batch["bev_past_m"][0, 0] = torch.stack([3.0 + 1.5 * t, -2.0 + 0.3 * t ** 1.5], dim=-1)
+    batch["past_valid"][:] = True
+    angle = 0.7
+    R = torch.tensor([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
+    rotated = dict(batch, bev_past_m=batch["bev_past_m"] @ R.T)
+    a = model.predict(batch, "bev", 1)[0]
+    b = model.predict(rotated, "bev", 1)[0]
+    assert torch.allclose(a @ R.T, b, atol=1e-4)
+
+
+def test_final_step_errors_take_the_last_valid_step():
+    pred = torch.tensor([[[[0.0, 0.0], [3.0, 4.0], [9.0, 9.0]], [[0.0, 0.0], [0.0, 1.0], [0.0, 0.0]]]])  # (1, M=2, T=3, 2)
+    target = torch.zeros(1, 3, 2)
+    step_mask = torch.tensor([[True, True, False]])
+    assert torch.allclose(final_step_errors(pred, target, step_mask), torch.tensor([[5.0, 1.0]]))
+
+
+def test_mode_score_loss_is_small_when_the_closest_candidate_gets_the_mass():
+    candidates = torch.tensor([[[[5.0, 0.0]] * 2, [[1.0, 0.0]] * 2]])  # (1, M=2, T=2, 2): candidate 1 is closer
+    target = torch.zeros(1, 2, 2)
+    mask = torch.ones(1, 2, dtype=torch.bool)
+    right = mode_score_loss(torch.tensor([[-5.0, 5.0]]), candidates, target, mask, torch.ones(1, dtype=torch.bool))
+    wrong = mode_score_loss(torch.tensor([[5.0, -5.0]]), candidates, target, mask, torch.ones(1, dtype=torch.bool))
+    assert float(right) == pytest.approx(math.log1p(math.exp(-10.0)), rel=1e-3)  # float32
+    assert float(wrong) == pytest.approx(10.0 + math.log1p(math.exp(-10.0)), rel=1e-5)
+
+
+def test_published_modes_start_with_z0_and_probabilities_sum_to_one():
+    torch.manual_seed(0)
+    model = build_model(smooth_cfg(), INPUTS).eval()
+    batch = synthetic_batch(INPUTS, batch_size=1, num_agents=4, with_targets=False)
+    from crossmodal_ros.core.model_inputs import ModelInputs
+
+    inputs = ModelInputs(**{k: v[0].numpy() for k, v in batch.items() if k in ModelInputs.__dataclass_fields__})
+    samples, modes, probs = model.predict_window_modes(inputs, "bev", 20, 6, torch.Generator().manual_seed(1))
+    assert samples.shape == (4, 20, 10, 2) and modes.shape == (4, 6, 10, 2) and probs.shape == (4, 6)
+    np.testing.assert_allclose(probs.sum(axis=1), 1.0, rtol=1e-5)
+    assert np.all(np.diff(probs, axis=1) <= 1e-7)  # most probable first
+    z0 = model.predict(batch, "bev", 1)[0][0, :, 0].numpy()
+    np.testing.assert_allclose(samples[:, 0], z0, atol=1e-5)
+    # z = 0 is one of the modes
+    assert np.all(np.isclose(modes, z0[:, None], atol=1e-5).all(axis=(2, 3)).any(axis=1))
