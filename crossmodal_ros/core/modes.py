@@ -108,7 +108,7 @@ def select_modes(samples: np.ndarray, num_modes: int = DEFAULT_NUM_MODES, temper
 
 def _sq_dist(X: np.ndarray, C: np.ndarray) -> np.ndarray:
     """(A, N, D), (A, K, D) -> (A, N, K) squared Euclidean distances."""
-    d = (X * X).sum(-1)[:, :, None] - 2.0 * np.einsum("and,akd->ank", X, C) + (C * C).sum(-1)[:, None, :]
+    d = (X * X).sum(-1)[:, :, None] - 2.0 * (X @ C.transpose(0, 2, 1)) + (C * C).sum(-1)[:, None, :]
     return np.maximum(d, 0.0)
 
 
@@ -140,7 +140,7 @@ def _means(X: np.ndarray, assign: np.ndarray, previous: np.ndarray) -> np.ndarra
     K = previous.shape[1]
     onehot = (assign[:, :, None] == np.arange(K)[None, None, :]).astype(np.float64)  # (A, N, K)
     counts = onehot.sum(axis=1)  # (A, K)
-    sums = np.einsum("ank,and->akd", onehot, X)
+    sums = onehot.transpose(0, 2, 1) @ X  # (A, K, D)
     return np.where(counts[:, :, None] > 0, sums / np.maximum(counts, 1.0)[:, :, None], previous)
 
 
