@@ -2,7 +2,8 @@
 
 Keys: ``cycles``, ``silent_cycles`` (tracks arrived but nothing was published),
 ``branch_timeline`` ([t_s, branch] at each change, t_s from bag start), ``failover_delay_s``
-(last LiDAR message before a mute -> first non-lidar cycle), ``latency_ms`` (p50, p99, max),
+(last LiDAR message before a mute -> first non-lidar cycle), ``latency_ms``
+(``core.percentiles``: p50_ms, p99_ms, max_ms, n),
 ``backends`` (cycles per backend) and ``metrics``: what ``metrics.run_scoring.score_runs``
 made of the run against ground truth when the recording has one (the caller scores, with the
 same metrics module and association rule as ``crossmodal-eval``; the core does not).
@@ -16,7 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from crossmodal_ros.core.muting import MuteWindow
+from crossmodal_ros.core.percentiles import latency_summary_ms
 from crossmodal_ros.core.stamps import NS_PER_S
+
 
 @dataclass
 class CycleRecord:
@@ -33,14 +36,6 @@ class CycleRecord:
     class_ids: np.ndarray | None = None
     probabilities: np.ndarray | None = None
     samples: np.ndarray | None = None
-
-
-def percentile_ms(values: list[float]) -> dict[str, float | None]:
-    if not values:
-        return {"p50": None, "p99": None, "max": None}
-    arr = np.asarray(values, dtype=np.float64)
-    return {"p50": round(float(np.percentile(arr, 50)), 3), "p99": round(float(np.percentile(arr, 99)), 3),
-            "max": round(float(arr.max()), 3)}
 
 
 def branch_timeline(cycles: list[CycleRecord], start_ns: int) -> list[list]:
@@ -86,7 +81,7 @@ def summarize_run(cycles: list[CycleRecord], tracks_stamps_ns: list[int], lidar_
         "branch_timeline": branch_timeline(cycles, start_ns),
         "failover_delay_s": delays[0] if delays else None,
         "failover_delays_s": delays,
-        "latency_ms": percentile_ms([c.latency_ms for c in cycles if c.latency_ms is not None]),
+        "latency_ms": latency_summary_ms([c.latency_ms for c in cycles if c.latency_ms is not None]),
         "backends": dict(Counter(c.backend for c in cycles)),
         "metrics": metrics or {},
     }

@@ -215,7 +215,7 @@ def print_summary(summary: dict, paths: dict) -> None:
         f"cycles:           {summary['cycles']}  (silent: {summary['silent_cycles']})",
         "branch timeline:  " + ", ".join(f"{t:.1f}s {b}" for t, b in summary["branch_timeline"]),
         f"failover delay:   {summary['failover_delay_s']} s (last LiDAR message -> first non-lidar cycle)",
-        f"cycle latency:    p50 {lat['p50']} ms, p99 {lat['p99']} ms, max {lat['max']} ms",
+        f"cycle latency:    p50 {lat['p50_ms']} ms, p99 {lat['p99_ms']} ms, max {lat['max_ms']} ms",
     ]
     for method, blocks in summary["metrics"].items():  # every method on the same rows (metrics.run_scoring)
         for branch, m in sorted(blocks.get("K=6", {}).items()):

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
+from crossmodal_ros.core.percentiles import latency_summary_ms
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.sim.cached_recording import BENCH_SEED, CACHED_DURATION_S, cached_recording
 
@@ -161,7 +162,6 @@ def run_soak(bag: Path, recording_minutes: float, rate: float, sample_s: float, 
         ctx.try_shutdown()
     log_text = log_path.read_text(errors="replace")
     with monitor.lock:
-        lat = np.array(monitor.latency_ms) if monitor.latency_ms else np.zeros(1)
         problems = dict(monitor.problems)
         report = {
             "bag": str(bag), "bag_duration_s": round(duration, 2), "loops": counts.get("loops", 0),
@@ -169,8 +169,7 @@ def run_soak(bag: Path, recording_minutes: float, rate: float, sample_s: float, 
             "wall_minutes": round(wall_s / 60.0, 2), "published": counts.get("published", 0),
             "node_alive_at_end": alive, "node_exit_code": node.returncode,
             "markers": monitor.markers, "cycles": monitor.cycles, "branches": dict(monitor.branches),
-            "latency_ms": {"p50": float(np.percentile(lat, 50)), "p99": float(np.percentile(lat, 99)),
-                           "max": float(lat.max()), "n": int(len(monitor.latency_ms))},
+            "latency_ms": latency_summary_ms(monitor.latency_ms),
             "rss_mib": memory_growth(rss), "rss_first_mib": rss[0][1] if rss else None,
             "load_avg_1min": {"mean": float(np.mean(load)) if load else None,
                               "max": float(np.max(load)) if load else None, "cpus": os.cpu_count()},

@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS, LIDAR, TRACKS
+from crossmodal_ros.core.percentiles import latency_summary_ms
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.offline.workloads import densify_cloud, replicate_tracks
 from crossmodal_ros.sim.cached_recording import BENCH_SEED, CACHED_DURATION_S, cached_recording
@@ -65,11 +66,8 @@ def machine_state() -> dict:
 
 
 def percentiles(values) -> dict:
-    v = np.asarray(values, dtype=np.float64)
-    if v.size == 0:
-        return {"p50_ms": None, "p99_ms": None, "max_ms": None, "n": 0}
-    return {"p50_ms": round(float(np.percentile(v, 50)), 3), "p99_ms": round(float(np.percentile(v, 99)), 3),
-            "max_ms": round(float(v.max()), 3), "n": int(v.size)}
+    """The project's latency summary (``core.percentiles``)."""
+    return latency_summary_ms(values)
 
 
 def cpu_s() -> float:
@@ -232,7 +230,7 @@ def run_cycles(messages, variant: str, predictor, inputs_cfg, agents: int, cycle
     cpu = (cpu_s() - cpu0) if cpu0 is not None else 0.0
     out = percentiles(totals)
     out["mean_ms"] = round(float(np.mean(totals)), 3) if totals else None
-    out["stages"] = {k: {"p50_ms": round(float(np.percentile(v, 50)), 3), "p99_ms": round(float(np.percentile(v, 99)), 3)}
+    out["stages"] = {k: latency_summary_ms(v)
                      for k, v in sorted(stages_acc.items(), key=lambda kv: STAGE_ORDER.index(kv[0])
                                         if kv[0] in STAGE_ORDER else 99)}
     out["agents_mean"] = round(float(np.mean(agents_seen)), 1) if agents_seen else 0.0

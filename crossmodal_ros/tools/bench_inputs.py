@@ -24,6 +24,7 @@ from crossmodal_ros.core.flow import flow_method_label
 from crossmodal_ros.core.geometry import se3_from_xyz_rpy
 from crossmodal_ros.core.inputs import build_model_inputs
 from crossmodal_ros.core.model_inputs import InputsConfig
+from crossmodal_ros.core.percentiles import latency_summary_ms
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import AgentHistory, CameraImage, PointCloud, Window
 
@@ -77,7 +78,8 @@ def _measure(fn, repeats: int, warmup: int = 5) -> tuple[float, float, float]:
         fn()
         wall[i] = (time.perf_counter() - t0) * 1e3
         cpu[i] = (time.process_time() - c0) * 1e3
-    return float(np.median(wall)), float(np.percentile(wall, 99)), float(np.median(cpu))
+    w = latency_summary_ms(wall)
+    return w["p50_ms"], w["p99_ms"], latency_summary_ms(cpu)["p50_ms"]
 
 
 def run(repeats: int = 200, num_agents: int = 32, num_points: int = 120_000) -> dict:

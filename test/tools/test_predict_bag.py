@@ -34,7 +34,7 @@ def test_predict_bag_summary_and_output_bag(tiny_bag, tmp_path):
     assert [b for _, b in s["branch_timeline"]] == ["lidar", "rgb", "lidar"]
     assert s["failover_delay_s"] == pytest.approx(0.4)  # last cloud at 1.9 s, STALE after 0.3 s, next cycle 2.3 s
     # rgb cycles start after 2 s: no full 4 s future
-    assert s["latency_ms"]["p50"] > 0 and set(s["metrics"]["constant_velocity"]["N=1"]) == {"lidar"}
+    assert s["latency_ms"]["p50_ms"] > 0 and set(s["metrics"]["constant_velocity"]["N=1"]) == {"lidar"}
     cv = s["metrics"]["constant_velocity"]["N=1"]["lidar"]
     assert cv["count"] > 0 and set(cv["per_class"]) >= {"all", "car", "pedestrian"}
     for name in ("kalman_cv", "kalman_ctrv"):  # the baselines on the very same rows
