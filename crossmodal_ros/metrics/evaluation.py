@@ -255,9 +255,15 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
                         add_smoothness(table, method, "N=1", pred[:, 0])
                     largest = pred
                 if bev and largest is not None:
-                    modes = select_modes(largest, k_modes)
-                    score_modes(table, method, modes.trajectories.astype(np.float64), modes.probabilities, gt,
-                                 dt_s, k_modes)
+                    # the node's modes: the model's own (z = 0 + scored clusters) when it has a
+                    # mode-probability head, else the clustered samples
+                    if getattr(model, "has_mode_scorer", lambda _: False)(view):
+                        _, mode_traj, mode_probs = model.predict_modes(batch, view, max(samples), k_modes, generator)
+                        mode_traj, mode_probs = mode_traj[mask.numpy()], mode_probs[mask.numpy()]
+                    else:
+                        modes = select_modes(largest, k_modes)
+                        mode_traj, mode_probs = modes.trajectories, modes.probabilities
+                    score_modes(table, method, mode_traj.astype(np.float64), mode_probs, gt, dt_s, k_modes)
             for name, run in baselines.items():
                 if not bev and name in bev_only_baselines:
                     continue

@@ -416,38 +416,51 @@ class SharedCrossModalModel(nn.Module):
         positions, _ = self.predict(batch, modality, num_samples, generator)
         return positions[0].numpy().astype(np.float32)
 
+    def has_mode_scorer(self, modality: str) -> bool:
+        """Whether ``modality``'s branch has a mode-probability head (:meth:`predict_modes`)."""
+        return modality in self.branches and self.branches[modality].scorer is not None
+
     @torch.no_grad()
-    def predict_window_modes(self, inputs: ModelInputs, modality: str, num_samples: int, num_modes: int,
-                             generator: torch.Generator | None = None
-                             ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-        """One unbatched window -> (samples (K, N, T_pred, 2), modes (K, M, T_pred, 2), mode
-        probabilities (K, M) or ``None``), units as :meth:`predict`.
+    def predict_modes(self, inputs: dict[str, torch.Tensor], modality: str, num_samples: int, num_modes: int,
+                      generator: torch.Generator | None = None
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Batched: (samples (B, K, N, T_pred, 2), modes (B, K, M, T_pred, 2), mode probabilities
+        (B, K, M) or ``None``) as float32 numpy, units as :meth:`predict`.
 
         Sample 0 is z = 0 (the N = 1 prediction); the others are prior draws. With a mode
         scorer, the modes are z = 0 and ``num_modes - 1`` k-means centres of the other samples
         (``core.modes.select_modes``), ordered by the scorer's softmax, most probable first;
-        without one the probabilities are ``None`` (the caller clusters the samples itself)."""
-        batch = {k: torch.from_numpy(np.ascontiguousarray(v)).unsqueeze(0) for k, v in inputs.as_dict().items()}
-        if batch["past_valid"].shape[1] == 0:
-            empty = np.zeros((0, num_samples, self.inputs_cfg.predicted_steps, 2), np.float32)
-            return empty, empty[:, :num_modes], (np.zeros((0, num_modes), np.float32)
-                                                 if self.branches[modality].scorer is not None else None)
-        c, last, mask, frame = self.conditions(batch, (modality,))[modality]
-        b, k, _ = c.shape
+        without one, modes are the first samples and the probabilities ``None`` (the caller
+        clusters the samples itself)."""
+        steps = self.inputs_cfg.predicted_steps
+        b, k = inputs["past_valid"].shape[:2]
+        branch = self.branches[modality]
+        has_scorer = branch.scorer is not None and num_samples >= 2 and num_modes >= 2
+        m_out = num_modes if has_scorer else 1
+        if k == 0:
+            return (np.zeros((b, 0, num_samples, steps, 2), np.float32), np.zeros((b, 0, m_out, steps, 2), np.float32),
+                    np.zeros((b, 0, m_out), np.float32) if has_scorer else None)
+        c, last, mask, frame = self.conditions(inputs, (modality,))[modality]
         z = torch.randn(b, k, num_samples, self.latent_dim, generator=generator, device=c.device)
         z[..., 0, :] = 0
-        branch = self.branches[modality]
-        samples = branch.positions(branch.decoder(z, c), last, frame)
-        samples_np = samples[0].numpy().astype(np.float32)
-        if branch.scorer is None or num_samples < 2 or num_modes < 2:
-            return samples_np, samples_np[:, :1], None
-        clusters = select_modes(samples_np[:, 1:], num_modes - 1).trajectories
-        modes = np.concatenate([samples_np[:, :1], clusters], axis=1)  # (K, M, T, 2)
-        logits = branch.scorer(branch.decoded(torch.from_numpy(modes).unsqueeze(0), last, frame), c)[0]
-        probs = torch.softmax(logits, dim=-1).numpy()
-        order = np.argsort(-probs, axis=1, kind="stable")
-        rows = np.arange(modes.shape[0])[:, None]
-        return samples_np, modes[rows, order], probs[rows, order].astype(np.float32)
+        samples = branch.positions(branch.decoder(z, c), last, frame).cpu().numpy().astype(np.float32)
+        if not has_scorer:
+            return samples, samples[:, :, :1], None
+        clusters = select_modes(samples[:, :, 1:].reshape(b * k, num_samples - 1, steps, 2), num_modes - 1)
+        modes = np.concatenate([samples[:, :, :1], clusters.trajectories.reshape(b, k, -1, steps, 2)], axis=2)
+        logits = branch.scorer(branch.decoded(torch.from_numpy(modes).to(c.device), last, frame), c)
+        probs = torch.softmax(logits, dim=-1).cpu().numpy()
+        order = np.argsort(-probs, axis=-1, kind="stable")
+        modes = np.take_along_axis(modes, order[..., None, None], axis=2)
+        return samples, modes, np.take_along_axis(probs, order, axis=-1).astype(np.float32)
+
+    def predict_window_modes(self, inputs: ModelInputs, modality: str, num_samples: int, num_modes: int,
+                             generator: torch.Generator | None = None
+                             ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """One unbatched window: :meth:`predict_modes` without the batch dimension."""
+        batch = {k: torch.from_numpy(np.ascontiguousarray(v)).unsqueeze(0) for k, v in inputs.as_dict().items()}
+        samples, modes, probs = self.predict_modes(batch, modality, num_samples, num_modes, generator)
+        return samples[0], modes[0], None if probs is None else probs[0]
 
 
 class TrajectoryOnlyModel(SharedCrossModalModel):
