@@ -105,6 +105,7 @@ class PreparedCycle:
     window: Window | None
     stage_ms: dict[str, float]
     t0_s: float
+    prepared_s: float = 0.0  # clock when prepare_cycle ended (a worker may start the rest later)
 
 
 @dataclass
@@ -152,6 +153,7 @@ class PredictionEngine:
         b = self.pipeline.buffers
         self.gate = StampGate(far_past_s=b.horizon_s, far_future_s=b.horizon_s)
         self._last_cycle_ns: int | None = None
+        self._waiting_for_tracks_since_ns: int | None = None
         self._frames_reported: set[tuple[str, str]] = set()
         p, hc = self.pipeline, config.health
         self.intake: dict[str, SensorIntake] = {
@@ -344,7 +346,10 @@ class PredictionEngine:
     def on_tracks(self, msg) -> CycleResult | None:
         """Buffer tracks; in ``tracks`` trigger mode run one cycle at their stamp."""
         prepared = self.take_tracks(msg)
-        return self.finish_cycle(prepared) if prepared is not None else None
+        if prepared is None:
+            return None
+        prepared.prepared_s = 0.0  # run at once: nothing queued
+        return self.finish_cycle(prepared)
 
     def take_tracks(self, msg) -> PreparedCycle | None:
         """Buffer tracks; in ``tracks`` trigger mode return the prepared cycle at their stamp
@@ -405,17 +410,26 @@ class PredictionEngine:
         self.health.reset()
         self.selector = self._new_selector()
         self._last_cycle_ns = None
+        self._waiting_for_tracks_since_ns = None
 
     def idle_check(self) -> CycleResult | None:
         """In ``tracks`` trigger mode no tracks means no cycles; call this periodically (the node
         does, every ``health.tracks_timeout_s`` / 5) to get a status-only result at the newest input
         stamp when the tracks are overdue, so ``/diagnostics`` reports them (ERROR). None when
-        the tracks are on time, no input has arrived yet, or in ``timer`` mode."""
+        the tracks are on time, no input has arrived yet, or in ``timer`` mode. Before the first
+        tracks message (at start-up, after a reset) they are overdue only once the other inputs
+        have been arriving for ``health.tracks_timeout_s``: sensors that start a little before the
+        tracker are not a fault (a status-only result there once made the first branch status
+        of a run report backend ``none``)."""
         if self.config.cycle.trigger != "tracks" or self.gate.ref_ns is None:
             return None
         now = self.gate.ref_ns
         last = self.health.inputs[TRACKS].last_stamp_ns
-        if last is not None and (now - last) / NS <= self.config.health.tracks_timeout_s:
+        if last is None:
+            if self._waiting_for_tracks_since_ns is None:
+                self._waiting_for_tracks_since_ns = now
+            last = self._waiting_for_tracks_since_ns
+        if (now - last) / NS <= self.config.health.tracks_timeout_s:
             return None
         t0 = self.clock()
         health = self._snapshot(self.health.evaluate(now))
@@ -432,7 +446,9 @@ class PredictionEngine:
     # -------------------------------------------------------------- cycle
     def cycle(self, now_ns: int) -> CycleResult:
         """Judge health, pick the branch, assemble the window at ``now_ns`` and predict."""
-        return self.finish_cycle(self.prepare_cycle(now_ns))
+        prepared = self.prepare_cycle(now_ns)
+        prepared.prepared_s = 0.0  # run at once: nothing queued
+        return self.finish_cycle(prepared)
 
     def prepare_cycle(self, now_ns: int) -> PreparedCycle:
         """Health, branch and the window at ``now_ns``: the part of a cycle that reads the buffers."""
@@ -458,15 +474,19 @@ class PredictionEngine:
         window = self.pipeline.window(now_ns)
         stage = {"window": (self.clock() - t_window) * 1e3}
         self.cycles += 1
-        return PreparedCycle(now_ns, decision, health, window, stage, t0)
+        return PreparedCycle(now_ns, decision, health, window, stage, t0, self.clock())
 
     def finish_cycle(self, prepared: PreparedCycle, lock=None) -> CycleResult:
         """Predict the prepared window. The predictor runs outside ``lock`` (the lock the
         intake callbacks take, if any); the bookkeeping (problems, overruns) inside it."""
         p = prepared
+        t_start = self.clock()
+        # time spent waiting for a worker is reported as stage "queued", not as cycle time
+        queued_s = max(0.0, t_start - p.prepared_s) if p.prepared_s else 0.0
         if p.window is None:
-            return CycleResult(p.stamp_ns, None, p.decision, p.health, "none", (self.clock() - p.t0_s) * 1e3,
-                               p.stage_ms, note="no tracks within tolerance of the cycle stamp")
+            return CycleResult(p.stamp_ns, None, p.decision, p.health, "none",
+                               (t_start - p.t0_s - queued_s) * 1e3, p.stage_ms,
+                               note="no tracks within tolerance of the cycle stamp")
         note, error = "", None
         try:
             predictions = self.predictor.step(p.window, p.decision.branch)
@@ -476,7 +496,9 @@ class PredictionEngine:
             predictions.backend = f"{CONSTANT_VELOCITY} (fallback after error)"
             note = "predictor error"
         stage = {**p.stage_ms, **predictions.stage_ms}
-        latency = (self.clock() - p.t0_s) * 1e3
+        if queued_s > 0.0005:
+            stage["queued"] = queued_s * 1e3
+        latency = (self.clock() - p.t0_s - queued_s) * 1e3
         budget_ms = 1e3 * self.config.cycle.timer_period_s
         with lock if lock is not None else nullcontext():
             if error is not None:

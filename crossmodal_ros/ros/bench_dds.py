@@ -224,15 +224,13 @@ def end_to_end(bag: Path, domain_id: int, params: list[str], work: Path, warmup_
             got.setdefault(int(h.sec) * NS_PER_S + int(h.nanosec), t)
     first = min(published) if published else 0
     lat = [(got[s] - published[s]) / 1e6 for s in sorted(published) if s in got and s - first >= warmup_s * NS_PER_S]
-    lat_arr = np.asarray(lat) if lat else np.zeros(1)
-    node_lat = np.asarray([x for x in diag.get("latency_ms_list", []) if x == x]) if diag else np.zeros(1)
+    node_lat = np.asarray([x for x in diag.get("latency_ms_list", []) if not np.isnan(x)]) if diag else np.zeros(0)
     return {
-        "p50_ms": round(float(np.percentile(lat_arr, 50)), 2), "p99_ms": round(float(np.percentile(lat_arr, 99)), 2),
-        "max_ms": round(float(lat_arr.max()), 2), "n": len(lat),
+        **latency_summary(lat),
         "published_tracks": len(published), "markers_received": len(got),
         "dropped": len([s for s in published if s not in got]),
         "overruns": int(diag.get("overruns", -1)) if diag else None,
-        "over_100ms": int((lat_arr > 100.0).sum()) if lat else 0,
+        "over_100ms": int((np.asarray(lat) > 100.0).sum()) if lat else None,
         "node_cycles": int(diag.get("cycles", 0)) if diag else 0,
         "node_cycle_latency_ms": {"p50": round(float(np.percentile(node_lat, 50)), 2),
                                   "p99": round(float(np.percentile(node_lat, 99)), 2)} if node_lat.size else {},
@@ -240,6 +238,17 @@ def end_to_end(bag: Path, domain_id: int, params: list[str], work: Path, warmup_
         "overrun_detail": diag.get("problems", {}).get("cycle_overrun"),
         "load_avg_1min": [round(load0, 2), round(load1, 2)],
     }
+
+
+def latency_summary(latencies_ms: list[float]) -> dict:
+    """p50/p99/max of the end-to-end latencies; None (with an ``error``) when nothing was
+    received, never a 0 ms latency."""
+    if not latencies_ms:
+        return {"p50_ms": None, "p99_ms": None, "max_ms": None, "n": 0,
+                "error": "no markers received for any published tracks message: no latency measured"}
+    arr = np.asarray(latencies_ms, dtype=float)
+    return {"p50_ms": round(float(np.percentile(arr, 50)), 2), "p99_ms": round(float(np.percentile(arr, 99)), 2),
+            "max_ms": round(float(arr.max()), 2), "n": int(arr.size)}
 
 
 def markers_message_cost(agents_list, reps: int = 30) -> dict:

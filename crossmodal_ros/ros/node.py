@@ -8,14 +8,14 @@ from __future__ import annotations
 
 import importlib
 import os
+import queue
 import sys
 import threading
 import time
 from pathlib import Path
 
 import rclpy
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from diagnostic_msgs.msg import DiagnosticArray
@@ -43,6 +43,8 @@ PROBLEM_LOG_PERIOD_S = 5.0
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: CameraInfo: best effort, so it connects to reliable and to best-effort (sensor-data) publishers.
 CAMERA_INFO_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST)
+#: Prepared cycles waiting for the predictor at most (then a cycle is skipped and reported).
+CYCLE_QUEUE = 4
 #: The Fast DDS profile the node starts with unless the user chose one (docs/reliability.md).
 FASTDDS_PROFILE = Path(__file__).resolve().parents[2] / "config" / "fastdds_large_messages.xml"
 
@@ -73,13 +75,13 @@ class PredictorNode(Node):
         self._last_diag_ns: int | None = None
         t = self.config.topics
         track_type = _track_message_type(t.tracked_objects_type)
-        # Intake never waits for the model: sensor callbacks run in their own group (another
-        # executor thread) and take ``self._lock`` only for the engine's bookkeeping; a cycle
-        # holds it while it judges health and assembles the window, not while it predicts.
+        # Intake never waits for the model: the executor thread takes every message and prepares
+        # each cycle (health, branch, window) under ``self._lock``; the predictor and publishing
+        # run on the cycle worker thread (``_cycle_worker``), in stamp order, one at a time.
         self._lock = threading.Lock()
-        self._intake_group = MutuallyExclusiveCallbackGroup()
-        self._cycle_group = MutuallyExclusiveCallbackGroup()
-        intake = {"callback_group": self._intake_group}
+        self._cycles: queue.Queue = queue.Queue(maxsize=CYCLE_QUEUE)
+        self._worker = threading.Thread(target=self._cycle_worker, name="crossmodal_cycle", daemon=True)
+        intake = {}
         self.create_subscription(PointCloud2, t.lidar_points, self._locked(self.engine.on_cloud), qos_profile_sensor_data,
                                  **intake)
         self.create_subscription(Image, t.camera_image, self._locked(self.engine.on_image), qos_profile_sensor_data,
@@ -89,20 +91,20 @@ class PredictorNode(Node):
         if t.camera_semantic:
             self.create_subscription(Image, t.camera_semantic, self._locked(self.engine.on_semantic),
                                      qos_profile_sensor_data, **intake)
-        self.create_subscription(track_type, t.tracked_objects, self._on_tracks, RELIABLE,
-                                 callback_group=self._cycle_group)
+        self.create_subscription(track_type, t.tracked_objects, self._on_tracks, RELIABLE)
         self.create_subscription(Odometry, t.odometry, self._locked(self.engine.on_odometry), RELIABLE, **intake)
         self.markers_pub = self.create_publisher(MarkerArray, t.markers, RELIABLE)
         self.branch_pub = self.create_publisher(String, t.active_branch, LATCHED)
         self._planner_outputs(t)
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, RELIABLE)
-        cycle = {"callback_group": self._cycle_group}
+        cycle = {}
         if self.config.cycle.trigger == "timer":
             self.create_timer(self.config.cycle.timer_period_s, self._on_timer, **cycle)
         else:  # no tracks = no cycles: report overdue tracks in /diagnostics anyway
             self.create_timer(self.config.health.tracks_timeout_s / 5.0, self._on_idle_check, **cycle)
         self.create_timer(1.0, self._log_new_problems, **cycle)  # problems of inputs that arrive between cycles
         self.add_on_set_parameters_callback(lambda params: on_set_parameters(self, params))
+        self._worker.start()
         self.get_logger().info(
             f"predicting with {self.model_name}; tracks from {t.tracked_objects} ({t.tracked_objects_type}), "
             f"LiDAR {t.lidar_points}, camera {t.camera_image}; cycle trigger: {self.config.cycle.trigger}")
@@ -112,6 +114,31 @@ class PredictorNode(Node):
             with self._lock:
                 handler(msg)
         return locked
+
+    def _enqueue(self, prepared) -> None:
+        try:
+            self._cycles.put_nowait(prepared)
+        except queue.Full:  # the model is this far behind: skip rather than queue without bound
+            with self._lock:
+                self.engine.record_problem("cycle_skipped", f"cycle at {prepared.stamp_ns / NS_PER_S:.3f} s skipped: "
+                                           f"{CYCLE_QUEUE} cycles already wait for the predictor", prepared.stamp_ns)
+
+    def _cycle_worker(self) -> None:
+        """Predict and publish the prepared cycles, in order (the executor thread never waits)."""
+        while True:
+            prepared = self._cycles.get()
+            if prepared is None:
+                return
+            try:
+                result = prepared if isinstance(prepared, CycleResult) else self.engine.finish_cycle(prepared, self._lock)
+                self._publish(result)
+            except Exception as err:  # noqa: BLE001 - the node must outlive any bug in a cycle
+                with self._lock:
+                    self.engine.record_problem("cycle_error", f"cycle failed: {type(err).__name__}: {err}")
+
+    def stop_worker(self, timeout_s: float = 5.0) -> None:
+        self._cycles.put(None)
+        self._worker.join(timeout_s)
 
     def apply_config(self, config) -> None:
         """A runtime parameter change (``ros/params.on_set_parameters``)."""
@@ -174,7 +201,7 @@ class PredictorNode(Node):
             with self._lock:
                 prepared = self.engine.take_tracks(msg)
             if prepared is not None:
-                self._publish(self.engine.finish_cycle(prepared, self._lock))
+                self._enqueue(prepared)
         except Exception as err:  # noqa: BLE001 - the node must outlive any bug in a cycle
             self.engine.record_problem("cycle_error", f"cycle failed: {type(err).__name__}: {err}")
         self._log_new_problems()
@@ -183,7 +210,7 @@ class PredictorNode(Node):
         try:
             with self._lock:
                 prepared = self.engine.prepare_cycle(self.get_clock().now().nanoseconds)
-            self._publish(self.engine.finish_cycle(prepared, self._lock))
+            self._enqueue(prepared)
         except Exception as err:  # noqa: BLE001
             self.engine.record_problem("cycle_error", f"cycle failed: {type(err).__name__}: {err}")
         self._log_new_problems()
@@ -193,7 +220,7 @@ class PredictorNode(Node):
             with self._lock:
                 result = self.engine.idle_check()
             if result is not None:
-                self._publish(result)
+                self._enqueue(result)  # published by the worker, in order with the cycles
         except Exception as err:  # noqa: BLE001
             self.engine.record_problem("cycle_error", f"idle check failed: {type(err).__name__}: {err}")
         self._log_new_problems()
@@ -287,7 +314,7 @@ def main(args=None) -> int:
             raise ConfigError(f"{type(err).__name__}: {_one_line(err)}") from None
         if profile_line:
             node.get_logger().info(profile_line)
-        executor = MultiThreadedExecutor(num_threads=2)  # intake and cycle groups run side by side
+        executor = SingleThreadedExecutor()
         executor.add_node(node)
         frozen, ms = freeze_startup_objects()  # no full GC pass over start-up objects in a cycle
         node.get_logger().debug(f"froze {frozen} start-up objects for the garbage collector ({ms:.0f} ms)")
@@ -305,6 +332,7 @@ def main(args=None) -> int:
             code = 1
     finally:
         if node is not None:
+            node.stop_worker()
             node.destroy_node()
         if rclpy.ok():
             rclpy.try_shutdown()

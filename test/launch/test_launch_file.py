@@ -36,3 +36,26 @@ def test_launch_description_builds():
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     assert module.generate_launch_description().entities
+
+
+def test_launch_file_sets_no_environment_for_what_follows_it():
+    tree = ast.parse(LAUNCH.read_text())
+    names = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)} | \
+            {a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) for a in n.names}
+    assert "SetEnvironmentVariable" not in names
+
+
+def node_environment():
+    """``node_environment`` of the launch file, run without launch / launch_ros installed."""
+    tree = ast.parse(LAUNCH.read_text())
+    fn = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == "node_environment")
+    scope: dict = {}
+    exec(compile(ast.Module(body=[fn], type_ignores=[]), str(LAUNCH), "exec"), scope)  # noqa: S102
+    return scope["node_environment"]
+
+
+def test_dds_settings_are_node_only_and_off_unless_asked():
+    env = node_environment()
+    assert env("", "false") == {}
+    assert env("/x/profile.xml", "true") == {"FASTRTPS_DEFAULT_PROFILES_FILE": "/x/profile.xml",
+                                             "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}

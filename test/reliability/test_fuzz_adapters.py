@@ -2,8 +2,9 @@
 message sequences through the engine with diagnostics (nothing may come out; no unexpected-error
 problem codes; bounded buffers, held messages and problem table).
 
-The default suite pushes >= 10,000 generated messages through (``test_fuzz_volume`` checks the
-count); ``-m slow`` runs the same properties with ten times the examples.
+The default suite pushes >= 10,000 generated messages through (each property test checks its own
+count, so the check holds in any order); ``-m slow`` runs the same properties with ten times the
+examples.
 """
 
 from __future__ import annotations
@@ -13,9 +14,10 @@ import os
 import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
+from reliability.fuzz_strategies import messages
 
 from crossmodal_ros.core.diagnostics import cycle_statuses
-from crossmodal_ros.core.engine import MAX_HELD_MESSAGES, PredictionEngine
+from crossmodal_ros.core.engine import PredictionEngine
 from crossmodal_ros.core.node_config import NodeConfig
 from crossmodal_ros.core.readers import (
     MessageError,
@@ -25,7 +27,7 @@ from crossmodal_ros.core.readers import (
     read_pointcloud2,
     read_tracks_marker_array,
 )
-from reliability.fuzz_strategies import messages
+from crossmodal_ros.core.stamp_gate import MAX_HELD_MESSAGES
 
 COUNT = {"adapters": 0, "engine": 0}
 FAST = settings(max_examples=int(os.environ.get("CROSSMODAL_FUZZ_EXAMPLES", "200")), deadline=None, derandomize=True,
@@ -74,22 +76,34 @@ def check_engine(sequence):
 
 @FAST
 @given(st.lists(messages, min_size=20, max_size=60))
-def test_adapters_raise_only_message_errors(sequence):
+def adapters_property(sequence):
     check_adapters(sequence)
 
 
 @FAST
 @given(st.lists(messages, min_size=20, max_size=40))
-def test_engine_survives_hostile_sequences(sequence):
+def engine_property(sequence):
     check_engine(sequence)
 
 
-def test_fuzz_volume():
-    """Runs after the two properties above (file order): at least 10,000 generated messages."""
-    if not COUNT["adapters"] or not COUNT["engine"]:
-        pytest.skip("run with the fuzz properties of this file")
-    print(COUNT)
-    assert COUNT["adapters"] + COUNT["engine"] >= 10_000, COUNT
+#: Messages each default property pushes through (fixed seed: 5,697 and 4,448), >= 10,000 together.
+VOLUME = {"adapters": 5_600, "engine": 4_400}
+
+
+def test_adapters_raise_only_message_errors():
+    COUNT["adapters"] = 0
+    adapters_property()
+    assert COUNT["adapters"] >= VOLUME["adapters"], COUNT
+
+
+def test_engine_survives_hostile_sequences():
+    COUNT["engine"] = 0
+    engine_property()
+    assert COUNT["engine"] >= VOLUME["engine"], COUNT
+
+
+def test_default_fuzz_volume_is_ten_thousand_messages():
+    assert sum(VOLUME.values()) >= 10_000
 
 
 @pytest.mark.slow

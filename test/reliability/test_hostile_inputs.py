@@ -12,13 +12,20 @@ import time
 
 import numpy as np
 import pytest
+from bagbuilders import (
+    NS,
+    START_NS,
+    camera_info_msg,
+    cloud_msg,
+    header,
+    image_msg,
+    odom_msg,
+    tracks_msg,
+)
 
-from bagbuilders import NS, START_NS, camera_info_msg, cloud_msg, header, image_msg, odom_msg, tracks_msg
 from crossmodal_ros.core.diagnostics import cycle_statuses
 from crossmodal_ros.core.engine import PredictionEngine
-from crossmodal_ros.core.predictor import ConstantVelocityPredictor
 from crossmodal_ros.core.health import DEGRADED, INVALID, OK
-from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.core.node_config import NodeConfig
 from crossmodal_ros.data.rosbags_messages import default_message, jazzy_typestore
 
@@ -52,12 +59,25 @@ def step(engine: PredictionEngine, i: int, t: int | None = None, skip=()):
     return engine.on_tracks(tracks_msg(TS, t, objects(i)))
 
 
+class Ticks:
+    """An injected engine clock: each reading is ``step_s`` later than the one before."""
+
+    def __init__(self, step_s: float):
+        self.step_s, self.now_s = step_s, 0.0
+
+    def __call__(self) -> float:
+        self.now_s += self.step_s
+        return self.now_s
+
+
 def healthy(trigger: str = "tracks") -> PredictionEngine:
+    """An engine after INJECT_STEP healthy steps. Its clock stands still, so no cycle ever
+    overruns its budget, however loaded the test machine is."""
     cfg = NodeConfig()
     if trigger != "tracks":
         from dataclasses import replace
         cfg = replace(cfg, cycle=replace(cfg.cycle, trigger=trigger))
-    engine = PredictionEngine(cfg)
+    engine = PredictionEngine(cfg, clock=Ticks(0.0))
     for i in range(INJECT_STEP + 1):
         step(engine, i)
     return engine
@@ -213,7 +233,6 @@ def test_hostile_message_is_reported_and_the_node_keeps_predicting(name, kind, m
     assert inp.state == state_after, (inp.state, inp.reason)
     result = step(engine, INJECT_STEP + 1)  # the next good step
     new = {c for c, p in engine.problems.items() if p.count > before.get(c, 0)}
-    new.discard("cycle_overrun")  # timing, not input: a loaded test machine may stall a cycle
     if code is None:
         assert not new, new
     else:
@@ -265,7 +284,7 @@ def test_bag_loop_resets_cleanly_without_stamp_complaints():
     engine = healthy()
     for i in range(INJECT_STEP + 1, 60):
         step(engine, i)
-    results = [step(engine, i) for i in range(0, 30)]  # the bag starts again: stamps jump back 6 s
+    results = [step(engine, i) for i in range(30)]  # the bag starts again: stamps jump back 6 s
     assert engine.problems["clock_jump_back"].count == 1
     assert not any(c.endswith(("_far_past", "_far_future", "_out_of_order", "_stamp_zero")) for c in engine.problems)
     assert all(r is not None and r.predictions is not None for r in results)
@@ -306,6 +325,18 @@ def test_tracks_mode_reports_overdue_tracks_without_cycles():
     assert result.health["tracks"].state == "STALE"
     statuses = cycle_statuses(result, engine.problems, engine.cycles, engine.overruns, "cv")
     assert next(s for s in statuses if s.name.endswith("input tracks")).level == 2  # ERROR
+
+
+def test_sensors_before_the_first_tracks_are_not_overdue_tracks_at_once():
+    engine = PredictionEngine(NodeConfig(), clock=Ticks(0.0))
+    for i in range(5):  # 0.4 s of sensors, no tracks yet: within tracks_timeout_s (0.5 s)
+        engine.on_odometry(odom_msg(TS, stamp(i), 0.0, 0.0, 0.0))
+        engine.on_cloud(cloud_msg(TS, stamp(i), POINTS))
+        assert engine.idle_check() is None, i
+    for i in range(5, 7):  # 0.6 s: the tracker is late now
+        engine.on_cloud(cloud_msg(TS, stamp(i), POINTS))
+    result = engine.idle_check()
+    assert result is not None and result.health["tracks"].reason == "no message yet"
 
 
 def test_camera_info_bad_keeps_last_good_intrinsics():
@@ -355,22 +386,25 @@ def test_zero_stamped_camera_info_is_fine():
     for i in range(INJECT_STEP + 1, INJECT_STEP + 4):
         engine.on_camera_info(camera_info_msg(TS, 0))
         result = step(engine, i)
-    assert result.health["camera_info"].state == OK and not set(engine.problems) - {"cycle_overrun"}
-
-
-class SlowPredictor(ConstantVelocityPredictor):
-    """Constant velocity that takes longer than the 100 ms cycle budget."""
-
-    def step(self, window, branch):
-        time.sleep(0.12)
-        return super().step(window, branch)
+    assert result.health["camera_info"].state == OK and not engine.problems
 
 
 def test_overrun_is_reported_with_its_stages():
-    engine = PredictionEngine(NodeConfig(), predictor=SlowPredictor(InputsConfig().predicted_steps))
+    # the engine reads its clock six times a cycle (start, window start/end, prepared, predict
+    # start, end): 40 ms a reading makes every cycle take exactly 200 ms, the window stage 40 ms
+    engine = PredictionEngine(NodeConfig(), clock=Ticks(0.04))
     for i in range(3):
         result = step(engine, i)
     assert result.predictions is not None and engine.overruns == 3
+    assert result.latency_ms == pytest.approx(200.0)
     text = engine.problems["cycle_overrun"].text
     assert engine.problems["cycle_overrun"].count == 3
-    assert "cycle 3 on branch" in text and "(> 100 ms)" in text and "window " in text
+    assert "cycle 3 on branch lidar took 200.0 ms (> 100 ms); stages in ms: window 40.0" in text, text
+    assert "queued" not in text  # run at once, not by a worker
+
+
+def test_no_overrun_within_the_budget():
+    engine = PredictionEngine(NodeConfig(), clock=Ticks(0.015))  # 75 ms a cycle
+    for i in range(3):
+        step(engine, i)
+    assert engine.overruns == 0 and "cycle_overrun" not in engine.problems

@@ -63,7 +63,9 @@ def test_failover_to_rgb_and_back_over_dds(tmp_path, ros_context, domain_id):
     assert [b for _, b in switches][-2:] == ["rgb", "lidar"]
     rgb_reason = next(v["reason"] for t, v in statuses if v["branch"] == "rgb")
     assert "lidar STALE" in rgb_reason
-    assert all(v["backend"] == "constant_velocity" for _, v in statuses)
+    others = [(round((t - START_NS) / NS, 2), v["backend"], v.get("reason", "")) for t, v in statuses
+              if v["backend"] != "constant_velocity"]
+    assert not others, f"branch statuses with another backend (stamp s, backend, reason): {others}"
     branches = [m.data for m in probe.recording.decoded("/crossmodal_predictor/active_branch")]
     assert branches[-2:] == ["rgb", "lidar"]
 
