@@ -73,12 +73,13 @@ def build_bev_static(window: Window, config: InputsConfig) -> np.ndarray:
 
 
 def build_model_inputs(window: Window, config: InputsConfig, modalities=MODALITIES,
-                       timings: dict | None = None) -> ModelInputs:
+                       timings: dict | None = None, rasters: bool = True) -> ModelInputs:
     """``ModelInputs`` of ``window`` for ``modalities`` (subset of ``("bev", "frontal")``).
 
     ``timings``, when given, receives per-stage wall times in ms (``bev_static``, ``bev_flow``,
     ``frontal_static``, ``frontal_flow``, ``frontal_px``). Fields of modalities not built stay
-    ``None``; targets stay ``None`` (see ``fill_targets``).
+    ``None``; targets stay ``None`` (see ``fill_targets``). ``rasters=False`` builds the top-down
+    tracks only (``bev_past_m``, no static map or flow): what a tracks-only model needs.
     """
     unknown = set(modalities) - set(MODALITIES)
     if unknown:
@@ -97,7 +98,9 @@ def build_model_inputs(window: Window, config: InputsConfig, modalities=MODALITI
     past_yaw = np.asarray(a.past_yaw_rad, dtype=np.float64).reshape(k, t_obs)
     extent = np.asarray(a.extent_m, dtype=np.float64).reshape(k, 3)
 
-    if "bev" in modalities:
+    if "bev" in modalities and not rasters:
+        out.bev_past_m = past_xy.astype(np.float32)
+    elif "bev" in modalities:
         t0 = time.perf_counter()
         out.bev_static = build_bev_static(window, config)
         _timed(timings, "bev_static", t0)

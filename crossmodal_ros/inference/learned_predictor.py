@@ -2,7 +2,13 @@
 
 ``lidar`` runs the top-down (bev) encoder and decoder only; ``rgb`` runs the frontal encoder and
 decoder and back-projects the pixel trajectories to the ground plane of the window frame;
-``motion_only`` is served by constant velocity. One batched forward pass per window.
+``motion_only`` is served by the ``motion_only`` predictor (a tracks-only model or the best
+kinematic baseline; constant velocity when none is given). A tracks-only (``trajectory_only``)
+checkpoint serves every branch from the tracks alone. One batched forward pass per window.
+
+Modes: with a mode-probability head the model publishes z = 0 and scored cluster centres
+(``SharedCrossModalModel.predict_modes``); without one the samples are clustered and the
+probabilities are the cluster masses (``core.modes.select_modes``).
 """
 
 from __future__ import annotations
@@ -17,8 +23,8 @@ from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
 from crossmodal_ros.core.frontal import frontal_camera, frontal_xy_from_px
 from crossmodal_ros.core.inputs import build_model_inputs
 from crossmodal_ros.core.model_inputs import InputsConfig
-from crossmodal_ros.core.modes import DEFAULT_NUM_MODES, mode_means, select_modes
-from crossmodal_ros.core.predictor import CONSTANT_VELOCITY, current_positions, to_output_frame
+from crossmodal_ros.core.modes import DEFAULT_NUM_MODES, Modes, mode_means, probabilities_from_mass, select_modes
+from crossmodal_ros.core.predictor import CONSTANT_VELOCITY, Predictor, current_positions, to_output_frame
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import BRANCH_LIDAR, BRANCH_MOTION_ONLY, BRANCH_RGB, Predictions, Window
 
@@ -26,39 +32,65 @@ MODALITY_OF_BRANCH = {BRANCH_LIDAR: "bev", BRANCH_RGB: "frontal"}
 
 
 class LearnedPredictor:
-    """``model`` is a ``SharedCrossModalModel`` in eval mode; ``name`` is reported in diagnostics."""
+    """``model`` is a ``SharedCrossModalModel`` in eval mode; ``name`` is reported in diagnostics;
+    ``motion_only`` serves the ``motion_only`` branch (default: constant velocity)."""
 
     def __init__(self, model, inputs: InputsConfig, name: str, num_samples: int, seed: int = 0,
-                 num_modes: int = DEFAULT_NUM_MODES, mode_temperature: float = 1.0):
+                 num_modes: int = DEFAULT_NUM_MODES, mode_temperature: float = 1.0,
+                 motion_only: Predictor | None = None):
         self.model, self.inputs, self.name, self.num_samples = model, inputs, name, num_samples
         self.num_modes, self.mode_temperature = num_modes, mode_temperature
         self.generator = torch.Generator().manual_seed(seed)
+        self.tracks_only = bool(getattr(getattr(model, "spec", None), "trajectory_only", False))
+        self.motion_only = motion_only
+
+    def modality(self, branch: str) -> str | None:
+        """The model view that serves ``branch`` (None: the motion-only predictor serves it)."""
+        if self.tracks_only:
+            return "bev"
+        if branch == BRANCH_MOTION_ONLY or MODALITY_OF_BRANCH[branch] not in self.model.branches:
+            return None
+        return MODALITY_OF_BRANCH[branch]
 
     def backend_name(self, branch: str) -> str:
-        if branch == BRANCH_MOTION_ONLY or MODALITY_OF_BRANCH[branch] not in self.model.branches:
-            return CONSTANT_VELOCITY
-        return f"{self.name}:{MODALITY_OF_BRANCH[branch]}"
+        modality = self.modality(branch)
+        if modality is None:
+            return self.motion_only.backend_name(branch) if self.motion_only is not None else CONSTANT_VELOCITY
+        return f"{self.name}:{'tracks' if self.tracks_only else modality}"
 
     def step(self, window: Window, branch: str) -> Predictions:
         a = window.agents
+        modality = self.modality(branch)
+        if modality == "frontal" and window.camera is None:
+            modality = None
+        if modality is None and self.motion_only is not None:
+            return self.motion_only.step(window, branch)
         stage: dict[str, float] = {}
         cv = constant_velocity_forecast(a.past_xy_m, a.past_valid, window.dt_s, self.inputs.predicted_steps)
-        backend = self.backend_name(branch)
+        backend = self.backend_name(branch) if modality is not None else CONSTANT_VELOCITY
         frontal_px = None
-        if backend == CONSTANT_VELOCITY or a.num_agents == 0 or (branch == BRANCH_RGB and window.camera is None):
+        scored = None  # (modes, probabilities) from the model's mode-probability head
+        if modality is None or a.num_agents == 0:
             traj_window = cv
-            backend = CONSTANT_VELOCITY
+            backend = CONSTANT_VELOCITY if modality is None else backend
         else:
-            modality = MODALITY_OF_BRANCH[branch]
             # the fusion variant conditions every view on both views' inputs: build them all
             needed = tuple(self.model.modalities) if getattr(getattr(self.model, "spec", None), "fusion", False) \
                 else (modality,)
-            inputs = build_model_inputs(window, self.inputs, modalities=needed, timings=stage)
+            inputs = build_model_inputs(window, self.inputs, modalities=needed, timings=stage,
+                                        rasters=not self.tracks_only)
             t0 = time.perf_counter()
-            out = self.model.predict_window(inputs, modality, self.num_samples, self.generator)
+            if self.model.has_mode_scorer(modality):
+                out, mode_out, mode_probs = self.model.predict_window_modes(
+                    inputs, modality, self.num_samples, self.num_modes, self.generator)
+            else:
+                out = self.model.predict_window(inputs, modality, self.num_samples, self.generator)
+                mode_out = mode_probs = None
             stage["network"] = (time.perf_counter() - t0) * 1e3
             if modality == "bev":
                 traj_window = out
+                if mode_probs is not None:
+                    scored = (mode_out, mode_probs)
             else:
                 cam = frontal_camera(window.camera, self.inputs.frontal)
                 xy, ok = frontal_xy_from_px(out, cam)
@@ -67,10 +99,25 @@ class LearnedPredictor:
                 fallback = np.broadcast_to(cv, out.shape)
                 traj_window = np.where(usable[:, None, None, None], xy, fallback).astype(np.float32)
                 frontal_px = np.where(usable[:, None, None, None], out, np.nan).astype(np.float32)
+                if mode_probs is not None:
+                    mode_xy, mode_ok = frontal_xy_from_px(mode_out, cam)
+                    usable = usable & mode_ok.all(axis=(1, 2))
+                    k = mode_out.shape[1]
+                    mode_xy = np.where(usable[:, None, None, None], mode_xy,
+                                       np.broadcast_to(cv[:, :1], mode_out.shape)).astype(np.float32)
+                    # agents served by the fallback: one constant-velocity mode with probability 1
+                    probs = np.where(usable[:, None], mode_probs, np.eye(1, k, dtype=np.float32))
+                    scored = (mode_xy, probs)
+                    frontal_px = np.where(usable[:, None, None, None], mode_out, np.nan).astype(np.float32)
         t0 = time.perf_counter()
-        modes = select_modes(traj_window, self.num_modes, self.mode_temperature)
-        if frontal_px is not None:  # the pixel modes: the same clusters, averaged in the image
-            frontal_px = mode_means(frontal_px, modes.assignment, modes.num_modes)
+        if scored is not None:
+            probs = probabilities_from_mass(scored[1], self.mode_temperature)
+            modes = Modes(trajectories=scored[0], probabilities=probs,
+                          assignment=np.zeros(traj_window.shape[:2], np.int64), mass=scored[1])
+        else:
+            modes = select_modes(traj_window, self.num_modes, self.mode_temperature)
+            if frontal_px is not None:  # the pixel modes: the same clusters, averaged in the image
+                frontal_px = mode_means(frontal_px, modes.assignment, modes.num_modes)
         stage["modes"] = (time.perf_counter() - t0) * 1e3
         samples = to_output_frame(traj_window, window) if traj_window.shape[1] > 1 else None
         return Predictions(
