@@ -111,7 +111,8 @@ def _methods(results: dict[str, Any]) -> list[str]:
 
 def per_class_markdown(results: dict[str, Any], view: str = "bev", horizon: str = "4s") -> str:
     """The headline table: per class (all first), each method's single-trajectory FDE (N = 1),
-    its best of the largest N, and the AV2 metrics on K modes, all at ``horizon``."""
+    its best of the largest N, and the AV2 metrics on K modes, all at ``horizon``; the best value
+    of each column within a class in bold (so a baseline that beats the model shows)."""
     methods = _methods(results)
     n_blocks = sorted({k for m in methods for k, _ in _blocks(results[m], "N=")}, key=lambda k: int(k[2:]))
     k_blocks = sorted({k for m in methods for k, _ in _blocks(results[m], "K=")})
@@ -125,6 +126,8 @@ def per_class_markdown(results: dict[str, Any], view: str = "bev", horizon: str 
             for c in (cell.get(view) or {}).get("per_class", {"all": None}):
                 if c not in classes:
                     classes.append(c)
+    order = ("all", "car", "truck", "bus", "pedestrian", "cyclist")
+    classes.sort(key=lambda c: order.index(c) if c in order else len(order))
     kk = k_key.split("=")[1] if k_key else "K"
     lines = [(f"| agents | method | ADE / FDE@{horizon} N=1 | minFDE@{horizon} N={n_max[2:]} | "
               f"minADE_{kk} / minFDE_{kk}@{horizon} | MR_{kk}@{horizon} (2 m) | brier-minFDE_{kk}@{horizon} | count |"),
@@ -138,15 +141,32 @@ def per_class_markdown(results: dict[str, Any], view: str = "bev", horizon: str 
             return cell if c == "all" else None
         return by_class.get(c)
 
+    def bold_if(v: float | None, best: float | None, digits: int = 2) -> str:
+        text = _fmt(v, digits)
+        return f"**{text}**" if v is not None and best is not None and round(v, digits) == round(best, digits) else text
+
     for c in classes:
+        rows = []
         for m in methods:
             n1, nn, kc = cell_of(m, "N=1", c), cell_of(m, n_max, c), cell_of(m, k_key, c)
-            if n1 is None or not n1.get("count"):
-                continue
-            k_txt = (f"{_fmt(kc['minADE'][horizon])} / {_fmt(kc['minFDE'][horizon])} | {_fmt(kc['MR'][horizon], 3)} | "
-                     f"{_fmt(kc['brier_minFDE'][horizon])}") if kc else "- | - | -"
-            lines.append(f"| {c} | {m} | {_fmt(n1['minADE'][horizon])} / {_fmt(n1['minFDE'][horizon])} | "
-                         f"{_fmt(nn['minFDE'][horizon]) if nn else '-'} | {k_txt} | {n1['count']} |")
+            if n1 is not None and n1.get("count"):
+                rows.append((m, n1, nn, kc))
+
+        def best(values):
+            values = [v for v in values if v is not None]
+            return min(values) if values else None
+
+        b_fde = best(r[1]["minFDE"][horizon] for r in rows)
+        b_nn = best(r[2]["minFDE"][horizon] for r in rows if r[2])
+        b_k = best(r[3]["minFDE"][horizon] for r in rows if r[3])
+        b_brier = best(r[3]["brier_minFDE"][horizon] for r in rows if r[3])
+        b_mr = best(r[3]["MR"][horizon] for r in rows if r[3])
+        for m, n1, nn, kc in rows:
+            k_txt = (f"{_fmt(kc['minADE'][horizon])} / {bold_if(kc['minFDE'][horizon], b_k)} | "
+                     f"{bold_if(kc['MR'][horizon], b_mr, 3)} | {bold_if(kc['brier_minFDE'][horizon], b_brier)}") \
+                if kc else "- | - | -"
+            lines.append(f"| {c} | {m} | {_fmt(n1['minADE'][horizon])} / {bold_if(n1['minFDE'][horizon], b_fde)} | "
+                         f"{bold_if(nn['minFDE'][horizon], b_nn) if nn else '-'} | {k_txt} | {n1['count']} |")
     return "\n".join(lines)
 
 
