@@ -94,6 +94,7 @@ class ExtrinsicsConfig:
 @dataclass(frozen=True)
 class ModelSelectionConfig:
     checkpoint: str = ""
+    motion_only: str = ""
     num_samples: int = 20
     num_modes: int = 6
     mode_temperature: float = 1.0
@@ -171,6 +172,9 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
     "extrinsics.camera_frame_id": "frame_id (optical) the camera extrinsics describe; images in another frame are "
                                   "reported once (empty: no check).",
     "model.checkpoint": "Model checkpoint (.pt); empty = the shipped default model; 'constant_velocity', 'kalman_cv' or 'kalman_ctrv' = that kinematic baseline, no model.",
+    "model.motion_only": "Predictor of the motion_only branch (no LiDAR, no camera): a baseline name "
+                         "(constant_velocity, kalman_cv, kalman_ctrv), a registry model or a tracks-only checkpoint; "
+                         "empty = the registry's motion_only choice.",
     "model.num_samples": "Trajectory samples per agent (1 = z=0 mode; 20 as the paper).",
     "model.num_modes": "Published modes per agent: the samples are clustered into at most this many, "
                        "probability = share of samples (>= 1).",

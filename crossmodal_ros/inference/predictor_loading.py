@@ -37,17 +37,31 @@ def models_dir() -> Path:
     return REPO_MODELS_DIR
 
 
-def default_checkpoint() -> Path | None:
-    """The registry's ``default`` model file, when the registry and the file exist."""
+def _registry() -> dict:
     registry = models_dir() / REGISTRY_FILE
     if not registry.is_file():
-        return None
+        return {}
     import yaml
 
-    data = yaml.safe_load(registry.read_text()) or {}
-    entry = (data.get("models") or {}).get(data.get("default", ""), {})
+    return yaml.safe_load(registry.read_text()) or {}
+
+
+def registry_model_file(name: str) -> Path | None:
+    """The file of registry model ``name``, when the registry lists it and the file exists."""
+    entry = (_registry().get("models") or {}).get(name, {})
     path = models_dir() / str(entry.get("file", ""))
     return path if entry.get("file") and path.is_file() else None
+
+
+def default_checkpoint() -> Path | None:
+    """The registry's ``default`` model file, when the registry and the file exist."""
+    return registry_model_file(str(_registry().get("default", "")))
+
+
+def default_motion_only() -> str:
+    """The registry's ``motion_only`` choice: a registry model (tracks-only) or a baseline name;
+    constant velocity when the registry says nothing."""
+    return str(_registry().get("motion_only", CONSTANT_VELOCITY))
 
 
 def load_predictor(model: ModelSelectionConfig, predict: PredictConfig | None = None
@@ -78,5 +92,28 @@ def _load_inner(model: ModelSelectionConfig) -> tuple[Predictor, str, InputsConf
         raise PredictorLoadError(f"model.checkpoint '{path}' does not exist")
     from crossmodal_ros.inference.learned_predictor import load_learned_predictor
 
-    return load_learned_predictor(path, num_samples=model.num_samples, num_modes=model.num_modes,
-                                  mode_temperature=model.mode_temperature)
+    predictor, name, inputs = load_learned_predictor(path, num_samples=model.num_samples, num_modes=model.num_modes,
+                                                     mode_temperature=model.mode_temperature)
+    if not predictor.tracks_only:
+        predictor.motion_only = load_motion_only(model, inputs.predicted_steps)
+    return predictor, name, inputs
+
+
+def load_motion_only(model: ModelSelectionConfig, predicted_steps: int) -> Predictor:
+    """The predictor of the ``motion_only`` branch (no LiDAR, no camera): ``model.motion_only``
+    names a baseline, a registry model or a checkpoint file of a tracks-only model; empty = the
+    registry's ``motion_only`` choice. Raises ``PredictorLoadError`` with one line."""
+    spec = model.motion_only.strip() or default_motion_only()
+    if spec in BASELINE_PREDICTORS:
+        return baseline_predictor(spec, predicted_steps)
+    path = registry_model_file(spec) or Path(spec)
+    if not path.is_file():
+        raise PredictorLoadError(f"model.motion_only '{spec}' is neither a baseline ({', '.join(BASELINE_PREDICTORS)}), "
+                                 "a registry model nor a checkpoint file")
+    from crossmodal_ros.inference.learned_predictor import load_learned_predictor
+
+    predictor, _, _ = load_learned_predictor(path, num_samples=model.num_samples, num_modes=model.num_modes,
+                                             mode_temperature=model.mode_temperature)
+    if not predictor.tracks_only:
+        raise PredictorLoadError(f"model.motion_only '{spec}' is not a tracks-only (trajectory_only) model")
+    return predictor

@@ -1,0 +1,60 @@
+"""The motion_only branch's predictor: a kinematic baseline by name or a tracks-only model."""
+
+import pytest
+import torch
+
+from crossmodal_ros.core.model_inputs import InputsConfig
+from crossmodal_ros.core.node_config import ModelSelectionConfig
+from crossmodal_ros.core.types import BRANCH_LIDAR, BRANCH_MOTION_ONLY
+from crossmodal_ros.inference.checkpoint import make_checkpoint, save_checkpoint
+from crossmodal_ros.inference.learned_predictor import warm_up_window
+from crossmodal_ros.inference.predictor_loading import PredictorLoadError, load_motion_only, load_predictor
+from crossmodal_ros.networks.config import ModelConfig
+from crossmodal_ros.networks.registry import build_model
+
+TINY = dict(cnn_channels=(4, 4, 8, 16), node_dim=16, gnn_dim=16, cond_dim=16, latent_dim=4,
+            encoder_hidden=(16,), decoder_hidden=(16,))
+
+
+def _checkpoint(path, variant: str, name: str):
+    torch.manual_seed(0)
+    cfg = ModelConfig(variant=variant, modalities=("bev",) if variant == "trajectory_only" else ("bev", "frontal"),
+                      **TINY)
+    ckpt = make_checkpoint(build_model(cfg, InputsConfig()), cfg, InputsConfig())
+    ckpt["name"] = name
+    save_checkpoint(path, ckpt)
+    return path
+
+
+@pytest.fixture(scope="module")
+def checkpoints(tmp_path_factory):
+    d = tmp_path_factory.mktemp("motion_only")
+    return {"full": _checkpoint(d / "full.pt", "full", "tiny-full"),
+            "tracks": _checkpoint(d / "tracks.pt", "trajectory_only", "tiny-tracks")}
+
+
+def test_a_baseline_name_serves_motion_only_and_diagnostics_name_it(checkpoints):
+    predictor, _, inputs = load_predictor(ModelSelectionConfig(checkpoint=str(checkpoints["full"]),
+                                                               motion_only="kalman_cv"))
+    window = warm_up_window(InputsConfig())
+    assert predictor.backend_name(BRANCH_MOTION_ONLY) == "kalman_cv"
+    assert predictor.step(window, BRANCH_MOTION_ONLY).backend == "kalman_cv"
+    assert predictor.step(window, BRANCH_LIDAR).backend == "tiny-full:bev"
+
+
+def test_a_tracks_only_checkpoint_serves_motion_only(checkpoints):
+    predictor = load_motion_only(ModelSelectionConfig(motion_only=str(checkpoints["tracks"])), 10)
+    pred = predictor.step(warm_up_window(InputsConfig()), BRANCH_MOTION_ONLY)
+    assert pred.backend == "tiny-tracks:tracks"
+    assert pred.trajectories.shape[0] == 2 and abs(float(pred.probabilities.sum(axis=1)[0]) - 1.0) < 1e-5
+
+
+def test_a_model_that_needs_sensors_is_refused_for_motion_only(checkpoints):
+    with pytest.raises(PredictorLoadError, match="not a tracks-only"):
+        load_motion_only(ModelSelectionConfig(motion_only=str(checkpoints["full"])), 10)
+
+
+def test_an_unknown_motion_only_choice_fails_in_one_line(tmp_path):
+    with pytest.raises(PredictorLoadError, match="neither a baseline") as err:
+        load_motion_only(ModelSelectionConfig(motion_only=str(tmp_path / "nope.pt")), 10)
+    assert "\n" not in str(err.value)
