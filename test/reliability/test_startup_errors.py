@@ -28,16 +28,23 @@ def cases(tmp_path):
         "missing checkpoint": (["-p", f"model.checkpoint:={tmp_path / 'nope.pt'}"], 2, "does not exist"),
         "corrupt checkpoint": (["-p", f"model.checkpoint:={corrupt}"], 2, "cannot load model.checkpoint"),
         "incompatible checkpoint": (["-p", f"model.checkpoint:={incompatible}"], 2, "cannot load model.checkpoint"),
-        "negative timeout": (["-p", "health.lidar_timeout_s:=-2.0"], 2, "'health.lidar_timeout_s' = -2.0"),
-        "fraction out of range": (["-p", "health.max_nonfinite_fraction:=1.5"], 2, "'health.max_nonfinite_fraction'"),
-        "unknown trigger": (["-p", "cycle.trigger:=sometimes"], 2, "'cycle.trigger'"),
+        "negative timeout": (["-p", "health.lidar_timeout_s:=-2.0"], 2,
+                             "parameter 'health.lidar_timeout_s' = -2.0: must be a positive number"),
+        "fraction out of range": (["-p", "health.max_nonfinite_fraction:=1.5"], 2,
+                                  "parameter 'health.max_nonfinite_fraction' = 1.5: must be in [0, 1]"),
+        "unknown trigger": (["-p", "cycle.trigger:=sometimes"], 2,
+                            "parameter 'cycle.trigger' = 'sometimes': must be 'tracks' or 'timer'"),
         "parameter of the wrong type": (["--params-file", str(wrong_type)], 2, "min_points"),
         "unknown tracks type": (["-p", "topics.tracked_objects_type:=my_msgs/msg/Blobs"], 2,
                                 "'topics.tracked_objects_type'"),
         "tracks type not installed": (["-p", "topics.tracked_objects_type:=autoware_perception_msgs/msg/TrackedObjects"],
                                       2, "autoware_perception_msgs"),
-        "unparsable params file": (["--params-file", str(bad_yaml)], 2, "error"),
-        "missing params file": (["--params-file", str(tmp_path / "missing.yaml")], 2, "error"),
+        "unparsable params file": (["--params-file", str(bad_yaml)], 2,
+                                   f"cannot start ROS: RCLError: failed to initialize rcl: Couldn't parse params file: "
+                                   f"'--params-file {bad_yaml}'. Error: Error parsing"),
+        "missing params file": (["--params-file", str(tmp_path / "missing.yaml")], 2,
+                                f"cannot start ROS: RCLError: failed to initialize rcl: Couldn't parse params file: "
+                                f"'--params-file {tmp_path / 'missing.yaml'}'. Error: Error opening YAML file"),
     }
 
 
