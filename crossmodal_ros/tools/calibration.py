@@ -1,8 +1,10 @@
 """Calibration of the published mode probabilities: ``python -m crossmodal_ros.tools.calibration
 --data TEST --fit-data VAL --checkpoint C --out docs/results/calibration``.
 
-The model's N samples per agent (top-down view) become K modes with cluster-mass probabilities
-(``core.modes.select_modes``, what the node publishes); a temperature on the mass is fitted on
+The model's K published modes per agent (top-down view), as the node makes them: with a
+mode-probability head, z = 0 and scored cluster centres with the head's softmax
+(``predict_modes``); without one, the N samples clustered with cluster-mass probabilities
+(``core.modes.select_modes``). A temperature on those probabilities is fitted on
 ``--fit-data`` (validation; never the evaluation split) and both the plain mass (T = 1) and the
 fitted temperature are reported on ``--data``: top-1 = best rate, brier-minFDE_K against the same
 modes with uniform probabilities (recording-level bootstrap interval), reliability table and
@@ -57,11 +59,17 @@ def collect(model, data_dir: str, num_samples: int, num_modes: int, batch_size: 
             mask = eval_mask(batch, "bev", model.inputs_cfg)
             if not bool(mask.any()):
                 continue
-            pos, _ = model.predict(batch, "bev", num_samples, generator=generator)
-            m = select_modes(pos[mask].numpy(), num_modes)
+            if getattr(model, "has_mode_scorer", lambda _: False)("bev"):  # the node publishes the head's modes
+                _, modes, probs = model.predict_modes(batch, "bev", num_samples, num_modes, generator)
+                sel = mask.numpy()
+                parts["modes"].append(modes[sel].astype(np.float64))
+                parts["mass"].append(probs[sel].astype(np.float64))
+            else:  # clustered samples, probability = cluster mass
+                pos, _ = model.predict(batch, "bev", num_samples, generator=generator)
+                m = select_modes(pos[mask].numpy(), num_modes)
+                parts["modes"].append(m.trajectories.astype(np.float64))
+                parts["mass"].append(m.mass.astype(np.float64))
             rows = torch.nonzero(mask)[:, 0].numpy()
-            parts["modes"].append(m.trajectories.astype(np.float64))
-            parts["mass"].append(m.mass.astype(np.float64))
             parts["gt"].append(batch["bev_future_m"][mask].numpy().astype(np.float64))
             parts["recording"].append(np.array([data.samples[int(i)]["bag"] for i in batch["sample_index"].numpy()[rows]],
                                                dtype=object))
@@ -74,7 +82,7 @@ def collect(model, data_dir: str, num_samples: int, num_modes: int, batch_size: 
 def to_markdown(result: dict) -> str:
     lines = [f"## Mode calibration on `{result['data']}`", "",
              f"Model `{result['checkpoint']}`, N = {result['num_samples']} samples -> K = {result['num_modes']} modes "
-             f"(cluster mass); temperature fitted on `{result['fit_data'] or '-'}`: "
+             f"({result['probabilities_from']}); temperature fitted on `{result['fit_data'] or '-'}`: "
              f"T = {result['fitted_temperature']}.", "",
              "| probabilities | agents | top-1 = best | chance | brier-minFDE | uniform | improvement [95 % CI] | "
              "max gap (bins >= 5 %) | ECE |", "|---|---|---|---|---|---|---|---|---|"]
@@ -121,10 +129,13 @@ def main(argv: list[str] | None = None) -> int:
         LOG.info("fitted temperature %.4g on %s (%d agents)", temperature, args.fit_data, len(fit.gt))
     ms, dt_s = collect(model, args.data, args.num_samples, args.num_modes, args.batch_size, args.max_batches,
                        args.seed + 1)
-    reports = {"cluster mass (T = 1)": calibration_report(ms, dt_s, 1.0)}
+    base = "head softmax (T = 1)" if getattr(model, "has_mode_scorer", lambda _: False)("bev") else "cluster mass (T = 1)"
+    reports = {base: calibration_report(ms, dt_s, 1.0)}
     if args.fit_data:
         reports[f"fitted T = {temperature:g}"] = calibration_report(ms, dt_s, temperature)
+    head = getattr(model, "has_mode_scorer", lambda _: False)("bev")
     result = {"data": args.data, "fit_data": args.fit_data, "checkpoint": args.checkpoint,
+              "probabilities_from": "the mode-probability head" if head else "cluster mass",
               "num_samples": args.num_samples, "num_modes": args.num_modes, "fitted_temperature": temperature,
               "temperature_scores_on_fit_data": scores, "reports": reports}
     args.out.parent.mkdir(parents=True, exist_ok=True)
