@@ -54,3 +54,14 @@ def kalman_cv_forecast(past_xy: np.ndarray, past_valid: np.ndarray, class_ids: n
     meas_std, params = noise_table(noise, class_ids)
     state, _, last = filter_window(MODEL, past_xy, past_valid, dt_s, meas_std, params)
     return forecast(MODEL, state, last, np.asarray(past_xy).shape[1], dt_s, steps).astype(np.float32)
+
+
+def kalman_cv_state(past_xy: np.ndarray, past_valid: np.ndarray, class_ids: np.ndarray, dt_s: float,
+                    noise: CvNoiseByClass) -> tuple[np.ndarray, np.ndarray]:
+    """Filtered ``(position (A, 2), velocity (A, 2))`` at the window's last step (NaN without a
+    valid step), in the frame and unit of ``past_xy`` (per second)."""
+    meas_std, params = noise_table(noise, class_ids)
+    state, _, last = filter_window(MODEL, past_xy, past_valid, dt_s, meas_std, params)
+    lead_s = (np.asarray(past_xy).shape[1] - 1 - last) * dt_s
+    state = np.where((last >= 0)[:, None], MODEL.propagate(np.nan_to_num(state), lead_s), np.nan)
+    return state[:, :2], state[:, 2:4]

@@ -5,8 +5,9 @@ fair rival.
 
 Per agent (positions in the graph's frame, metres):
 
-1. Current position and velocity from the last two valid observed positions (as constant
-   velocity), at the window's last step.
+1. Current position and velocity at the window's last step: from ``kinematics`` when given (the
+   evaluation passes the ``kalman_cv`` filter's estimate, as Autoware takes the tracker's filtered
+   velocity), else from the last two valid observed positions (as constant velocity).
 2. Match: pedestrians to walk paths (crosswalks, walkways), everyone else to lanes. Candidate
    = the nearest point of every path's polylines with lateral distance below
    ``max_lateral_m`` and heading difference below ``max_heading_rad``; the path with the
@@ -28,6 +29,8 @@ import numpy as np
 
 from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
 from crossmodal_ros.core.geometry import invert_se2, wrap_angle
+from crossmodal_ros.core.kalman_cv import kalman_cv_state
+from crossmodal_ros.core.kalman_noise import CvNoiseByClass, load_kalman_noise
 from crossmodal_ros.core.lane_graph import GraphPath, LaneGraph
 from crossmodal_ros.core.predictor import current_positions, to_output_frame
 from crossmodal_ros.core.types import CLASS_ID, Predictions, Window
@@ -145,17 +148,22 @@ def _agent_paths(graph_paths: dict[int, GraphPath], segs: _Segments, pos: np.nda
 
 def lane_following_paths(past_xy: np.ndarray, past_valid: np.ndarray, class_ids: np.ndarray, dt_s: float,
                          steps: int, graph: LaneGraph, max_paths: int | None = None,
-                         config: LaneFollowingConfig = LaneFollowingConfig()) -> tuple[np.ndarray, np.ndarray]:
+                         config: LaneFollowingConfig = LaneFollowingConfig(),
+                         kinematics: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """``past_xy`` (A, T_obs, 2) in the frame of ``graph`` -> ``(paths (A, P, steps, 2) float64,
     matched (A,) bool)``; step j at ``(j + 1) dt_s`` after the window's last step. Agents with
     fewer than P paths have NaN rows beyond theirs; unmatched agents get constant velocity as
-    their single path."""
+    their single path. ``kinematics``: optional (position (A, 2), velocity (A, 2)) at the last
+    step; unmatched agents then move at that velocity too."""
     max_paths = int(max_paths or config.max_paths)
     cv = constant_velocity_forecast(past_xy, past_valid, dt_s, steps).astype(np.float64)  # (A, 1, T, 2)
     a = cv.shape[0]
     times = (np.arange(steps) + 1) * dt_s
     vel = (cv[:, 0, 1] - cv[:, 0, 0]) / dt_s if steps > 1 else np.zeros((a, 2))
     pos = cv[:, 0, 0] - vel * dt_s
+    if kinematics is not None:
+        pos, vel = (np.asarray(k, dtype=np.float64) for k in kinematics)
+        cv = (pos[:, None, None, :] + vel[:, None, None, :] * times[None, None, :, None]).astype(np.float64)
     lanes, walks = _Segments.of(graph.lanes), _Segments.of(graph.walk_paths)
     found: list[np.ndarray] = []
     matched = np.zeros(a, bool)
@@ -181,8 +189,9 @@ class LaneFollowingPredictor:
     frame): for offline evaluation of recorded runs, never the node's default."""
 
     def __init__(self, graph: LaneGraph, predicted_steps: int = 10, max_paths: int = 6,
-                 config: LaneFollowingConfig = LaneFollowingConfig()):
+                 config: LaneFollowingConfig = LaneFollowingConfig(), noise: CvNoiseByClass | None = None):
         self.graph, self.predicted_steps, self.max_paths, self.config = graph, predicted_steps, max_paths, config
+        self.noise = noise if noise is not None else load_kalman_noise().kalman_cv
 
     def backend_name(self, branch: str) -> str:
         return LANE_FOLLOWING
@@ -191,8 +200,9 @@ class LaneFollowingPredictor:
         t0 = time.perf_counter()
         a = window.agents
         local = self.graph.transformed(invert_se2(np.asarray(window.T_odom_from_window, dtype=np.float64)), "window")
+        kin = kalman_cv_state(a.past_xy_m, a.past_valid, a.class_ids, window.dt_s, self.noise)
         paths, _ = lane_following_paths(a.past_xy_m, a.past_valid, a.class_ids, window.dt_s, self.predicted_steps,
-                                        local, self.max_paths, self.config)
+                                        local, self.max_paths, self.config, kin)
         real = np.isfinite(paths).all(axis=(2, 3))
         probs = (real / np.maximum(real.sum(axis=1, keepdims=True), 1)).astype(np.float32)
         return Predictions(

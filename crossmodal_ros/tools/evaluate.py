@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from crossmodal_ros.core.geometry import invert_se2, se2_matrix
+from crossmodal_ros.core.kalman_cv import kalman_cv_state
 from crossmodal_ros.core.kalman_noise import load_kalman_noise
 from crossmodal_ros.core.lane_following import LANE_FOLLOWING, lane_following_paths
 from crossmodal_ros.core.lane_graph import LaneGraph
@@ -87,10 +88,10 @@ class LaneFollowingOnDataset:
     moved into its window frame (the ego pose at the first observed step, from the recording's
     ground-truth ego path; the simulator's odometry is exact)."""
 
-    def __init__(self, data, dirs: dict[str, Path], max_paths: int):
+    def __init__(self, data, dirs: dict[str, Path], max_paths: int, noise):
         from crossmodal_ros.data.ground_truth import GroundTruth
 
-        self.data, self.max_paths = data, max_paths
+        self.data, self.max_paths, self.noise = data, max_paths, noise
         cfg = data.inputs_config
         self.dt_s, self.span_ns = cfg.dt_s, round((cfg.observed_steps - 1) * cfg.dt_s * NS_PER_S)
         self.graphs = {n: LaneGraph.load(d / "lane_graph.json") for n, d in dirs.items()}
@@ -111,8 +112,9 @@ class LaneFollowingOnDataset:
             if not m.any():
                 continue
             graph = self.window_graph(int(batch["sample_index"][b]), int(batch["stamp_ns"][b]))
-            paths, _ = lane_following_paths(batch["bev_past_m"][b].numpy()[m], batch["past_valid"][b].numpy()[m],
-                                            batch["class_ids"][b].numpy()[m], self.dt_s, steps, graph, self.max_paths)
+            past, valid, cls = (batch[k][b].numpy()[m] for k in ("bev_past_m", "past_valid", "class_ids"))
+            kin = kalman_cv_state(past, valid, cls, self.dt_s, self.noise)
+            paths, _ = lane_following_paths(past, valid, cls, self.dt_s, steps, graph, self.max_paths, kinematics=kin)
             out.append(paths)
         p = max(x.shape[1] for x in out)
         full = [np.concatenate([x, np.full((x.shape[0], p - x.shape[1]) + x.shape[2:], np.nan)], axis=1) for x in out]
@@ -121,14 +123,15 @@ class LaneFollowingOnDataset:
 
 def build_baselines(names: list[str], data, dt_s: float, noise_path: str | None, recordings: list[Path],
                     max_paths: int) -> dict:
-    forecasts = baseline_forecasts(load_kalman_noise(noise_path) if noise_path else None)
+    noise = load_kalman_noise(noise_path) if noise_path else load_kalman_noise()
+    forecasts = baseline_forecasts(noise)
     out = {n: kinematic_method(forecasts[n], dt_s) for n in names if n in forecasts}
     if LANE_FOLLOWING in names:
         dirs = recording_dirs(data, recordings)
         names_needed = {s["bag"] for s in data.samples}
         with_graph = {n: d for n, d in dirs.items() if (d / "lane_graph.json").is_file() and (d / "ground_truth.npz").is_file()}
         if names_needed <= set(with_graph):
-            out[LANE_FOLLOWING] = LaneFollowingOnDataset(data, with_graph, max_paths)
+            out[LANE_FOLLOWING] = LaneFollowingOnDataset(data, with_graph, max_paths, noise.kalman_cv)
         else:
             missing = sorted(names_needed - set(with_graph))
             LOG.warning("no lane_following: %d recording(s) lack lane_graph.json + ground_truth.npz (e.g. %s); "
