@@ -30,6 +30,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+
 from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
 from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS
 from crossmodal_ros.core.stamps import NS_PER_S
@@ -81,6 +82,7 @@ class Observed:
     branches: list[tuple[float, str]] = field(default_factory=list)
     diag: list[tuple[int, dict[str, dict[str, str]]]] = field(default_factory=list)  # (stamp, {status: values})
     clouds: list[tuple[float, int]] = field(default_factory=list)  # (receipt, stamp)
+    markers: list[float] = field(default_factory=list)  # receipts
     lock: threading.Lock = field(default_factory=threading.Lock)
 
 
@@ -95,6 +97,7 @@ def _probe_node(context, observed: Observed, node_name: str, count_clouds: bool)
     )
     from sensor_msgs.msg import PointCloud2
     from std_msgs.msg import String
+    from visualization_msgs.msg import MarkerArray
 
     from crossmodal_ros.core.readers import stamp_to_ns
 
@@ -115,7 +118,13 @@ def _probe_node(context, observed: Observed, node_name: str, count_clouds: bool)
         with observed.lock:
             observed.clouds.append((time.monotonic(), stamp_to_ns(msg.header.stamp)))
 
+    def on_markers(_raw) -> None:
+        with observed.lock:
+            observed.markers.append(time.monotonic())
+
     node.create_subscription(String, f"/{node_name}/active_branch", on_branch, latched)
+    node.create_subscription(MarkerArray, f"/{node_name}/markers", on_markers,
+                             QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE), raw=True)
     node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diag, QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
     if count_clouds:
         node.create_subscription(PointCloud2, LIDAR, on_cloud, qos_profile_sensor_data)
@@ -160,7 +169,7 @@ def run_once(bag: Path, domain_id: int, node_profile: str = "default", replay_pr
     executor = spin_in_background(probe, ctx)
     burn: list[subprocess.Popen] = []
     report_path = work / "replay.json"
-    restarted_at = None
+    restarted_at = restarted_up = None
     try:
         deadline = time.monotonic() + 90.0
         while probe.count_publishers(DIAGNOSTICS_TOPIC) == 0 and time.monotonic() < deadline:
@@ -184,6 +193,10 @@ def run_once(bag: Path, domain_id: int, node_profile: str = "default", replay_pr
             stop_predictor(node)
             restarted_at = time.monotonic()
             node = start(1)
+            while time.monotonic() < restarted_at + 90.0 and probe.count_publishers(
+                    "/crossmodal_predictor/markers") == 0:
+                time.sleep(0.02)
+            restarted_up = time.monotonic()
         replay_out, _ = replay_proc.communicate(timeout=900)
         udp1 = udp_rcvbuf_errors()
         time.sleep(1.0)  # last cycles (reliable)
@@ -202,7 +215,7 @@ def run_once(bag: Path, domain_id: int, node_profile: str = "default", replay_pr
         "stale_log_lines": node_logs.count("lidar STALE"), "traceback": "Traceback" in node_logs,
         "replay_log_tail": replay_out[-600:], "restart_wall_s": None if restarted_at is None
         else round(restarted_at - t_replay, 2), "replay_start_monotonic": t_replay,
-        "restarted_monotonic": restarted_at, "fastdds_profile_log": [ln.split("]: ", 1)[-1] for ln in node_logs.splitlines()
+        "restarted_monotonic": restarted_at, "restarted_up_monotonic": restarted_up, "fastdds_profile_log": [ln.split("]: ", 1)[-1] for ln in node_logs.splitlines()
                                                                       if "Fast DDS" in ln][:2],
         "work": str(work)})
 
@@ -219,6 +232,7 @@ def summarise(observed: Observed, replay_counts: dict, start_ns: int, mutes: lis
     from crossmodal_ros.core.muting import parse_mute
 
     with observed.lock:
+        markers = list(observed.markers)
         branches = list(observed.branches)
         diag = list(observed.diag)
         clouds = list(observed.clouds)
@@ -258,6 +272,10 @@ def summarise(observed: Observed, replay_counts: dict, start_ns: int, mutes: lis
         "probe_gaps_over_0.45s": [(round(a, 2), round(g, 2)) for a, g in gaps if g > 0.45] if clouds else None,
         "node_lidar_status": last_lidar,
         "branch_receipts": [(round(t, 3), b) for t, b in branches],
+        "markers_received": len(markers),
+        "replay_sent_lidar_s": sent,
+        "markers_after_restart_s": None if extra.get("restarted_up_monotonic") is None else next(
+            (round(t - extra["restarted_up_monotonic"], 3) for t in markers if t > extra["restarted_up_monotonic"]), None),
         **extra,
     }
 

@@ -37,3 +37,13 @@ def test_changed_flag_and_reason():
     d = sel.update(NS // 10, False, True, reason="lidar STALE")
     assert d.changed and d.branch == R and d.reason == "lidar STALE"
     assert sel.update(NS // 5, False, True).changed is False
+
+
+def test_min_dwell_delays_the_way_up_but_never_the_way_down():
+    sel = BranchSelector(hysteresis_s=0.5, min_dwell_s=2.0)
+    assert sel.update(0, True, True).branch == L
+    assert sel.update(int(0.1 * NS), False, True).branch == R       # down at once
+    # lidar healthy again from 0.2 s: hysteresis met at 0.7 s, dwell (since the switch at 0.1 s) at 2.1 s
+    got = [sel.update(int(t * NS), True, True).branch for t in (0.2, 0.7, 2.0, 2.1)]
+    assert got == [R, R, R, L]
+    assert sel.update(int(2.2 * NS), False, True).branch == R       # down again at once, dwell or not

@@ -57,3 +57,39 @@ def test_stamps_going_backwards_are_invalid():
     h.message_ok("lidar", int(1.9 * NS))
     s = h.evaluate(2 * NS)["lidar"]
     assert s.state == INVALID and "backwards by 100.0 ms" in s.reason
+
+
+def test_receive_stats_of_a_stream_that_lost_every_third_message():
+    from crossmodal_ros.core.health import receive_stats
+
+    stamps = [k * NS // 10 for k in range(31) if k % 3 != 2]  # 10 Hz for 3 s, every third lost
+    s = receive_stats(stamps, now_ns=3 * NS, window_s=5.0)
+    assert s.received == 21
+    assert s.period_s == pytest.approx(0.1)
+    assert s.largest_gap_s == pytest.approx(0.2)
+    assert s.loss == pytest.approx(1 - 21 / 31)
+    assert s.rate_hz == pytest.approx(20 / 3.0)
+
+
+def test_lossy_but_recent_input_is_degraded_and_still_usable():
+    from crossmodal_ros.core.health import DEGRADED
+
+    h = HealthMonitor({"lidar": 0.45})
+    for k in range(31):
+        if k % 3 != 2:  # every third sweep lost (a regular every-other loss would look like a 5 Hz LiDAR)
+            h.message_ok("lidar", k * NS // 10)
+    s = h.evaluate(3 * NS)["lidar"]
+    assert s.state == DEGRADED and s.usable and "32% of messages lost" in s.reason, s.reason
+    assert s.age_s == pytest.approx(0.0)
+
+
+def test_start_up_grace_from_the_first_tracks_then_stale():
+    from crossmodal_ros.core.health import STARTING
+
+    h = HealthMonitor({"lidar": 0.45, "tracks": 0.5}, startup_grace_s=1.0)
+    h.message_ok("tracks", 10 * NS)
+    h.start(10 * NS)
+    s = h.evaluate(int(10.9 * NS))["lidar"]
+    assert s.state == STARTING and s.usable
+    s = h.evaluate(int(11.1 * NS))["lidar"]
+    assert s.state == STALE and s.reason == "no message yet"

@@ -1,6 +1,8 @@
 """The real node in a subprocess, a tiny bag replayed over loopback DDS with the LiDAR muted."""
 
 
+import time
+
 import pytest
 from rclpy.node import Node
 
@@ -32,6 +34,24 @@ def branch_statuses(probe):
     return out
 
 
+def late_branch(context, timeout_s: float = 10.0) -> list[str]:
+    """What a subscriber to ~/active_branch created now receives (transient local: the current branch)."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+
+    got: list[str] = []
+    node = Node("late_branch_subscriber", context=context)
+    qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    node.create_subscription(String, "/crossmodal_predictor/active_branch", lambda m: got.append(m.data), qos)
+    executor = spin_in_background(node, context)
+    deadline = time.monotonic() + timeout_s
+    while not got and time.monotonic() < deadline:
+        time.sleep(0.05)
+    executor.shutdown()
+    node.destroy_node()
+    return got
+
+
 def test_failover_to_rgb_and_back_over_dds(tmp_path, ros_context, domain_id):
     bag = write_tiny_bag(tmp_path / "bag", duration_s=8.0)
     node = start_node(domain_id)
@@ -42,6 +62,7 @@ def test_failover_to_rgb_and_back_over_dds(tmp_path, ros_context, domain_id):
         replay(bag, mutes=[f"{DEFAULT_TOPICS['lidar']}@{MUTE[0]}-{MUTE[1]}"], wait_s=15.0,
                node=Node("test_replay", context=ros_context))
         probe.wait_for_count("/crossmodal_predictor/markers", 80, timeout_s=5.0)
+        late = late_branch(ros_context)  # a subscriber that joins after the last switch
     finally:
         _, out = stop_predictor(node)
         executor.shutdown()
@@ -66,6 +87,7 @@ def test_failover_to_rgb_and_back_over_dds(tmp_path, ros_context, domain_id):
     others = [(round((t - START_NS) / NS, 2), v["backend"], v.get("reason", "")) for t, v in statuses
               if v["backend"] != "constant_velocity"]
     assert not others, f"branch statuses with another backend (stamp s, backend, reason): {others}"
+    assert late == ["lidar"], late  # the late subscriber got the current branch, once
     branches = [m.data for m in probe.recording.decoded("/crossmodal_predictor/active_branch")]
     assert branches[-2:] == ["rgb", "lidar"]
 
