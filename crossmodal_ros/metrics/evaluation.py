@@ -105,14 +105,15 @@ class EvaluationRecords:
         return self
 
     def to_npz_arrays(self) -> dict[str, np.ndarray]:
-        """``<view>/<meta>`` and ``<view>/<method>/<block>/<metric>`` arrays (the per-agent .npz)."""
+        """``<view>/<meta>`` and ``<view>/<method>/<block>/<metric>`` arrays (the per-agent .npz;
+        errors as float32, enough for centimetres)."""
         out = {}
         for view, table in self.tables.items():
             for name in META_KEYS:
                 col = table.meta_column(name)
                 out[f"{view}/{name}"] = col.astype(str) if name == "recording" else col
             for (method, block, metric) in table.values:
-                out[f"{view}/{method}/{block}/{metric}"] = table.column((method, block, metric))
+                out[f"{view}/{method}/{block}/{metric}"] = table.column((method, block, metric)).astype(np.float32)
         return out
 
 
