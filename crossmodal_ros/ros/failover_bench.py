@@ -185,6 +185,7 @@ def run_once(bag: Path, domain_id: int, node_profile: str = "default", replay_pr
         for d in drops or []:
             cmd += ["--drop", d]
         udp0 = udp_rcvbuf_errors()
+        load0 = os.getloadavg()[0]
         t_replay = time.monotonic()
         replay_proc = subprocess.Popen(cmd, env=dds_env(replay_profile, domain_id), cwd=REPO,
                                        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -199,6 +200,7 @@ def run_once(bag: Path, domain_id: int, node_profile: str = "default", replay_pr
             restarted_up = time.monotonic()
         replay_out, _ = replay_proc.communicate(timeout=900)
         udp1 = udp_rcvbuf_errors()
+        load1 = os.getloadavg()[0]
         time.sleep(1.0)  # last cycles (reliable)
     finally:
         stop_burners(burn)
@@ -212,6 +214,7 @@ def run_once(bag: Path, domain_id: int, node_profile: str = "default", replay_pr
     return summarise(observed, replay_counts, bag_start_ns(bag), mutes or [], {
         "node_profile": node_profile, "replay_profile": replay_profile, "burners": burners, "drops": drops or [],
         "seed": seed, "udp_rcvbuf_errors": udp1 - udp0 if udp0 >= 0 else None, "node_exit_code": rc,
+        "load_avg_1min": [round(load0, 2), round(load1, 2)], "cpus": os.cpu_count(),
         "stale_log_lines": node_logs.count("lidar STALE"), "traceback": "Traceback" in node_logs,
         "replay_log_tail": replay_out[-600:], "restart_wall_s": None if restarted_at is None
         else round(restarted_at - t_replay, 2), "replay_start_monotonic": t_replay,
@@ -274,6 +277,8 @@ def summarise(observed: Observed, replay_counts: dict, start_ns: int, mutes: lis
         "branch_receipts": [(round(t, 3), b) for t, b in branches],
         "markers_received": len(markers),
         "replay_sent_lidar_s": sent,
+        "replay_publish_late_ms": replay_counts.get("publish_late_ms"),
+        "replay_publish_call_ms": replay_counts.get("publish_call_ms"),
         "markers_after_restart_s": None if extra.get("restarted_up_monotonic") is None else next(
             (round(t - extra["restarted_up_monotonic"], 3) for t in markers if t > extra["restarted_up_monotonic"]), None),
         **extra,

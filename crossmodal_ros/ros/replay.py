@@ -71,7 +71,8 @@ def replay(bag: Path, rate: float = 1.0, loop: bool = False, mutes: list[str] | 
            seed: int = 0) -> dict:
     """Replay ``bag``; returns counts {published, muted, dropped, loops, published_by_topic,
     sent_s_by_topic (bag-relative seconds of what was published, for topics in ``drops`` and
-    ``mutes``)}. ``drops``: ``TOPIC:FRACTION`` specs, drawn with ``numpy.random.default_rng(seed)``
+    ``mutes``), publish_late_ms (how much later than the recording's timing messages went out),
+    publish_call_ms (time inside ``publish()`` for those topics)}. ``drops``: ``TOPIC:FRACTION`` specs, drawn with ``numpy.random.default_rng(seed)``
     in bag order, so a seed drops the same messages every run. Uses ``node`` or creates one."""
     windows = [parse_mute(m) for m in (mutes or [])]
     drop_fraction = dict(parse_drop(d) for d in (drops or []))
@@ -81,6 +82,8 @@ def replay(bag: Path, rate: float = 1.0, loop: bool = False, mutes: list[str] | 
     node = node or Node("crossmodal_replay")
     counts: dict = {"published": 0, "muted": 0, "dropped": 0, "loops": 0, "published_by_topic": {},
                     "sent_s_by_topic": {t: [] for t in sorted(watched)}}
+    late_ms: list[float] = []  # publication later than the recording's timing (this process starved)
+    publish_ms: dict[str, list[float]] = {}  # time inside publish() for the watched topics
     with AnyReader([Path(bag)]) as reader:
         connections = [c for c in reader.connections if topics is None or c.topic in topics]
         publishers = {}
@@ -111,7 +114,12 @@ def replay(bag: Path, rate: float = 1.0, loop: bool = False, mutes: list[str] | 
                 if fraction is not None and rng.random() < fraction:
                     counts["dropped"] += 1
                     continue
+                t_call = time.monotonic()
                 publishers[conn.topic].publish(bytes(raw))
+                t_done = time.monotonic()
+                late_ms.append((t_call - (wall0 + t_rel_s / rate)) * 1e3)
+                if conn.topic in watched:
+                    publish_ms.setdefault(conn.topic, []).append((t_done - t_call) * 1e3)
                 counts["published"] += 1
                 by_topic = counts["published_by_topic"]
                 by_topic[conn.topic] = by_topic.get(conn.topic, 0) + 1
@@ -122,6 +130,13 @@ def replay(bag: Path, rate: float = 1.0, loop: bool = False, mutes: list[str] | 
                 break
     if own_node:
         node.destroy_node()
+    if late_ms:
+        arr = np.asarray(late_ms)
+        counts["publish_late_ms"] = {"p50": round(float(np.percentile(arr, 50)), 2),
+                                     "p99": round(float(np.percentile(arr, 99)), 2), "max": round(float(arr.max()), 2),
+                                     "over_50ms": int((arr > 50).sum())}
+    counts["publish_call_ms"] = {t: {"p50": round(float(np.percentile(v, 50)), 2), "max": round(float(max(v)), 2)}
+                                 for t, v in publish_ms.items()}
     return counts
 
 
