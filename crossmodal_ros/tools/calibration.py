@@ -83,7 +83,8 @@ def to_markdown(result: dict) -> str:
     lines = [f"## Mode calibration on `{result['data']}`", "",
              f"Model `{result['checkpoint']}`, N = {result['num_samples']} samples -> K = {result['num_modes']} modes "
              f"({result['probabilities_from']}); temperature fitted on `{result['fit_data'] or '-'}`: "
-             f"T = {result['fitted_temperature']}.", "",
+             f"T = {result['fitted_temperature']}"
+             + (" (in-sample: fitted on the reported split)." if result.get("temperature_in_sample") else "."), "",
              "| probabilities | agents | top-1 = best | chance | brier-minFDE | uniform | improvement [95 % CI] | "
              "max gap (bins >= 5 %) | ECE |", "|---|---|---|---|---|---|---|---|---|"]
     for name, r in result["reports"].items():
@@ -127,8 +128,13 @@ def main(argv: list[str] | None = None) -> int:
                             args.max_batches, args.seed)
         temperature, scores = fit_temperature(fit, dt_s)
         LOG.info("fitted temperature %.4g on %s (%d agents)", temperature, args.fit_data, len(fit.gt))
-    ms, dt_s = collect(model, args.data, args.num_samples, args.num_modes, args.batch_size, args.max_batches,
-                       args.seed + 1)
+    same = args.fit_data is not None and Path(args.fit_data).resolve() == Path(args.data).resolve()
+    if same:  # fitted and reported on one split: in-sample for T (say so; the test split is the honest one)
+        LOG.warning("--fit-data is --data: the fitted temperature is reported in-sample")
+        ms = fit
+    else:
+        ms, dt_s = collect(model, args.data, args.num_samples, args.num_modes, args.batch_size, args.max_batches,
+                           args.seed + 1)
     base = "head softmax (T = 1)" if getattr(model, "has_mode_scorer", lambda _: False)("bev") else "cluster mass (T = 1)"
     reports = {base: calibration_report(ms, dt_s, 1.0)}
     if args.fit_data:
@@ -137,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
     result = {"data": args.data, "fit_data": args.fit_data, "checkpoint": args.checkpoint,
               "probabilities_from": "the mode-probability head" if head else "cluster mass",
               "num_samples": args.num_samples, "num_modes": args.num_modes, "fitted_temperature": temperature,
-              "temperature_scores_on_fit_data": scores, "reports": reports}
+              "temperature_in_sample": bool(same), "temperature_scores_on_fit_data": scores, "reports": reports}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     Path(f"{args.out}.json").write_text(json.dumps(result, indent=2))
     md = to_markdown(result)
