@@ -79,6 +79,27 @@ def collect(model, data_dir: str, num_samples: int, num_modes: int, batch_size: 
     return ModeSet(**{k: np.concatenate(v) for k, v in parts.items()}), data.inputs_config.dt_s
 
 
+def cached_collect(cache_dir: Path | None, checkpoint: str, model, data_dir: str, num_samples: int, num_modes: int,
+                   batch_size: int, max_batches: int, seed: int) -> tuple[ModeSet, float]:
+    """``collect`` through an .npz cache keyed by the checkpoint's bytes, the dataset and the settings
+    (collecting a split's modes is the slow part; a refit or a second report reuses them)."""
+    import hashlib
+
+    if cache_dir is None:
+        return collect(model, data_dir, num_samples, num_modes, batch_size, max_batches, seed)
+    h = hashlib.sha256(Path(checkpoint).read_bytes())
+    h.update(f"{Path(data_dir).resolve()}|{num_samples}|{num_modes}|{max_batches}|{seed}".encode())
+    path = Path(cache_dir) / f"modes_{Path(data_dir).name}_{h.hexdigest()[:16]}.npz"
+    if path.is_file():
+        z = np.load(path, allow_pickle=True)
+        LOG.info("reusing the collected modes in %s", path)
+        return ModeSet(z["modes"], z["mass"], z["gt"], z["recording"], z["class_ids"]), float(z["dt_s"])
+    ms, dt_s = collect(model, data_dir, num_samples, num_modes, batch_size, max_batches, seed)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savez(path, modes=ms.modes, mass=ms.mass, gt=ms.gt, recording=ms.recording, class_ids=ms.class_ids, dt_s=dt_s)
+    return ms, dt_s
+
+
 def to_markdown(result: dict) -> str:
     lines = [f"## Mode calibration on `{result['data']}`", "",
              f"Model `{result['checkpoint']}`, N = {result['num_samples']} samples -> K = {result['num_modes']} modes "
@@ -114,6 +135,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--batch-size", type=int, default=8)
     p.add_argument("--max-batches", type=int, default=0)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--cache", type=Path, default=None, help="folder for the collected modes (.npz), reused when "
+                   "the checkpoint, dataset and settings match")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     from crossmodal_ros.inference.checkpoint import (
@@ -124,8 +147,8 @@ def main(argv: list[str] | None = None) -> int:
     model = model_from_checkpoint(load_checkpoint(args.checkpoint))
     temperature, scores = 1.0, {}
     if args.fit_data:
-        fit, dt_s = collect(model, args.fit_data, args.num_samples, args.num_modes, args.batch_size,
-                            args.max_batches, args.seed)
+        fit, dt_s = cached_collect(args.cache, args.checkpoint, model, args.fit_data, args.num_samples,
+                                   args.num_modes, args.batch_size, args.max_batches, args.seed)
         temperature, scores = fit_temperature(fit, dt_s)
         LOG.info("fitted temperature %.4g on %s (%d agents)", temperature, args.fit_data, len(fit.gt))
     same = args.fit_data is not None and Path(args.fit_data).resolve() == Path(args.data).resolve()
@@ -133,8 +156,8 @@ def main(argv: list[str] | None = None) -> int:
         LOG.warning("--fit-data is --data: the fitted temperature is reported in-sample")
         ms = fit
     else:
-        ms, dt_s = collect(model, args.data, args.num_samples, args.num_modes, args.batch_size, args.max_batches,
-                           args.seed + 1)
+        ms, dt_s = cached_collect(args.cache, args.checkpoint, model, args.data, args.num_samples, args.num_modes,
+                                  args.batch_size, args.max_batches, args.seed + 1)
     base = "head softmax (T = 1)" if getattr(model, "has_mode_scorer", lambda _: False)("bev") else "cluster mass (T = 1)"
     reports = {base: calibration_report(ms, dt_s, 1.0)}
     if args.fit_data:
