@@ -172,7 +172,12 @@ def _score_paths(table: AgentTable, method: str, paths: np.ndarray, gt: np.ndarr
 
 def score_modes(table: AgentTable, method: str, modes: np.ndarray, probs: np.ndarray, gt: np.ndarray,
                  dt_s: float, k_modes: int) -> None:
+    """The ``K=<k>`` block (AV2 metrics on the modes and probabilities) and the ``top`` block:
+    ADE/FDE at every horizon of the published most probable mode (mode 0)."""
     block = f"K={k_modes}"
+    top_ade, top_fde = displacement_errors(modes[:, :1], gt, dt_s)
+    table.add(method, "top", "minADE", top_ade[:, 0])
+    table.add(method, "top", "minFDE", top_fde[:, 0])
     errs = forecasting_errors(modes, probs, gt, dt_s)
     for metric in ("minADE", "minFDE", "miss", "brier_minFDE"):
         table.add(method, block, metric, errs[metric])
@@ -277,8 +282,9 @@ def _class_masks(cls: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def results_from_errors(records: EvaluationRecords, per_class: bool = True) -> dict:
-    """-> ``results[method][block][view]`` (see tables.py): ``N=<n>`` cells (paper metrics) and
-    ``K=<k>`` cells (AV2 metrics), each with ``smoothness`` where computed and ``per_class``."""
+    """-> ``results[method][block][view]`` (see tables.py): ``N=<n>`` cells (paper metrics),
+    ``K=<k>`` cells (AV2 metrics) and ``top`` cells (the most probable mode's ADE/FDE, paper
+    metrics layout), each with ``smoothness`` where computed and ``per_class``."""
     results: dict = {}
     for view, table in sorted(records.tables.items()):
         cls = table.meta_column("class_id")
@@ -292,7 +298,7 @@ def results_from_errors(records: EvaluationRecords, per_class: bool = True) -> d
                 continue
             cells = {}
             for group, m in groups.items():
-                if block.startswith("N="):
+                if block.startswith("N=") or block == "top":
                     cell = summarize(table.column((method, block, "minADE"))[m],
                                      table.column((method, block, "minFDE"))[m], view)
                 else:
