@@ -127,12 +127,16 @@ class PredictionEngine:
     """Buffers, health, branch selection and the predictor, driven by message callbacks.
 
     ``clock`` (seconds, monotonic; default ``time.perf_counter``) times the cycles for the
-    latency report and the overrun budget (``cycle.timer_period_s``); tests inject their own."""
+    latency report and the overrun budget (``cycle.timer_period_s``); tests inject their own.
+    ``cpu_clock`` (default ``time.thread_time``) gives the predictor's CPU time, stage
+    ``predict_cpu``: an overrun whose predictor CPU time is far below its wall time was spent
+    waiting for a core (measured: docs/reliability.md), not computing."""
 
     def __init__(self, config: NodeConfig, predictor: Predictor | None = None, inputs: InputsConfig | None = None,
-                 clock: Callable[[], float] = time.perf_counter):
+                 clock: Callable[[], float] = time.perf_counter, cpu_clock: Callable[[], float] = time.thread_time):
         self.config = config
         self.clock = clock
+        self.cpu_clock = cpu_clock
         self.inputs = inputs or InputsConfig()
         self.predictor: Predictor = predictor or ConstantVelocityPredictor(self.inputs.predicted_steps)
         self.fallback = ConstantVelocityPredictor(self.inputs.predicted_steps)
@@ -488,6 +492,7 @@ class PredictionEngine:
                                (t_start - p.t0_s - queued_s) * 1e3, p.stage_ms,
                                note="no tracks within tolerance of the cycle stamp")
         note, error = "", None
+        cpu0 = self.cpu_clock()
         try:
             predictions = self.predictor.step(p.window, p.decision.branch)
         except Exception as err:  # noqa: BLE001 - a failing model must not silence the node
@@ -495,7 +500,7 @@ class PredictionEngine:
             predictions = self.fallback.step(p.window, p.decision.branch)
             predictions.backend = f"{CONSTANT_VELOCITY} (fallback after error)"
             note = "predictor error"
-        stage = {**p.stage_ms, **predictions.stage_ms}
+        stage = {**p.stage_ms, **predictions.stage_ms, "predict_cpu": (self.cpu_clock() - cpu0) * 1e3}
         if queued_s > 0.0005:
             stage["queued"] = queued_s * 1e3
         latency = (self.clock() - p.t0_s - queued_s) * 1e3

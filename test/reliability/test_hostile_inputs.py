@@ -392,7 +392,7 @@ def test_zero_stamped_camera_info_is_fine():
 def test_overrun_is_reported_with_its_stages():
     # the engine reads its clock six times a cycle (start, window start/end, prepared, predict
     # start, end): 40 ms a reading makes every cycle take exactly 200 ms, the window stage 40 ms
-    engine = PredictionEngine(NodeConfig(), clock=Ticks(0.04))
+    engine = PredictionEngine(NodeConfig(), clock=Ticks(0.04), cpu_clock=Ticks(0.01))
     for i in range(3):
         result = step(engine, i)
     assert result.predictions is not None and engine.overruns == 3
@@ -401,6 +401,7 @@ def test_overrun_is_reported_with_its_stages():
     assert engine.problems["cycle_overrun"].count == 3
     assert "cycle 3 on branch lidar took 200.0 ms (> 100 ms); stages in ms: window 40.0" in text, text
     assert "queued" not in text  # run at once, not by a worker
+    assert "predict_cpu 10.0" in text  # the predictor's CPU time: 10 ms of the 200 ms were computing
 
 
 def test_no_overrun_within_the_budget():
