@@ -177,7 +177,8 @@ def run_once(bag: Path, domain_id: int, node_profile: str = "default", replay_pr
                 raise RuntimeError(f"node exited {node.returncode}: {(work / 'node0.log').read_text()[-2000:]}")
             time.sleep(0.05)
         time.sleep(1.0)  # the node is up; its participant settles before the load starts
-        burn = start_burners(burners, duration_s=600.0)
+        # bounded: they end by themselves a little after the replay, even if this process dies
+        burn = start_burners(burners, duration_s=bag_duration_s(bag) + 60.0)
         cmd = [sys.executable, "-m", "crossmodal_ros.ros.replay", str(bag), "--wait-subscribers-s", "20",
                "--report", str(report_path), "--seed", str(seed)]
         for m in mutes or []:
@@ -221,6 +222,13 @@ def run_once(bag: Path, domain_id: int, node_profile: str = "default", replay_pr
         "restarted_monotonic": restarted_at, "restarted_up_monotonic": restarted_up, "fastdds_profile_log": [ln.split("]: ", 1)[-1] for ln in node_logs.splitlines()
                                                                       if "Fast DDS" in ln][:2],
         "work": str(work)})
+
+
+def bag_duration_s(bag: Path) -> float:
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([Path(bag)]) as reader:
+        return (reader.end_time - reader.start_time) / NS_PER_S
 
 
 def bag_start_ns(bag: Path) -> int:
