@@ -35,8 +35,8 @@ train:
   val_data: /tmp/eth_ds/eth/val
   out_dir: runs/eth_ucy_fold_eth
   epochs: 1000
-  max_steps: 0
-  max_minutes: 6.0
+  max_steps: 400               # a step budget: on the shared 2 cores a time budget gave 34 steps under load
+  max_minutes: 20.0            # safety cap only
   batch_size: 8
   lr: 0.001
   weight_decay: 0.0
