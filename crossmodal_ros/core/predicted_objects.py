@@ -32,7 +32,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from crossmodal_ros.core.geometry import quaternion_from_yaw
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import CLASS_ID, Predictions, TrackedObjects
 
@@ -169,25 +168,33 @@ def build_predicted_objects(predictions: Predictions | None, tracks: TrackedObje
         all_poses = _poses(pts, np.broadcast_to(tracks.z_m[o][:, None], (len(o), K)), path_yaws(pts, yaw0))
         finite = np.isfinite(all_poses).all(axis=(2, 3))
     rot = np.arctan2(T[1, 0], T[0, 0])
+    n_obj = tracks.num_objects
+    # the initial poses and twists of every object at once
+    poses0 = np.zeros((n_obj, 7))
+    poses0[:, :2] = xy_out
+    poses0[:, 2] = tracks.z_m
+    if det is not None:
+        q = np.asarray(det.orientation_xyzw, dtype=np.float64).reshape(-1, 4)
+        rz, rw = np.sin(rot / 2.0), np.cos(rot / 2.0)  # rotate the sent orientation about z into the output frame
+        poses0[:, 3:] = np.stack([rw * q[:, 0] - rz * q[:, 1], rw * q[:, 1] + rz * q[:, 0],
+                                  rw * q[:, 2] + rz * q[:, 3], rw * q[:, 3] - rz * q[:, 2]], axis=1)
+        twists = np.asarray(det.twist, dtype=np.float64).reshape(-1, 6)
+    else:
+        poses0[:, 5], poses0[:, 6] = np.sin(yaw_out / 2.0), np.cos(yaw_out / 2.0)
+        v = np.asarray(tracks.velocity_mps, dtype=np.float64).reshape(-1, 2)
+        c, s_ = np.cos(tracks.yaw_rad), np.sin(tracks.yaw_rad)
+        twists = np.zeros((n_obj, 6))
+        ok = np.isfinite(v).all(axis=1)
+        twists[ok, 0] = (c * v[:, 0] + s_ * v[:, 1])[ok]
+        twists[ok, 1] = (-s_ * v[:, 0] + c * v[:, 1])[ok]
+    track_ids = [int(t) for t in tracks.track_ids]
+    class_ids = [int(c) for c in tracks.class_ids]
     objects, filled, stationary = [], 0, 0
-    for i in range(tracks.num_objects):
-        tid = int(tracks.track_ids[i])
-        cid = int(tracks.class_ids[i])
+    for i in range(n_obj):
+        tid, cid = track_ids[i], class_ids[i]
         z = float(tracks.z_m[i])
         yaw0 = float(yaw_out[i])
-        if det is not None:
-            qx, qy, qz, qw = (float(v) for v in det.orientation_xyzw[i])
-            if abs(rot) > 1e-12:  # rotate the sent orientation about z into the output frame
-                rz, rw = np.sin(rot / 2.0), np.cos(rot / 2.0)
-                qx, qy, qz, qw = (rw * qx - rz * qy, rw * qy + rz * qx, rw * qz + rz * qw, rw * qw - rz * qz)
-            pose0 = np.array([xy_out[i, 0], xy_out[i, 1], z, qx, qy, qz, qw])
-            twist = np.asarray(det.twist[i], dtype=np.float64)
-        else:
-            pose0 = np.array([xy_out[i, 0], xy_out[i, 1], z, *quaternion_from_yaw(yaw0)])
-            v = np.asarray(tracks.velocity_mps[i], dtype=np.float64)
-            c, s = np.cos(tracks.yaw_rad[i]), np.sin(tracks.yaw_rad[i])
-            twist = np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1], 0.0, 0.0, 0.0, 0.0]) \
-                if np.all(np.isfinite(v)) else np.zeros(6)
+        pose0, twist = poses0[i], twists[i]
         row = row_of.get(tid)
         paths = []
         if cid in stationary_classes or row is None:
@@ -201,14 +208,14 @@ def build_predicted_objects(predictions: Predictions | None, tracks: TrackedObje
             filled += row is None and cid not in stationary_classes
             modes = [(future, 1.0)]
         else:
-            order = [k for k in np.argsort(-probs[row], kind="stable") if probs[row, k] > 0 and finite[row, k]]
-            order = order[:MAX_PATHS]
-            total = float(sum(probs[row, k] for k in order))
-            for k in order:
-                poses = all_poses[row, k].copy()
-                poses[0] = pose0
-                paths.append(PredictedPath(poses=poses, time_step_s=time_step,
-                                           confidence=float(probs[row, k] / total) if total > 0 else 0.0))
+            pr = probs[row]
+            order = np.argsort(-pr, kind="stable")
+            order = order[(pr[order] > 0) & finite[row, order]][:MAX_PATHS]
+            conf = pr[order] / max(float(pr[order].sum()), 1e-300)
+            sel = all_poses[row, order]  # (k, P, 7) a copy
+            sel[:, 0] = pose0
+            paths = [PredictedPath(poses=sel[j], time_step_s=time_step, confidence=float(conf[j]))
+                     for j in range(len(order))]
             modes = []
         for future, p in modes:
             future = np.asarray(future, dtype=np.float64)[: MAX_PATH_POSES - 1]
