@@ -285,6 +285,7 @@ def summarise(observed: Observed, replay_counts: dict, start_ns: int, mutes: lis
         "branch_receipts": [(round(t, 3), b) for t, b in branches],
         "markers_received": len(markers),
         "replay_sent_lidar_s": sent,
+        "branch_by_stamp": [(round(t, 2), b) for i, (t, b) in enumerate(stamped) if i == 0 or stamped[i - 1][1] != b],
         "replay_publish_late_ms": replay_counts.get("publish_late_ms"),
         "replay_publish_call_ms": replay_counts.get("publish_call_ms"),
         "markers_after_restart_s": None if extra.get("restarted_up_monotonic") is None else next(
