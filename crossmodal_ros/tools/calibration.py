@@ -32,8 +32,9 @@ LOG = logging.getLogger("crossmodal_ros.tools.calibration")
 
 
 def collect(model, data_dir: str, num_samples: int, num_modes: int, batch_size: int, max_batches: int,
-            seed: int) -> tuple[ModeSet, float]:
-    """The model's modes, cluster masses and the true futures of every evaluated agent of a dataset."""
+            seed: int, every: int = 1) -> tuple[ModeSet, float]:
+    """The model's modes, their probabilities and the true futures of every evaluated agent of a
+    dataset (of every ``every``-th window: a spread-out subset, all recordings kept)."""
     import torch
     from torch.utils.data import DataLoader
     from tqdm import tqdm
@@ -45,7 +46,12 @@ def collect(model, data_dir: str, num_samples: int, num_modes: int, batch_size: 
 
     data = TrajectoryDataset(data_dir)
     check_preprocessing(model.inputs_cfg, data.inputs_config)
-    loader = DataLoader(IndexedDataset(data), batch_size=batch_size, shuffle=False, collate_fn=collate_samples)
+    from torch.utils.data import Subset
+
+    indexed = IndexedDataset(data)
+    if every > 1:
+        indexed = Subset(indexed, list(range(0, len(indexed), every)))
+    loader = DataLoader(indexed, batch_size=batch_size, shuffle=False, collate_fn=collate_samples)
     generator = torch.Generator().manual_seed(seed)
     parts: dict[str, list] = {"modes": [], "mass": [], "gt": [], "recording": [], "class_ids": []}
     total = min(len(loader), max_batches) if max_batches else len(loader)
@@ -80,21 +86,21 @@ def collect(model, data_dir: str, num_samples: int, num_modes: int, batch_size: 
 
 
 def cached_collect(cache_dir: Path | None, checkpoint: str, model, data_dir: str, num_samples: int, num_modes: int,
-                   batch_size: int, max_batches: int, seed: int) -> tuple[ModeSet, float]:
+                   batch_size: int, max_batches: int, seed: int, every: int = 1) -> tuple[ModeSet, float]:
     """``collect`` through an .npz cache keyed by the checkpoint's bytes, the dataset and the settings
     (collecting a split's modes is the slow part; a refit or a second report reuses them)."""
     import hashlib
 
     if cache_dir is None:
-        return collect(model, data_dir, num_samples, num_modes, batch_size, max_batches, seed)
+        return collect(model, data_dir, num_samples, num_modes, batch_size, max_batches, seed, every)
     h = hashlib.sha256(Path(checkpoint).read_bytes())
-    h.update(f"{Path(data_dir).resolve()}|{num_samples}|{num_modes}|{max_batches}|{seed}".encode())
+    h.update(f"{Path(data_dir).resolve()}|{num_samples}|{num_modes}|{max_batches}|{seed}|{every}".encode())
     path = Path(cache_dir) / f"modes_{Path(data_dir).name}_{h.hexdigest()[:16]}.npz"
     if path.is_file():
         z = np.load(path, allow_pickle=True)
         LOG.info("reusing the collected modes in %s", path)
         return ModeSet(z["modes"], z["mass"], z["gt"], z["recording"], z["class_ids"]), float(z["dt_s"])
-    ms, dt_s = collect(model, data_dir, num_samples, num_modes, batch_size, max_batches, seed)
+    ms, dt_s = collect(model, data_dir, num_samples, num_modes, batch_size, max_batches, seed, every)
     path.parent.mkdir(parents=True, exist_ok=True)
     np.savez(path, modes=ms.modes, mass=ms.mass, gt=ms.gt, recording=ms.recording, class_ids=ms.class_ids, dt_s=dt_s)
     return ms, dt_s
@@ -102,7 +108,8 @@ def cached_collect(cache_dir: Path | None, checkpoint: str, model, data_dir: str
 
 def to_markdown(result: dict) -> str:
     lines = [f"## Mode calibration on `{result['data']}`", "",
-             f"Model `{result['checkpoint']}`, N = {result['num_samples']} samples -> K = {result['num_modes']} modes "
+             f"Model `{result['checkpoint']}`, every {result['every']}. window, "
+             f"N = {result['num_samples']} samples -> K = {result['num_modes']} modes "
              f"({result['probabilities_from']}); temperature fitted on `{result['fit_data'] or '-'}`: "
              f"T = {result['fitted_temperature']}"
              + (" (in-sample: fitted on the reported split)." if result.get("temperature_in_sample") else "."), "",
@@ -135,6 +142,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--batch-size", type=int, default=8)
     p.add_argument("--max-batches", type=int, default=0)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--every", type=int, default=1, help="use every EVERY-th window (a spread-out subset)")
     p.add_argument("--cache", type=Path, default=None, help="folder for the collected modes (.npz), reused when "
                    "the checkpoint, dataset and settings match")
     args = p.parse_args(argv)
@@ -148,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     temperature, scores = 1.0, {}
     if args.fit_data:
         fit, dt_s = cached_collect(args.cache, args.checkpoint, model, args.fit_data, args.num_samples,
-                                   args.num_modes, args.batch_size, args.max_batches, args.seed)
+                                   args.num_modes, args.batch_size, args.max_batches, args.seed, args.every)
         temperature, scores = fit_temperature(fit, dt_s)
         LOG.info("fitted temperature %.4g on %s (%d agents)", temperature, args.fit_data, len(fit.gt))
     same = args.fit_data is not None and Path(args.fit_data).resolve() == Path(args.data).resolve()
@@ -157,13 +165,13 @@ def main(argv: list[str] | None = None) -> int:
         ms = fit
     else:
         ms, dt_s = cached_collect(args.cache, args.checkpoint, model, args.data, args.num_samples, args.num_modes,
-                                  args.batch_size, args.max_batches, args.seed + 1)
+                                  args.batch_size, args.max_batches, args.seed + 1, args.every)
     base = "head softmax (T = 1)" if getattr(model, "has_mode_scorer", lambda _: False)("bev") else "cluster mass (T = 1)"
     reports = {base: calibration_report(ms, dt_s, 1.0)}
     if args.fit_data:
         reports[f"fitted T = {temperature:g}"] = calibration_report(ms, dt_s, temperature)
     head = getattr(model, "has_mode_scorer", lambda _: False)("bev")
-    result = {"data": args.data, "fit_data": args.fit_data, "checkpoint": args.checkpoint,
+    result = {"data": args.data, "fit_data": args.fit_data, "checkpoint": args.checkpoint, "every": args.every,
               "probabilities_from": "the mode-probability head" if head else "cluster mass",
               "num_samples": args.num_samples, "num_modes": args.num_modes, "fitted_temperature": temperature,
               "temperature_in_sample": bool(same), "temperature_scores_on_fit_data": scores, "reports": reports}
