@@ -1,7 +1,8 @@
 # ETH/UCY, one trajectory_only model per leave-one-scene-out fold (issue 13): trained on the
 # fold's `train` folder only, selected on its `val` folder (docs/real-data.md, models/eth_ucy_8_12.md).
-# = eth_ucy.yaml + least-squares prior, agent-centric frames, polynomial decoder and the z = 0
-# term (chosen on the eth fold's val among three 5-minute runs; see the model card).
+# Model and losses = eth_ucy.yaml. The issue-13 options (prior: least_squares, agent_frame: true,
+# decoder_basis: polynomial, with and without zero_z_weight 1) were tried on the eth fold and lost
+# on its whole val folder (card: "Option comparison"); only the budget differs from eth_ucy.yaml.
 # Per fold: train.train_data=/tmp/eth_ds/<scene>/train train.val_data=/tmp/eth_ds/<scene>/val
 model:
   variant: trajectory_only
@@ -24,19 +25,14 @@ model:
   frontal_scale_px: 20.0
   flow_scale_px: 4.0
   cv_residual: true
-  prior: least_squares          # a line through the last 5 observations (smooths annotation jitter)
-  prior_fit_steps: 5
-  agent_frame: true             # each target in its own heading: world-frame data, rotation invariance for free
-  decoder_basis: polynomial     # smooth by construction
-  decoder_poly_degree: 4
 train:
   seed: 0
   train_data: /tmp/eth_ds/eth/train
   val_data: /tmp/eth_ds/eth/val
   out_dir: runs/eth_ucy_fold_eth
   epochs: 1000
-  max_steps: 400               # a step budget: on the shared 2 cores a time budget gave 34 steps under load
-  max_minutes: 20.0            # safety cap only
+  max_steps: 500                # a step budget: on the shared 2 cores a 6-minute one gave 34 steps under load
+  max_minutes: 25.0             # safety cap only
   batch_size: 8
   lr: 0.001
   weight_decay: 0.0
@@ -44,7 +40,7 @@ train:
   num_workers: 0
   torch_threads: 1
   val_every_steps: 100
-  val_max_batches: 25
+  val_max_batches: 25           # the first 200 val windows (unshuffled: mostly one file); the flat curve makes best ~ last
   log_every_steps: 50
   resume: true
   train_samples: 10
@@ -52,7 +48,7 @@ train:
   recon_weight: 1.0
   diversity_weight: 1.0
   sigma_g: 0.1
-  zero_z_weight: 1.0            # z = 0 reconstruction: N = 1 is the conditional mean, not a random sample
+  zero_z_weight: 0.0
   cross_weight: 1.0
   modality_weights: [1.0, 1.0]
   val_samples: 20
