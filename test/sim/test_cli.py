@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from crossmodal_ros.tools.sim import SPLIT_SEED_BASE, main, suite_seed
 
 
@@ -10,6 +12,7 @@ def test_split_seeds_disjoint():
     assert not (seeds["train"] & seeds["val"]) and not (seeds["train"] & seeds["test"]) and not (seeds["val"] & seeds["test"])
 
 
+@pytest.mark.slow
 def test_suite_and_preview(tmp_path, capsys):
     assert main(["--suite", "2", "--split", "val", "--duration-s", "0.2", "--out", str(tmp_path), "--no-camera",
                  "--agents", "6"]) == 0

@@ -45,7 +45,8 @@ def _simulate(layout, seed, seconds=20.0):
     return world, tr, frames
 
 
-@pytest.fixture(scope="module", params=["straight", "curved", "four_way", "t_junction"])
+@pytest.fixture(scope="module", params=["straight", "four_way", pytest.param("curved", marks=pytest.mark.slow),
+                                        pytest.param("t_junction", marks=pytest.mark.slow)])
 def run(request):
     return (request.param,) + _simulate(request.param, seed=7)
 

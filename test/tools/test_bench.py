@@ -12,6 +12,7 @@ from crossmodal_ros.offline import workloads
 from crossmodal_ros.tools import bench
 
 
+@pytest.mark.slow  # 20-120 s: the whole CLI in a subprocess; the unit tests below cover its parts
 def test_bench_quick_writes_layout(tiny_bag, tmp_path):
     out = tmp_path / "bench.json"
     # in a subprocess: torch/matplotlib global state must not leak into later tests of the session

@@ -1,5 +1,6 @@
 """A tiny model overfits one small batch: the loss falls a lot."""
 
+import pytest
 import torch
 
 from crossmodal_ros.core.model_inputs import BevConfig, FrontalConfig, InputsConfig
@@ -42,6 +43,7 @@ def test_full_model_loss_falls_on_one_batch():
     assert last["frontal/recon"] < 0.35 * first["frontal/recon"], (first, last)
 
 
+@pytest.mark.slow
 def test_trajectory_only_overfits_one_batch():
     """Without the regulariser the reconstruction of one batch goes to almost zero."""
     first, last = overfit("trajectory_only", steps=200, diversity=0.0, samples=1)
