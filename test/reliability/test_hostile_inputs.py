@@ -339,6 +339,19 @@ def test_sensors_before_the_first_tracks_are_not_overdue_tracks_at_once():
     assert result is not None and result.health["tracks"].reason == "no message yet"
 
 
+def test_cloud_frame_other_than_the_extrinsics_frame_is_reported_once_per_frame():
+    engine = healthy()
+    for i in range(INJECT_STEP + 1, INJECT_STEP + 4):
+        engine.on_cloud(cloud_msg(TS, stamp(i), POINTS, frame_id="velodyne"))
+    p = engine.problems["lidar_frame_mismatch"]
+    assert p.count == 1
+    assert p.text == ("lidar: frame_id 'velodyne' is not 'lidar', the frame the configured extrinsics describe: "
+                      "used with those extrinsics (reported once per frame)")
+    engine.on_cloud(cloud_msg(TS, stamp(INJECT_STEP + 4), POINTS, frame_id="os1"))
+    assert engine.problems["lidar_frame_mismatch"].count == 2
+    assert engine.health.inputs["lidar"].state == OK  # used, not rejected
+
+
 def test_camera_info_bad_keeps_last_good_intrinsics():
     engine = healthy()
     good = engine.pipeline.camera_info
