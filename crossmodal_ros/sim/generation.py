@@ -180,6 +180,8 @@ def generate_split(split: str, seeds: list[int], out_dir: str | Path, gen: Gener
                   "duration_s": gen.duration_s, "config": dataclasses.asdict(gen),
                   "inputs_config": config_to_dict(config)}
 
+    _check_resumable(out_dir, generation)
+
     def write_json():
         return write_dataset_json(out_dir, config, label, modalities, gen.stride_s, {"generation": generation})
 
@@ -215,6 +217,21 @@ def generate_split(split: str, seeds: list[int], out_dir: str | Path, gen: Gener
     if bar is not None:
         bar.close()
     return write_json()
+
+
+def _check_resumable(out_dir: Path, generation: dict) -> None:
+    """Refuse to resume a dataset generated with other settings (the parts would mix)."""
+    desc_path = out_dir / "dataset.json"
+    if not desc_path.exists():
+        return
+    import json
+    old = json.loads(desc_path.read_text()).get("generation")
+    if old is None:
+        raise ValueError(f"{out_dir} holds a dataset that was not generated; choose another --out")
+    for key in ("split", "sim_version", "config", "inputs_config"):
+        if old.get(key) != generation[key]:
+            raise ValueError(f"{out_dir} was generated with another {key} ({old.get(key)} != {generation[key]}); "
+                             "resume with the same settings or choose another --out")
 
 
 def split_seeds(split: str, recordings: int, seed_base: int | None = None) -> list[int]:

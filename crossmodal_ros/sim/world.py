@@ -121,7 +121,6 @@ class World:
     lanes_per_direction: int
     lanes: list[Lane]
     walk_edges: list[WalkEdge]
-    walk_nodes_m: np.ndarray  # (N, 2)
     walk_node_edges: list[list[int]]
     walk_node_exit: np.ndarray  # (N,) bool: node at the world boundary
     crosswalks: list[Crosswalk]
@@ -129,9 +128,6 @@ class World:
     junction_half_m: float
     raster: GroundRaster
     static_boxes: BoxSet
-    bounds_m: tuple[float, float, float, float]  # xmin, ymin, xmax, ymax of the drivable area
-    road_centrelines: list[np.ndarray]
-    road_half_width_m: float
 
 
 # ---------------------------------------------------------------------------------------------
@@ -206,16 +202,32 @@ def build_world(layout: str, rng: np.random.Generator) -> World:
     if layout not in LAYOUTS:
         raise ValueError(f"unknown layout {layout!r}; choose from {LAYOUTS}")
     n = int(rng.choice([1, 2], p=[0.4, 0.6]))
-    w = LANE_WIDTH_M
-    hw = n * w
-    sw = SIDEWALK_WIDTH_M
-    off = hw + sw / 2.0
+    hw = n * LANE_WIDTH_M
     junction = layout in ("four_way", "t_junction")
     J = hw + CURB_RADIUS_M if junction else 0.0
     roads = _roads_for_layout(layout, rng, J)
     speed_limit = float(rng.uniform(11.0, 14.0))
+    lanes = _build_lanes(roads, layout, n, speed_limit, junction)
+    walk = _WalkGraph(hw)
+    if junction:
+        _junction_walkways(walk, roads, J)
+    else:
+        _road_walkways(walk, roads[0].centre, rng)
+    raster = _ground_raster(roads, walk.crosswalks, n, J, rng)
+    boxes = _static_boxes(roads, raster, rng, hw, SIDEWALK_WIDTH_M, junction)
+    return World(
+        layout=layout, lanes_per_direction=n, lanes=lanes, walk_edges=walk.edges,
+        walk_node_edges=walk.node_edges(), walk_node_exit=np.array(walk.node_exit, bool),
+        crosswalks=walk.crosswalks, junction_centre_m=np.zeros(2) if junction else None,
+        junction_half_m=J, raster=raster, static_boxes=boxes,
+    )
 
-    # ---- lanes
+
+def _build_lanes(roads: list[_Road], layout: str, n: int, speed_limit: float, junction: bool) -> list[Lane]:
+    """``n`` lanes per direction on every road (``adjacent`` linking parallel ones) and, at a
+    junction, connectors from each inbound lane to the outbound lanes it may turn into (left
+    turns from the leftmost lane, right turns from the rightmost), stop lines on the minor arms."""
+    w = LANE_WIDTH_M
     lanes: list[Lane] = []
     inbound: dict[int, list[int]] = {}
     outbound: dict[int, list[int]] = {}
@@ -237,111 +249,135 @@ def build_world(layout: str, rng: np.random.Generator) -> World:
                 a, b = first + 2 * k + d, first + 2 * (k + 1) + d
                 lanes[a].adjacent.append(b)
                 lanes[b].adjacent.append(a)
+    if not junction:
+        return lanes
     arms = sorted(inbound)
-    minor_arms = {1, 3} if layout == "four_way" else ({1} if layout == "t_junction" else set())
-    if junction:
-        for a in arms:
-            for b in arms:
-                if a == b:
-                    continue
-                turn_ang = float(np.angle(np.exp(1j * (roads[b].centre.heading_rad[0] - (roads[a].centre.heading_rad[0] + np.pi)))))
-                turn = "straight" if abs(turn_ang) < 0.5 else ("left" if turn_ang > 0 else "right")
-                pairs = [(k, k) for k in range(n)] if turn == "straight" else ([(0, 0)] if turn == "left" else [(n - 1, n - 1)])
-                for ki, ko in pairs:
-                    li, lo = lanes[inbound[a][ki]], lanes[outbound[b][ko]]
-                    conn = bezier(li.path.xy_m[-1], li.path.heading_rad[-1], lo.path.xy_m[0], lo.path.heading_rad[0])
-                    lanes[inbound[a][ki]].successors.append(len(lanes))
-                    lanes.append(Lane(conn, "connector", speed_limit, successors=[outbound[b][ko]], arm=a, turn=turn))
-            for li in inbound[a]:
-                lanes[li].stop_at_end = a in minor_arms
+    minor_arms = {1, 3} if layout == "four_way" else {1}
+    for a in arms:
+        for b in arms:
+            if a == b:
+                continue
+            turn_ang = float(np.angle(np.exp(1j * (roads[b].centre.heading_rad[0] - (roads[a].centre.heading_rad[0] + np.pi)))))
+            turn = "straight" if abs(turn_ang) < 0.5 else ("left" if turn_ang > 0 else "right")
+            pairs = [(k, k) for k in range(n)] if turn == "straight" else ([(0, 0)] if turn == "left" else [(n - 1, n - 1)])
+            for ki, ko in pairs:
+                li, lo = lanes[inbound[a][ki]], lanes[outbound[b][ko]]
+                conn = bezier(li.path.xy_m[-1], li.path.heading_rad[-1], lo.path.xy_m[0], lo.path.heading_rad[0])
+                lanes[inbound[a][ki]].successors.append(len(lanes))
+                lanes.append(Lane(conn, "connector", speed_limit, successors=[outbound[b][ko]], arm=a, turn=turn))
+        for li in inbound[a]:
+            lanes[li].stop_at_end = a in minor_arms
+    return lanes
 
-    # ---- crosswalks and walkways
-    crosswalks: list[Crosswalk] = []
-    nodes: list[np.ndarray] = []
-    node_exit: list[bool] = []
-    edges: list[WalkEdge] = []
 
-    def node(p, is_exit=False) -> int:
+class _WalkGraph:
+    """Walk nodes (merged within 0.3 m), edges and crosswalks under construction."""
+
+    def __init__(self, road_half_width_m: float):
+        self.hw = road_half_width_m
+        self.nodes: list[np.ndarray] = []
+        self.node_exit: list[bool] = []
+        self.edges: list[WalkEdge] = []
+        self.crosswalks: list[Crosswalk] = []
+
+    def node(self, p, is_exit=False) -> int:
         p = np.asarray(p, dtype=np.float64)
-        for i, q in enumerate(nodes):
+        for i, q in enumerate(self.nodes):
             if np.linalg.norm(q - p) < 0.3:
                 return i
-        nodes.append(p)
-        node_exit.append(is_exit)
-        return len(nodes) - 1
+        self.nodes.append(p)
+        self.node_exit.append(is_exit)
+        return len(self.nodes) - 1
 
-    def add_edge(pts, kind, half_w, exit_end=False):
+    def add_edge(self, pts, kind, half_w, exit_end=False) -> None:
         pts = np.asarray(pts, dtype=np.float64)
         path = Path.from_points(pts)
         if path.length_m > 0.5:
-            edges.append(WalkEdge(path, node(pts[0]), node(pts[-1], exit_end), kind, half_w))
+            self.edges.append(WalkEdge(path, self.node(pts[0]), self.node(pts[-1], exit_end), kind, half_w))
 
-    def add_crosswalk(centre_path: Path, s_c: float):
+    def add_crosswalk(self, centre_path: Path, s_c: float) -> None:
+        sw, hw = SIDEWALK_WIDTH_M, self.hw
+        off = hw + sw / 2.0
         (p,), (h,) = centre_path.at([s_c])
         t = np.array([np.cos(h), np.sin(h)])
         nrm = np.array([-np.sin(h), np.cos(h)])
         half_len = sw / 2.0
         corners = np.array([p + half_len * t + hw * nrm, p - half_len * t + hw * nrm,
                             p - half_len * t - hw * nrm, p + half_len * t - hw * nrm])
-        crosswalks.append(Crosswalk(corners, p.copy()))
-        add_edge(np.array([p - off * nrm, p + off * nrm]), "crosswalk", sw / 2.0 - 0.6)
+        self.crosswalks.append(Crosswalk(corners, p.copy()))
+        self.add_edge(np.array([p - off * nrm, p + off * nrm]), "crosswalk", sw / 2.0 - 0.6)
 
-    walk_half = sw / 2.0 - 0.55
-    if junction:
-        for r in roads:
-            add_crosswalk(r.centre, sw / 2.0)
-            cut = r.centre.s_m >= sw / 2.0
-            for side in (-1.0, 1.0):
-                pts = r.centre.offset(side * off)
-                add_edge(pts[cut], "sidewalk", walk_half, exit_end=True)
-                add_edge(pts[~cut].tolist() + [pts[cut][0].tolist()], "sidewalk", walk_half)
-        for i, r in enumerate(roads):
-            nxt = roads[(i + 1) % len(roads)]
-            da = r.centre.xy_m[-1] / np.linalg.norm(r.centre.xy_m[-1])
-            db = nxt.centre.xy_m[-1] / np.linalg.norm(nxt.centre.xy_m[-1])
-            p_left = r.centre.offset(off)[0]
-            p_right = nxt.centre.offset(-off)[0]
-            if abs(float(np.dot(da, db))) < 0.1:  # 90 degree corner: arc around the curb
-                C = J * da + J * db
-                rho = CURB_RADIUS_M - sw / 2.0
-                phi = np.linspace(0.5 * np.pi, 0.0, 12)
-                arc = C[None] - rho * (np.cos(phi)[:, None] * da[None] + np.sin(phi)[:, None] * db[None])
-                add_edge(arc, "sidewalk", walk_half)
-            else:
-                add_edge(np.array([p_left, p_right]), "sidewalk", walk_half)
-    else:
-        c = roads[0].centre
-        L = c.length_m
-        s_cws = []
-        s_next = float(rng.uniform(0.1, 0.2)) * L
-        while s_next < 0.9 * L:
-            s_cws.append(s_next)
-            s_next += float(rng.uniform(40.0, 70.0))
-        for s_c in s_cws:
-            add_crosswalk(c, s_c)
+    def node_edges(self) -> list[list[int]]:
+        out: list[list[int]] = [[] for _ in self.nodes]
+        for i, e in enumerate(self.edges):
+            out[e.node_a].append(i)
+            out[e.node_b].append(i)
+        return out
+
+
+WALK_HALF_M = SIDEWALK_WIDTH_M / 2.0 - 0.55
+
+
+def _junction_walkways(walk: _WalkGraph, roads: list[_Road], J: float) -> None:
+    """A crosswalk on every arm, sidewalks along both sides of each arm and around the corners
+    (an arc around the curb at a right angle)."""
+    sw = SIDEWALK_WIDTH_M
+    off = walk.hw + sw / 2.0
+    for r in roads:
+        walk.add_crosswalk(r.centre, sw / 2.0)
+        cut = r.centre.s_m >= sw / 2.0
         for side in (-1.0, 1.0):
-            pts_all = c.offset(side * off)
-            marks = [0.0] + s_cws + [L]
-            for j, (s0, s1) in enumerate(zip(marks[:-1], marks[1:])):
-                (p0,), _ = c.at([s0])
-                (p1,), _ = c.at([s1])
-                sel = (c.s_m > s0 + 0.1) & (c.s_m < s1 - 0.1)
-                q0 = c.offset(side * off)[np.argmin(np.abs(c.s_m - s0))]
-                q1 = c.offset(side * off)[np.argmin(np.abs(c.s_m - s1))]
-                pts = np.concatenate([[q0], pts_all[sel], [q1]])
-                if j == 0:
-                    pts = pts[::-1]  # run towards the world edge so the exit node is the end
-                    add_edge(pts, "sidewalk", walk_half, exit_end=True)
-                elif j == len(marks) - 2:
-                    add_edge(pts, "sidewalk", walk_half, exit_end=True)
-                else:
-                    add_edge(pts, "sidewalk", walk_half)
-    node_edges: list[list[int]] = [[] for _ in nodes]
-    for i, e in enumerate(edges):
-        node_edges[e.node_a].append(i)
-        node_edges[e.node_b].append(i)
+            pts = r.centre.offset(side * off)
+            walk.add_edge(pts[cut], "sidewalk", WALK_HALF_M, exit_end=True)
+            walk.add_edge(pts[~cut].tolist() + [pts[cut][0].tolist()], "sidewalk", WALK_HALF_M)
+    for i, r in enumerate(roads):
+        nxt = roads[(i + 1) % len(roads)]
+        da = r.centre.xy_m[-1] / np.linalg.norm(r.centre.xy_m[-1])
+        db = nxt.centre.xy_m[-1] / np.linalg.norm(nxt.centre.xy_m[-1])
+        p_left = r.centre.offset(off)[0]
+        p_right = nxt.centre.offset(-off)[0]
+        if abs(float(np.dot(da, db))) < 0.1:  # 90 degree corner: arc around the curb
+            C = J * da + J * db
+            rho = CURB_RADIUS_M - sw / 2.0
+            phi = np.linspace(0.5 * np.pi, 0.0, 12)
+            arc = C[None] - rho * (np.cos(phi)[:, None] * da[None] + np.sin(phi)[:, None] * db[None])
+            walk.add_edge(arc, "sidewalk", WALK_HALF_M)
+        else:
+            walk.add_edge(np.array([p_left, p_right]), "sidewalk", WALK_HALF_M)
 
-    # ---- raster
+
+def _road_walkways(walk: _WalkGraph, c: Path, rng: np.random.Generator) -> None:
+    """Mid-block crosswalks every 40-70 m along a single road and sidewalks between them."""
+    off = walk.hw + SIDEWALK_WIDTH_M / 2.0
+    L = c.length_m
+    s_cws = []
+    s_next = float(rng.uniform(0.1, 0.2)) * L
+    while s_next < 0.9 * L:
+        s_cws.append(s_next)
+        s_next += float(rng.uniform(40.0, 70.0))
+    for s_c in s_cws:
+        walk.add_crosswalk(c, s_c)
+    for side in (-1.0, 1.0):
+        pts_all = c.offset(side * off)
+        marks = [0.0] + s_cws + [L]
+        for j, (s0, s1) in enumerate(zip(marks[:-1], marks[1:])):
+            sel = (c.s_m > s0 + 0.1) & (c.s_m < s1 - 0.1)
+            q0 = c.offset(side * off)[np.argmin(np.abs(c.s_m - s0))]
+            q1 = c.offset(side * off)[np.argmin(np.abs(c.s_m - s1))]
+            pts = np.concatenate([[q0], pts_all[sel], [q1]])
+            if j == 0:
+                pts = pts[::-1]  # run towards the world edge so the exit node is the end
+                walk.add_edge(pts, "sidewalk", WALK_HALF_M, exit_end=True)
+            elif j == len(marks) - 2:
+                walk.add_edge(pts, "sidewalk", WALK_HALF_M, exit_end=True)
+            else:
+                walk.add_edge(pts, "sidewalk", WALK_HALF_M)
+
+
+def _ground_raster(roads: list[_Road], crosswalks: list[Crosswalk], n: int, J: float,
+                   rng: np.random.Generator) -> GroundRaster:
+    """The labelled, coloured ground raster with its walkable mask."""
+    hw, sw = n * LANE_WIDTH_M, SIDEWALK_WIDTH_M
     all_pts = np.concatenate([r.centre.xy_m for r in roads], axis=0)
     margin = 45.0
     x0, y0 = all_pts.min(axis=0) - margin
@@ -350,32 +386,7 @@ def build_world(layout: str, rng: np.random.Generator) -> World:
     W = int(np.ceil((x1 - x0) / RASTER_RES_M))
     label = np.full((H, W), TERRAIN, np.uint8)
     raster = GroundRaster(label, np.zeros((H, W, 3), np.uint8), np.zeros((H, W), bool), (float(x0), float(y0)), RASTER_RES_M)
-
-    def poly_px(poly):
-        return np.round(raster.to_px(np.asarray(poly, dtype=np.float64)) * 8).astype(np.int32).reshape(-1, 1, 2)
-
-    def fill(img, poly, value):
-        cv2.fillPoly(img, [poly_px(poly)], value, lineType=cv2.LINE_8, shift=3)
-
-    road_mask = np.zeros((H, W), np.uint8)
-    for r in roads:
-        p = r.centre
-        if r.start_at_junction:  # extend arms into the junction centre so the box is paved
-            p = Path.from_points(np.concatenate([[[0.0, 0.0]], p.xy_m]))
-        fill(road_mask, _band_polygon(p, hw, -hw), 1)
-    if junction:
-        fillets = []
-        for i, r in enumerate(roads):
-            nxt = roads[(i + 1) % len(roads)]
-            da = r.centre.xy_m[-1] / np.linalg.norm(r.centre.xy_m[-1])
-            db = nxt.centre.xy_m[-1] / np.linalg.norm(nxt.centre.xy_m[-1])
-            if abs(float(np.dot(da, db))) < 0.1:
-                fill(road_mask, [hw * da + hw * db, J * da + hw * db, J * da + J * db, hw * da + J * db], 1)
-                fillets.append(J * da + J * db)
-        for C in fillets:
-            cpx = raster.to_px(C)
-            cv2.circle(road_mask, (int(round(cpx[0] * 8)), int(round(cpx[1] * 8))), int(round(CURB_RADIUS_M / RASTER_RES_M * 8)), 0,
-                       thickness=-1, lineType=cv2.LINE_8, shift=3)
+    road_mask = _road_mask(raster, roads, hw, J)
     k = int(round(sw / RASTER_RES_M))
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * k + 1, 2 * k + 1))
     near = cv2.dilate(road_mask, kernel)
@@ -385,10 +396,54 @@ def build_world(layout: str, rng: np.random.Generator) -> World:
     for cw in crosswalks:  # widened across so the zebra meets the (possibly curved) kerb
         a, b, c_, d = cw.corners_m
         across = (a - d) / np.linalg.norm(a - d)
-        fill(walk, [a + 0.6 * across, b + 0.6 * across, c_ - 0.6 * across, d - 0.6 * across], 1)
+        _fill(raster, walk, [a + 0.6 * across, b + 0.6 * across, c_ - 0.6 * across, d - 0.6 * across], 1)
     raster.walkable[:] = walk.astype(bool)
+    _paint_ground(raster, roads, crosswalks, n, rng)
+    return raster
 
-    colour = raster.colour
+
+def _poly_px(raster: GroundRaster, poly) -> np.ndarray:
+    """Polygon in odom metres -> cv2 fixed-point (shift 3) pixel coordinates."""
+    return np.round(raster.to_px(np.asarray(poly, dtype=np.float64)) * 8).astype(np.int32).reshape(-1, 1, 2)
+
+
+def _fill(raster: GroundRaster, img: np.ndarray, poly, value) -> None:
+    cv2.fillPoly(img, [_poly_px(raster, poly)], value, lineType=cv2.LINE_8, shift=3)
+
+
+def _road_mask(raster: GroundRaster, roads: list[_Road], hw: float, J: float) -> np.ndarray:
+    """(H, W) uint8: 1 on the carriageways (arms extended into a paved junction box with
+    fillets cut by the curb radius at right-angle corners)."""
+    H, W = raster.label.shape
+    road_mask = np.zeros((H, W), np.uint8)
+    for r in roads:
+        p = r.centre
+        if r.start_at_junction:  # extend arms into the junction centre so the box is paved
+            p = Path.from_points(np.concatenate([[[0.0, 0.0]], p.xy_m]))
+        _fill(raster, road_mask, _band_polygon(p, hw, -hw), 1)
+    if J > 0:
+        fillets = []
+        for i, r in enumerate(roads):
+            nxt = roads[(i + 1) % len(roads)]
+            da = r.centre.xy_m[-1] / np.linalg.norm(r.centre.xy_m[-1])
+            db = nxt.centre.xy_m[-1] / np.linalg.norm(nxt.centre.xy_m[-1])
+            if abs(float(np.dot(da, db))) < 0.1:
+                _fill(raster, road_mask, [hw * da + hw * db, J * da + hw * db, J * da + J * db, hw * da + J * db], 1)
+                fillets.append(J * da + J * db)
+        for C in fillets:
+            cpx = raster.to_px(C)
+            cv2.circle(road_mask, (int(round(cpx[0] * 8)), int(round(cpx[1] * 8))), int(round(CURB_RADIUS_M / RASTER_RES_M * 8)), 0,
+                       thickness=-1, lineType=cv2.LINE_8, shift=3)
+    return road_mask
+
+
+def _paint_ground(raster: GroundRaster, roads: list[_Road], crosswalks: list[Crosswalk], n: int,
+                  rng: np.random.Generator) -> None:
+    """Colours by label with noise and paving joints, lane markings, stop lines and zebras."""
+    w, sw = LANE_WIDTH_M, SIDEWALK_WIDTH_M
+    hw = n * w
+    label, colour = raster.label, raster.colour
+    H, W = label.shape
     lut = np.zeros((256, 3), np.uint8)
     lut[ROAD], lut[SIDEWALK], lut[TERRAIN] = ROAD_RGB, SIDEWALK_RGB, TERRAIN_RGB
     colour[:] = lut[label]
@@ -399,7 +454,7 @@ def build_world(layout: str, rng: np.random.Generator) -> World:
     colour[joints] = (colour[joints] * 0.82).astype(np.uint8)
 
     def line(pts, rgb, thick=1):
-        cv2.polylines(colour, [poly_px(pts)], False, rgb, thickness=thick, lineType=cv2.LINE_8, shift=3)
+        cv2.polylines(colour, [_poly_px(raster, pts)], False, rgb, thickness=thick, lineType=cv2.LINE_8, shift=3)
 
     for r in roads:
         c = r.centre
@@ -424,17 +479,7 @@ def build_world(layout: str, rng: np.random.Generator) -> World:
         for f in np.arange(0.05, 0.95, 0.12):
             p0 = a + f * across
             p1 = b + f * across
-            cv2.fillPoly(colour, [poly_px(np.array([p0, p1, p1 + 0.05 * across, p0 + 0.05 * across]))], MARKING_RGB, shift=3)
-
-    boxes = _static_boxes(roads, raster, rng, hw, sw, junction)
-    bounds = (float(all_pts[:, 0].min()), float(all_pts[:, 1].min()), float(all_pts[:, 0].max()), float(all_pts[:, 1].max()))
-    return World(
-        layout=layout, lanes_per_direction=n, lanes=lanes, walk_edges=edges,
-        walk_nodes_m=np.array(nodes), walk_node_edges=node_edges, walk_node_exit=np.array(node_exit, bool),
-        crosswalks=crosswalks, junction_centre_m=np.zeros(2) if junction else None,
-        junction_half_m=J, raster=raster, static_boxes=boxes, bounds_m=bounds,
-        road_centrelines=[r.centre.xy_m for r in roads], road_half_width_m=hw,
-    )
+            cv2.fillPoly(colour, [_poly_px(raster, np.array([p0, p1, p1 + 0.05 * across, p0 + 0.05 * across]))], MARKING_RGB, shift=3)
 
 
 def _static_boxes(roads: list[_Road], raster: GroundRaster, rng: np.random.Generator, hw: float, sw: float,

@@ -21,6 +21,7 @@ from crossmodal_ros.data.dataset import (
 )
 from crossmodal_ros.data.ground_truth import GroundTruth, future_targets
 from crossmodal_ros.core.muting import MuteWindow
+from crossmodal_ros.sim.recording import generate_recording
 from crossmodal_ros.data.rosbags_messages import jazzy_typestore
 
 K_CAM = np.array([[360.8, 0.0, 304.8], [0.0, 360.8, 86.5], [0.0, 0.0, 1.0]])
@@ -236,8 +237,7 @@ def test_online_window_equals_dataset_sample(bag, tmp_path):
 
 def test_simulator_recording_parity(tmp_path):
     """Same parity on a simulator recording (noisy tracker, ray-cast LiDAR, rendered labels)."""
-    sim = pytest.importorskip("crossmodal_ros.sim.recording")
-    rec = sim.generate_recording(tmp_path / "rec", seed=3, duration_s=6.6)
+    rec = generate_recording(tmp_path / "rec", seed=3, duration_s=6.6)
     config = InputsConfig()
     stats = extract_bag(rec.bag_path, tmp_path / "ds", config, stride_s=0.4)
     assert stats.samples_written >= 2, stats

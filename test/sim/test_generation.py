@@ -77,7 +77,7 @@ def test_sidecars_match_the_bag_recordings(bag_and_generated):
 
 def test_split_resumes_and_reads_back(tmp_path):
     gen = GenerationConfig(duration_s=6.4, num_agents=6, camera=False)
-    seeds = [4_000_100, 4_000_101]
+    seeds = [8_000_100, 8_000_101]  # outside every corpus seed range
     generate_split("val", seeds[:1], tmp_path, gen, workers=1, progress=False)
     first = (tmp_path / "parts" / f"seed{seeds[0]}.json").stat().st_mtime_ns
     desc = generate_split("val", seeds, tmp_path, gen, workers=1, progress=False)
@@ -87,3 +87,11 @@ def test_split_resumes_and_reads_back(tmp_path):
     ds = TrajectoryDataset(tmp_path)
     assert len(ds) == desc["totals"]["samples"] > 0
     assert ds[0]["bev_past_m"].shape[1:] == (5, 2)
+
+
+def test_resume_with_other_settings_is_refused(tmp_path):
+    gen = GenerationConfig(duration_s=6.4, num_agents=6, camera=False)
+    generate_split("val", [8_000_102], tmp_path, gen, workers=1, progress=False)
+    with pytest.raises(ValueError, match="config"):
+        generate_split("val", [8_000_102], tmp_path, GenerationConfig(duration_s=8.0, num_agents=6, camera=False),
+                       workers=1, progress=False)
