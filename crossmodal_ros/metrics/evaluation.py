@@ -104,6 +104,21 @@ class EvaluationRecords:
                 mine.values.setdefault(key, chunks)
         return self
 
+    @staticmethod
+    def from_npz_arrays(arrays) -> EvaluationRecords:
+        """The inverse of ``to_npz_arrays`` (errors come back as float64 of the stored float32)."""
+        records = EvaluationRecords()
+        for key in arrays:
+            parts = key.split("/")
+            if len(parts) == 2 and parts[1] in META_KEYS:
+                table = records.tables.setdefault(parts[0], AgentTable())
+                table.meta[parts[1]] = [np.asarray(arrays[key], dtype=object if parts[1] == "recording" else None)]
+        for key in arrays:
+            parts = key.split("/")
+            if len(parts) == 4:
+                records.tables[parts[0]].values[tuple(parts[1:])] = [np.asarray(arrays[key], dtype=np.float64)]
+        return records
+
     def to_npz_arrays(self) -> dict[str, np.ndarray]:
         """``<view>/<meta>`` and ``<view>/<method>/<block>/<metric>`` arrays (the per-agent .npz;
         errors as float32, enough for centimetres)."""

@@ -171,6 +171,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--recordings", type=Path, nargs="*", default=[],
                         help="folders holding <recording>/lane_graph.json + ground_truth.npz (lane following)")
     parser.add_argument("--lane-paths", type=int, default=20, help="most lane-following paths per agent")
+    parser.add_argument("--add-to", default=None,
+                        help="an earlier evaluation JSON of the same --data: its methods (from its .npz) are kept "
+                             "beside the new ones, so a checkpoint or a baseline can be added without rerunning the rest")
     parser.add_argument("--batch-size", type=int, default=8)
     parser.add_argument("--max-batches", type=int, default=0)
     parser.add_argument("--seed", type=int, default=0)
@@ -228,6 +231,15 @@ def main(argv: list[str] | None = None) -> int:
         else:
             records.merge(rec)
         methods_meta[method] = str(path)
+    if args.add_to:
+        import json
+
+        with np.load(Path(args.add_to).with_suffix(".npz"), allow_pickle=False) as stored:
+            earlier = EvaluationRecords.from_npz_arrays({k: stored[k] for k in stored.files})
+        prev_meta = json.loads(Path(args.add_to).read_text()).get("_meta", {})
+        records = earlier.merge(records)  # the earlier methods are kept, the new ones added (same agents)
+        methods_meta = {**prev_meta.get("checkpoints", {}), **methods_meta}
+        baselines = {**{b: None for b in prev_meta.get("baselines", [])}, **baselines}
     results = results_from_errors(records)
     meta = {"data": str(args.data), "checkpoints": methods_meta, "baselines": list(baselines),
             "samples": args.samples, "seed": args.seed,

@@ -80,3 +80,20 @@ def test_markdown_has_the_per_class_table_first_and_curves_exist():
     assert md.index("per class") < md.index("ADE / FDE in m")
     assert "| pedestrian | kalman_cv |" in md
     assert set(success_curves(records, "bev", 5.0, "pedestrian")) == {"constant_velocity", "kalman_cv", "kalman_ctrv"}
+
+
+def test_npz_round_trip_and_adding_a_method_to_an_earlier_evaluation():
+    from crossmodal_ros.metrics.evaluation import (
+        EvaluationRecords,
+        constant_velocity_method,
+    )
+
+    only_cv = evaluate(None, [batch()], ("bev",), (1,), DT, "none", baselines={"constant_velocity": constant_velocity_method(DT)},
+                       recording_of=lambda i: f"rec{i}")
+    back = EvaluationRecords.from_npz_arrays(only_cv.to_npz_arrays())
+    fns = baseline_forecasts()
+    more = evaluate(None, [batch()], ("bev",), (1,), DT, "none", baselines={"kalman_cv": kinematic_method(fns["kalman_cv"], DT)},
+                    recording_of=lambda i: f"rec{i}")
+    results = results_from_errors(back.merge(more))
+    assert set(results) == {"constant_velocity", "kalman_cv"}
+    np.testing.assert_allclose(results["constant_velocity"]["N=1"]["bev"]["minFDE"]["4s"], 0.25, atol=1e-5)
