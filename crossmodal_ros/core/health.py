@@ -73,6 +73,9 @@ class InputState:
     received: int = 0
     invalid: int = 0
     age_s: float | None = None
+    #: What the last message said, OK or INVALID (with ``verdict_reason``); None before any.
+    verdict: str | None = None
+    verdict_reason: str = ""
     stats: ReceiveStats = field(default_factory=ReceiveStats)
     recent_stamps_ns: deque = field(default_factory=lambda: deque(maxlen=512), repr=False)
 
@@ -125,6 +128,7 @@ class HealthMonitor:
         s.last_stamp_ns = stamp_ns
         s.last_ok_stamp_ns = stamp_ns
         s.state, s.reason = OK, ""
+        s.verdict, s.verdict_reason = OK, ""
 
     def message_invalid(self, name: str, stamp_ns: int | None, reason: str) -> None:
         """Record a message that failed a check; the input stays INVALID until a good one."""
@@ -138,6 +142,7 @@ class HealthMonitor:
         if stamp_ns is not None and (s.last_stamp_ns is None or stamp_ns > s.last_stamp_ns):
             s.last_stamp_ns = stamp_ns
         s.state, s.reason = INVALID, reason
+        s.verdict, s.verdict_reason = INVALID, reason
 
     def evaluate(self, now_ns: int) -> dict[str, InputState]:
         """Apply timeouts at ``now_ns``: an input with no message within its timeout is STALE
@@ -147,6 +152,10 @@ class HealthMonitor:
         in_grace = self.start_ns is not None and now_ns - self.start_ns <= self.startup_grace_ns
         for s in self.inputs.values():
             last = s.last_stamp_ns
+            if last is not None and last > now_ns:
+                # Judge by stamps, not arrival: a message stamped after ``now_ns`` that has already
+                # arrived (the tracks of a loaded node lag its sensors) says nothing about ``now_ns``.
+                last = next((t for t in reversed(s.recent_stamps_ns) if t <= now_ns), None)
             s.stats = receive_stats(s.recent_stamps_ns, now_ns, self.stats_window_s)
             if last is None:
                 s.age_s = None
@@ -160,13 +169,14 @@ class HealthMonitor:
             if s.age_s > s.timeout_s:
                 s.state = STALE
                 s.reason = f"no message for {s.age_s:.2f} s (timeout {s.timeout_s:.2f} s)"
-            elif s.state in (OK, DEGRADED):
-                if s.stats.loss > DEGRADED_LOSS_FRACTION:
-                    s.state = DEGRADED
-                    s.reason = (f"{100 * s.stats.loss:.0f}% of messages lost in the last {self.stats_window_s:g} s, "
-                                f"largest gap {s.stats.largest_gap_s:.2f} s (still usable)")
-                else:
-                    s.state, s.reason = OK, ""
+            elif s.verdict == INVALID:
+                s.state, s.reason = INVALID, s.verdict_reason
+            elif s.stats.loss > DEGRADED_LOSS_FRACTION:
+                s.state = DEGRADED
+                s.reason = (f"{100 * s.stats.loss:.0f}% of messages lost in the last {self.stats_window_s:g} s, "
+                            f"largest gap {s.stats.largest_gap_s:.2f} s (still usable)")
+            else:
+                s.state, s.reason = OK, ""
         return self.inputs
 
     def is_ok(self, name: str) -> bool:

@@ -286,6 +286,8 @@ def summarise(observed: Observed, replay_counts: dict, start_ns: int, mutes: lis
         "markers_received": len(markers),
         "replay_sent_lidar_s": sent,
         "branch_by_stamp": [(round(t, 2), b) for i, (t, b) in enumerate(stamped) if i == 0 or stamped[i - 1][1] != b],
+        "branch_statuses": [(round((t - start_ns) / NS_PER_S, 2), v.get("branch"), v.get("cycles"), v.get("switched"),
+                             v.get("reason", "")[:80]) for t, v in cycles],
         "replay_publish_late_ms": replay_counts.get("publish_late_ms"),
         "replay_publish_call_ms": replay_counts.get("publish_call_ms"),
         "markers_after_restart_s": None if extra.get("restarted_up_monotonic") is None else next(

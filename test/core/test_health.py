@@ -93,3 +93,14 @@ def test_start_up_grace_from_the_first_tracks_then_stale():
     assert s.state == STARTING and s.usable
     s = h.evaluate(int(11.1 * NS))["lidar"]
     assert s.state == STALE and s.reason == "no message yet"
+
+
+def test_health_is_judged_by_stamps_not_by_what_already_arrived():
+    h = HealthMonitor({"lidar": 0.45})
+    for k in range(80):  # 0.0 .. 7.9 s
+        h.message_ok("lidar", k * NS // 10)
+    for k in (120, 121):  # the node's tracks lag: clouds of 12.0 and 12.1 s are already in
+        h.message_ok("lidar", k * NS // 10)
+    s = h.evaluate(int(11.2 * NS))  # a cycle at 11.2 s: the LiDAR was silent since 7.9 s
+    assert s["lidar"].state == STALE and s["lidar"].reason == "no message for 3.30 s (timeout 0.45 s)"
+    assert h.evaluate(int(12.1 * NS))["lidar"].state in (OK, "DEGRADED")  # and healthy again at 12.1 s
