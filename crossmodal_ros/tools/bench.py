@@ -460,7 +460,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "generated once into .cache/)")
     p.add_argument("--seconds", type=float, default=None, help="use only the first SECONDS of the recording")
     p.add_argument("--cycles", type=int, default=150, help="measured cycles per configuration")
-    p.add_argument("--warmup", type=int, default=12, help="cycles before measuring (the first 5 have no full window)")
+    p.add_argument("--warmup", type=int, default=12,
+                   help="cycles before measuring (the first 5 have no full window; 12 at 10 Hz outlast the 1 s "
+                        "start-up grace of a muted input)")
     p.add_argument("--cloud-points", type=int, default=100_000, help="clouds densified to this many points")
     p.add_argument("--threads", type=int, default=1, help="torch intra-op threads (the node's cycle.torch_threads)")
     p.add_argument("--checkpoint", type=Path, default=None,
@@ -480,7 +482,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 #: ``--quick`` settings, applied to the options not given on the command line.
 QUICK_DEFAULTS = {
-    "--agents": [1, 8], "--samples": [1, 2], "--cycles": 10, "--warmup": 6, "--seconds": 4.0,
+    "--agents": [1, 8], "--samples": [1, 2], "--cycles": 10, "--warmup": 12, "--seconds": 4.0,
     "--cloud-points": 30_000, "--skip": ["dds", "rss", "train"], "--train-steps": 2,
     "--dds-seconds": 5.0, "--rss-minutes": 0.5,
 }

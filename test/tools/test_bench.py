@@ -18,7 +18,7 @@ def test_bench_quick_writes_layout(tiny_bag, tmp_path):
     # in a subprocess: torch/matplotlib global state must not leak into later tests of the session
     proc = subprocess.run([sys.executable, "-m", "crossmodal_ros.tools.bench", "--json", str(out), "--quick",
                            "--bag", str(tiny_bag), "--agents", "1", "4", "--samples", "1", "2", "--cycles", "3",
-                           "--warmup", "6", "--seconds", "2.5"], capture_output=True, text=True, timeout=120)
+                           "--warmup", "12", "--seconds", "2.5"], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
     r = json.loads(out.read_text())
     assert set(r["cycle"]) == set(bench.VARIANTS)
