@@ -59,11 +59,22 @@ def brier_part(probs: np.ndarray, best: np.ndarray) -> np.ndarray:
     return (1.0 - probs[np.arange(len(best)), best]) ** 2
 
 
-def fit_temperature(ms: ModeSet, dt_s: float, grid: np.ndarray = TEMPERATURE_GRID) -> tuple[float, dict]:
-    """The grid temperature with the lowest mean (1 - p_best)^2 on ``ms``; returns it and
+def fit_temperature(ms: ModeSet, dt_s: float, grid: np.ndarray = TEMPERATURE_GRID,
+                    objective: str = "brier_minFDE") -> tuple[float, dict]:
+    """The grid temperature that minimises ``objective`` on ``ms``: ``brier_minFDE`` = the mean
+    (1 - p_best)^2 (the metric's own term; not a proper scoring rule, it rewards over-confidence),
+    or ``nll`` = the mean -log p_best (proper: a calibrated model keeps T = 1). Returns it and
     {temperature: mean} for the record."""
     best, _ = _best_and_fde(ms, dt_s)
-    scores = {float(t): float(brier_part(probabilities_from_mass(ms.mass, float(t)), best).mean()) for t in grid}
+    rows = np.arange(len(best))
+
+    def score(t: float) -> float:
+        p = probabilities_from_mass(ms.mass, t)
+        if objective == "nll":
+            return float(-np.log(np.maximum(p[rows, best], 1e-12)).mean())
+        return float(brier_part(p, best).mean())
+
+    scores = {float(t): score(float(t)) for t in grid}
     t_best = min(scores, key=lambda t: (scores[t], abs(np.log(t))))
     return t_best, scores
 

@@ -110,8 +110,9 @@ def to_markdown(result: dict) -> str:
     lines = [f"## Mode calibration on `{result['data']}`", "",
              f"Model `{result['checkpoint']}`, every {result['every']}. window, "
              f"N = {result['num_samples']} samples -> K = {result['num_modes']} modes "
-             f"({result['probabilities_from']}); temperature fitted on `{result['fit_data'] or '-'}`: "
-             f"T = {result['fitted_temperature']}"
+             f"({result['probabilities_from']}); temperatures fitted on `{result['fit_data'] or '-'}`: "
+             f"T = {result['fitted_temperature_nll']} (mean -log p_best) and {result['fitted_temperature']} "
+             f"(mean (1 - p_best)^2)"
              + (" (in-sample: fitted on the reported split)." if result.get("temperature_in_sample") else "."), "",
              "| probabilities | agents | top-1 = best | chance | brier-minFDE | uniform | improvement [95 % CI] | "
              "max gap (bins >= 5 %) | ECE |", "|---|---|---|---|---|---|---|---|---|"]
@@ -121,9 +122,9 @@ def to_markdown(result: dict) -> str:
                      f"{r['brier_minFDE']:.3f} | {r['brier_minFDE_uniform']:.3f} | "
                      f"{100 * r['brier_improvement']:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}] | "
                      f"{r['max_gap_bins_over_5pct']:.3f} | {r['ece']:.3f} |")
-    lines += ["", "Reliability (T = fitted): bin, share of the modes, mean predicted, observed best-mode frequency", "",
+    lines += ["", "Reliability (T = 1): bin, share of the modes, mean predicted, observed best-mode frequency", "",
               "| bin | share | predicted | observed |", "|---|---|---|---|"]
-    rel = result["reports"][next(reversed(result["reports"]))]["reliability"]
+    rel = result["reports"][next(iter(result["reports"]))]["reliability"]
     for r in rel:
         if r["count"]:
             lines.append(f"| {r['bin'][0]:.1f}-{r['bin'][1]:.1f} | {100 * r['share']:.1f} % | {r['predicted']:.3f} | "
@@ -153,12 +154,14 @@ def main(argv: list[str] | None = None) -> int:
     )
 
     model = model_from_checkpoint(load_checkpoint(args.checkpoint))
-    temperature, scores = 1.0, {}
+    temperature, scores, t_nll, nll_scores = 1.0, {}, 1.0, {}
     if args.fit_data:
         fit, dt_s = cached_collect(args.cache, args.checkpoint, model, args.fit_data, args.num_samples,
                                    args.num_modes, args.batch_size, args.max_batches, args.seed, args.every)
         temperature, scores = fit_temperature(fit, dt_s)
-        LOG.info("fitted temperature %.4g on %s (%d agents)", temperature, args.fit_data, len(fit.gt))
+        t_nll, nll_scores = fit_temperature(fit, dt_s, objective="nll")
+        LOG.info("fitted temperature %.4g (brier-minFDE), %.4g (NLL) on %s (%d agents)", temperature, t_nll,
+                 args.fit_data, len(fit.gt))
     same = args.fit_data is not None and Path(args.fit_data).resolve() == Path(args.data).resolve()
     if same:  # fitted and reported on one split: in-sample for T (say so; the test split is the honest one)
         LOG.warning("--fit-data is --data: the fitted temperature is reported in-sample")
@@ -169,12 +172,14 @@ def main(argv: list[str] | None = None) -> int:
     base = "head softmax (T = 1)" if getattr(model, "has_mode_scorer", lambda _: False)("bev") else "cluster mass (T = 1)"
     reports = {base: calibration_report(ms, dt_s, 1.0)}
     if args.fit_data:
-        reports[f"fitted T = {temperature:g}"] = calibration_report(ms, dt_s, temperature)
+        reports[f"T = {t_nll:g} (fitted: NLL)"] = calibration_report(ms, dt_s, t_nll)
+        reports[f"T = {temperature:g} (fitted: brier-minFDE)"] = calibration_report(ms, dt_s, temperature)
     head = getattr(model, "has_mode_scorer", lambda _: False)("bev")
     result = {"data": args.data, "fit_data": args.fit_data, "checkpoint": args.checkpoint, "every": args.every,
               "probabilities_from": "the mode-probability head" if head else "cluster mass",
               "num_samples": args.num_samples, "num_modes": args.num_modes, "fitted_temperature": temperature,
-              "temperature_in_sample": bool(same), "temperature_scores_on_fit_data": scores, "reports": reports}
+              "fitted_temperature_nll": t_nll, "temperature_in_sample": bool(same),
+              "temperature_scores_on_fit_data": scores, "temperature_nll_on_fit_data": nll_scores, "reports": reports}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     Path(f"{args.out}.json").write_text(json.dumps(result, indent=2))
     md = to_markdown(result)

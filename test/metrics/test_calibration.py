@@ -47,3 +47,12 @@ def test_reliability_bins_count_the_published_modes():
 def test_a_top_mode_that_is_always_right_fits_a_sharpening_temperature():
     t, scores = fit_temperature(mode_set([0, 0, 0]), dt_s=0.4)
     assert t < 1.0 and scores[t] < scores[1.0]
+
+
+def test_the_nll_fit_keeps_a_calibrated_mass_near_one():
+    # truth on the three modes in proportion to their mass 0.6 / 0.3 / 0.1: calibrated as it is
+    ms = mode_set([0] * 6 + [1] * 3 + [2], n=1)
+    t, scores = fit_temperature(ms, dt_s=0.4, objective="nll")
+    assert 0.8 <= t <= 1.25
+    t_brier, _ = fit_temperature(ms, dt_s=0.4)
+    assert t_brier < t  # the brier-minFDE term rewards sharpening
