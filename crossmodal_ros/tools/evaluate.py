@@ -43,6 +43,7 @@ from crossmodal_ros.metrics.tables import (
     write_json,
     write_markdown,
 )
+from crossmodal_ros.training.augment import drop_semantic_channels
 
 LOG = logging.getLogger("crossmodal_ros.tools.evaluate")
 SR_CURVE_MAX = {"bev": 5.0, "frontal": 50.0}
@@ -174,6 +175,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--add-to", default=None,
                         help="an earlier evaluation JSON of the same --data: its methods (from its .npz) are kept "
                              "beside the new ones, so a checkpoint or a baseline can be added without rerunning the rest")
+    parser.add_argument("--no-semantic", action="store_true",
+                        help="zero the BEV semantic-label channels, as the node builds them without a semantic topic")
     parser.add_argument("--batch-size", type=int, default=8)
     parser.add_argument("--max-batches", type=int, default=0)
     parser.add_argument("--seed", type=int, default=0)
@@ -205,7 +208,7 @@ def main(argv: list[str] | None = None) -> int:
         for j, b in enumerate(tqdm(loader, total=total, desc=desc, unit="batch")):
             if args.max_batches and j >= args.max_batches:
                 return
-            yield b
+            yield drop_semantic_channels(b, 1.0) if args.no_semantic else b
 
     def recording_of(i: int) -> str:
         return data.samples[i]["bag"]
