@@ -116,7 +116,7 @@ class NodeConfig:
 PARAMETER_DESCRIPTIONS: dict[str, str] = {
     "topics.lidar_points": "LiDAR sensor_msgs/PointCloud2 input (sensor-data QoS).",
     "topics.camera_image": "Front camera sensor_msgs/Image input, rgb8/bgr8 (sensor-data QoS).",
-    "topics.camera_info": "Front camera sensor_msgs/CameraInfo (reliable).",
+    "topics.camera_info": "Front camera sensor_msgs/CameraInfo (best effort: connects to reliable and best-effort publishers).",
     "topics.camera_semantic": "Optional mono8 Cityscapes-train-id label image; empty disables.",
     "topics.tracked_objects": "Tracked objects input (reliable).",
     "topics.tracked_objects_type": "Type of the tracks topic: visualization_msgs/msg/MarkerArray, "
