@@ -180,11 +180,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--batch-size", type=int, default=8)
     parser.add_argument("--max-batches", type=int, default=0)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--threads", type=int, default=1,
+                        help="torch threads (1: on a shared machine OpenMP spin-waiting makes more far slower)")
     parser.add_argument("--log-level", default="INFO")
     args = parser.parse_args(argv)
     logging.basicConfig(level=args.log_level, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
 
+    import torch
     from torch.utils.data import DataLoader
+
+    torch.set_num_threads(args.threads)
     from tqdm import tqdm
 
     from crossmodal_ros.data.dataset import TrajectoryDataset, collate_samples
