@@ -154,12 +154,11 @@ def T_ego_from_output(ego_xyyaw: np.ndarray | None) -> np.ndarray:
     return np.array([[c, s, -(c * x + s * y)], [-s, c, s * x - c * y], [0.0, 0.0, 1.0]])
 
 
-def cycle_overlay(pipeline, predictions: Predictions, max_modes: int = 6, line_width_px: int = 3
-                  ) -> tuple[int, str, np.ndarray] | None:
-    """(stamp_ns, camera frame id, RGB pixels) of the overlay for one cycle's predictions: the
-    newest camera image (``pipeline``: a ``core.windows.InputPipeline``), its CameraInfo and the
-    extrinsics; None without an image or a CameraInfo. The ego pose at the image's stamp moves the odometry-frame modes into the ego
-    frame (identity without odometry)."""
+def overlay_inputs(pipeline, predictions: Predictions):
+    """(image, camera, T_ego_from_output, frontal size) for the overlay of one cycle's predictions:
+    the newest camera image (``pipeline``: a ``core.windows.InputPipeline``), its CameraInfo and
+    the extrinsics, and the ego pose at the image's stamp (identity without odometry); None
+    without an image or a CameraInfo. Fast: the node calls it under its intake lock."""
     camera = pipeline.camera
     image = pipeline.images.latest()
     if camera is None or image is None:
@@ -168,6 +167,19 @@ def cycle_overlay(pipeline, predictions: Predictions, max_modes: int = 6, line_w
     ego = pipeline.ego_pose_at(int(image.stamp_ns)) if odom is not None and odom.frame_id == predictions.frame_id \
         else None
     f = pipeline.inputs.frontal
-    pixels = render_overlay(image.pixels, predictions, camera, T_ego_from_output(ego), max_modes, line_width_px,
-                            (f.width_px, f.height_px))
+    return image, camera, T_ego_from_output(ego), (f.width_px, f.height_px)
+
+
+def draw_cycle_overlay(inputs, predictions: Predictions, max_modes: int = 6, line_width_px: int = 3
+                       ) -> tuple[int, str, np.ndarray]:
+    """(stamp_ns, camera frame id, RGB pixels) from ``overlay_inputs``' result."""
+    image, camera, T, frontal_size = inputs
+    pixels = render_overlay(image.pixels, predictions, camera, T, max_modes, line_width_px, frontal_size)
     return int(image.stamp_ns), str(image.frame_id), pixels
+
+
+def cycle_overlay(pipeline, predictions: Predictions, max_modes: int = 6, line_width_px: int = 3
+                  ) -> tuple[int, str, np.ndarray] | None:
+    """``overlay_inputs`` then ``draw_cycle_overlay``; None without an image or a CameraInfo."""
+    inputs = overlay_inputs(pipeline, predictions)
+    return None if inputs is None else draw_cycle_overlay(inputs, predictions, max_modes, line_width_px)

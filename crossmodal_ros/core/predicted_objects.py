@@ -307,12 +307,11 @@ def predicted_objects_cdr(data: PredictedObjectsData) -> bytes:
     return bytes(w.buf)
 
 
-def cycle_predicted_objects(pipeline, predictions: Predictions, stationary_classes: frozenset = frozenset()
-                            ) -> PredictedObjectsData | None:
-    """The PredictedObjects of one engine cycle: every object of the tracks message at the
-    predictions' stamp (from ``pipeline``, a ``core.windows.InputPipeline``), in the predictions'
-    frame. Tracks in the odometry child frame (``base_link``) are moved with the ego pose at the
-    stamp, as the window does; None when the tracks message is gone (a reset in between)."""
+def cycle_tracks(pipeline, predictions: Predictions) -> tuple[TrackedObjects, np.ndarray] | None:
+    """The tracks message at the predictions' stamp (from ``pipeline``, a
+    ``core.windows.InputPipeline``) and ``T_out_from_tracks`` (3, 3): tracks in the odometry child
+    frame (``base_link``) are moved with the ego pose at the stamp, as the window does. None when
+    the message is gone (a reset in between). Fast: the node calls it under its intake lock."""
     tracks = pipeline.tracks.nearest(int(predictions.stamp_ns), 0)
     if tracks is None:
         return None
@@ -323,4 +322,15 @@ def cycle_predicted_objects(pipeline, predictions: Predictions, stationary_class
         if ego is not None:
             c, s = np.cos(ego[2]), np.sin(ego[2])
             T = np.array([[c, -s, ego[0]], [s, c, ego[1]], [0.0, 0.0, 1.0]])
+    return tracks, T
+
+
+def cycle_predicted_objects(pipeline, predictions: Predictions, stationary_classes: frozenset = frozenset()
+                            ) -> PredictedObjectsData | None:
+    """The PredictedObjects of one engine cycle: every object of the tracks message at the
+    predictions' stamp, in the predictions' frame (``cycle_tracks`` + ``build_predicted_objects``)."""
+    got = cycle_tracks(pipeline, predictions)
+    if got is None:
+        return None
+    tracks, T = got
     return build_predicted_objects(predictions, tracks, T_out_from_tracks=T, stationary_classes=stationary_classes)

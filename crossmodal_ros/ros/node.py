@@ -30,8 +30,8 @@ from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
 from crossmodal_ros.core.engine import CycleResult, PredictionEngine
 from crossmodal_ros.core.gc_freeze import freeze_startup_objects
 from crossmodal_ros.core.markers import line_strips, text_labels
-from crossmodal_ros.core.overlay import cycle_overlay, encode_jpeg
-from crossmodal_ros.core.predicted_objects import cycle_predicted_objects, predicted_objects_cdr
+from crossmodal_ros.core.overlay import draw_cycle_overlay, encode_jpeg, overlay_inputs
+from crossmodal_ros.core.predicted_objects import build_predicted_objects, cycle_tracks, predicted_objects_cdr
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.inference.predictor_loading import PredictorLoadError, load_predictor
 from crossmodal_ros.ros.conversions import compressed_image_msg, diagnostic_array, image_msg, marker_array_cdr
@@ -172,9 +172,10 @@ class PredictorNode(Node):
         if self.overlay_pub is not None:
             self._overlay_pred = pred
         if self.objects_pub is not None:
-            # the tracks buffer is written only by the tracks callback, in this callback's group
-            data = cycle_predicted_objects(self.engine.pipeline, pred)
-            if data is not None:
+            with self._lock:  # the buffers are the intake's: look the cycle's tracks up under its lock
+                got = cycle_tracks(self.engine.pipeline, pred)
+            if got is not None:
+                data = build_predicted_objects(pred, got[0], T_out_from_tracks=got[1])
                 self.objects_pub.publish(predicted_objects_cdr(data))
 
     def _on_overlay_timer(self) -> None:
@@ -183,11 +184,12 @@ class PredictorNode(Node):
             return
         try:
             cfg = self.config.overlay
-            drawn = cycle_overlay(self.engine.pipeline, pred, cfg.max_modes, cfg.line_width_px)
+            with self._lock:  # the buffers are the intake's: fetch under its lock, draw outside it
+                inputs = overlay_inputs(self.engine.pipeline, pred)
             self._overlay_drawn_ns = pred.stamp_ns
-            if drawn is None:
+            if inputs is None:
                 return
-            stamp_ns, frame_id, pixels = drawn
+            stamp_ns, frame_id, pixels = draw_cycle_overlay(inputs, pred, cfg.max_modes, cfg.line_width_px)
             self.overlay_pub.publish(image_msg(stamp_ns, frame_id, pixels))
             if self.overlay_jpeg_pub is not None:
                 self.overlay_jpeg_pub.publish(compressed_image_msg(stamp_ns, frame_id,
