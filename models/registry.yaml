@@ -7,3 +7,23 @@ models:
     variant: full
     config: config/train/compact.yaml
     sha256: 2f5f50710548719cb3eaf424c91bf5f15c37654f16492e7ea7935e99acc703fc
+  # ETH/UCY pedestrians, trajectory_only, 8 obs / 12 pred at 0.4 s: one model per
+  # leave-one-scene-out fold, trained on <scene>/train only (card: eth_ucy_8_12.md)
+  eth_ucy_8_12_eth:
+    file: eth_ucy_8_12_eth.pt
+    card: eth_ucy_8_12.md
+    variant: trajectory_only
+    config: config/train/eth_ucy_fold.yaml
+    sha256: 0bc79d8b21f76be64002372f3402e6071d234ef1bafeb67cd858331ac33c8b59
+  eth_ucy_8_12_hotel:
+    file: eth_ucy_8_12_hotel.pt
+    card: eth_ucy_8_12.md
+    variant: trajectory_only
+    config: config/train/eth_ucy_fold.yaml
+    sha256: bb1f01e1b31243101bc2c6f8e31148c188bf5b8b1f3089c46d2845daf7c1bccb
+  eth_ucy_8_12_univ:
+    file: eth_ucy_8_12_univ.pt
+    card: eth_ucy_8_12.md
+    variant: trajectory_only
+    config: config/train/eth_ucy_fold.yaml
+    sha256: 03b13cbb437bdff2223ba89e174c201d4c7633af06e140e3657c1b97ea1b44b9

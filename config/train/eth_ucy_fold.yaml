@@ -31,7 +31,7 @@ train:
   val_data: /tmp/eth_ds/eth/val
   out_dir: runs/eth_ucy_fold_eth
   epochs: 1000
-  max_steps: 500                # a step budget: on the shared 2 cores a 6-minute one gave 34 steps under load
+  max_steps: 200                # a step budget (a 6-minute one gave 34 steps on the loaded 2 cores); eth got 500, see the card
   max_minutes: 25.0             # safety cap only
   batch_size: 8
   lr: 0.001
