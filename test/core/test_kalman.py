@@ -121,8 +121,11 @@ def test_noise_file_rejects_unknown_keys(tmp_path):
 
 
 def test_the_shipped_noise_file_loads():
+    from crossmodal_ros.core.kalman_noise import DEFAULT_NOISE_FILE
+
+    assert DEFAULT_NOISE_FILE.is_file()
     cfg = load_kalman_noise()
-    assert cfg.kalman_cv.pedestrian.meas_std_m > 0
+    assert cfg.kalman_cv.pedestrian.meas_std_m > 0 and cfg.fit["data"].endswith("corpus_v2/train")
 
 
 @pytest.mark.parametrize("name", BASELINE_PREDICTORS)
