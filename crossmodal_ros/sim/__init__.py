@@ -1,4 +1,4 @@
-"""Synthetic driving world that writes rosbag2 recordings (see ``sim.recorder`` for the layout)."""
+"""Synthetic driving world that writes rosbag2 recordings (see ``sim.recording`` for the layout)."""
 
 from crossmodal_ros.sim.recording import RecordingPaths, Scenario, generate_recording
 from crossmodal_ros.data.sensor_rig import SensorRig

@@ -59,7 +59,6 @@ from crossmodal_ros.sim.recording import (
 )
 
 LOG = logging.getLogger(__name__)
-NS = 1_000_000_000
 
 #: First seed of each split of the v2 corpus (disjoint from the 0 / 1 000 000 / 2 000 000 suites,
 #: the demo's 9 000 007 and the test seeds used so far).

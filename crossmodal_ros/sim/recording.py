@@ -39,6 +39,8 @@ import yaml
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from crossmodal_ros.core.geometry import se3_from_xyz_rpy
+from crossmodal_ros.core.input_kinds import CAMERA, CAMERA_INFO, DEFAULT_TOPICS, LIDAR, MESSAGE_TYPE, ODOMETRY, SEMANTIC, TRACKS
+from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.data import bag_messages as msgs
 from crossmodal_ros.sim.agents import Traffic
 from crossmodal_ros.sim.boxes import BoxSet
@@ -54,24 +56,14 @@ LOG = logging.getLogger(__name__)
 #: 2.0: lane changes, occlusion in the tracker, turn indicators and brake lights (RGB only),
 #: per-frame sensor noise generators, lane_graph.json; the no-op random draw at spawn removed.
 SIM_VERSION = "2.0"
-EPOCH_NS = 1_700_000_000 * 1_000_000_000
+EPOCH_NS = 1_700_000_000 * NS_PER_S
 FRAME_DT_S = 0.1
 FRAME_DT_NS = 100_000_000
 
-TOPIC_LIDAR = "/sensing/lidar/points"
-TOPIC_IMAGE = "/sensing/camera/front/image_raw"
-TOPIC_SEMANTIC = "/sensing/camera/front/semantic"
-TOPIC_CAMERA_INFO = "/sensing/camera/front/camera_info"
-TOPIC_TRACKS = "/perception/tracked_objects"
-TOPIC_ODOM = "/localization/odometry"
-TOPIC_TYPES = {
-    TOPIC_LIDAR: "sensor_msgs/msg/PointCloud2",
-    TOPIC_IMAGE: "sensor_msgs/msg/Image",
-    TOPIC_SEMANTIC: "sensor_msgs/msg/Image",
-    TOPIC_CAMERA_INFO: "sensor_msgs/msg/CameraInfo",
-    TOPIC_TRACKS: "visualization_msgs/msg/MarkerArray",
-    TOPIC_ODOM: "nav_msgs/msg/Odometry",
-}
+#: The node's default topics (core.input_kinds), so a recording plays into a default node.
+TOPIC_LIDAR, TOPIC_IMAGE, TOPIC_SEMANTIC = DEFAULT_TOPICS[LIDAR], DEFAULT_TOPICS[CAMERA], DEFAULT_TOPICS[SEMANTIC]
+TOPIC_CAMERA_INFO, TOPIC_TRACKS, TOPIC_ODOM = DEFAULT_TOPICS[CAMERA_INFO], DEFAULT_TOPICS[TRACKS], DEFAULT_TOPICS[ODOMETRY]
+TOPIC_TYPES = {DEFAULT_TOPICS[kind]: MESSAGE_TYPE[kind] for kind in (LIDAR, CAMERA, SEMANTIC, CAMERA_INFO, TRACKS, ODOMETRY)}
 
 
 @dataclass(frozen=True)

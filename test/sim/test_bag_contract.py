@@ -8,6 +8,7 @@ import numpy as np
 import yaml
 from rosbags.highlevel import AnyReader
 
+from crossmodal_ros.core.readers import stamp_to_ns
 from crossmodal_ros.core.types import AGENT_CLASSES
 from crossmodal_ros.sim import generate_recording
 from crossmodal_ros.data.bag_messages import TYPESTORE
@@ -37,10 +38,10 @@ def test_topics_types_frames_and_rates(short_recording):
     for topic, items in msgs.items():
         assert len(items) == 20, topic
         if topic == "/perception/tracked_objects":  # MarkerArray has no header: every marker's stamp = bag time
-            assert all(mk.header.stamp.sec * 1_000_000_000 + mk.header.stamp.nanosec == t for t, m in items for mk in m.markers)
+            assert all(stamp_to_ns(mk.header.stamp) == t for t, m in items for mk in m.markers)
             stamps = np.array([t for t, _ in items])
         else:
-            stamps = np.array([m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for _, m in items])
+            stamps = np.array([stamp_to_ns(m.header.stamp) for _, m in items])
         assert np.array_equal(stamps, np.array([t for t, _ in items])), "bag time must equal header stamp"
         assert stamps[0] == EPOCH_NS
         assert np.all(np.diff(stamps) == 100_000_000), "10 Hz"
