@@ -42,6 +42,7 @@ import numpy as np
 from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
 from crossmodal_ros.core.gc_freeze import freeze_startup_objects
 from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS
+from crossmodal_ros.core.readers import stamp_to_ns
 from crossmodal_ros.core.stamps import NS_PER_S
 
 REPO = Path(__file__).resolve().parents[2]
@@ -104,7 +105,7 @@ def publish_main(args) -> int:
             if conn.topic == TRACKS:
                 m = reader.deserialize(raw, conn.msgtype)
                 if m.markers:
-                    stamp = int(m.markers[0].header.stamp.sec) * NS_PER_S + int(m.markers[0].header.stamp.nanosec)
+                    stamp = stamp_to_ns(m.markers[0].header.stamp)
             items.append(((t_ns - t0) / NS_PER_S, conn.topic, bytes(raw), stamp))
     pubs = {t: node.create_publisher(message_class(mt), t, PUB_QOS) for t, mt in types.items()}
     missing = wait_for_subscribers(node, pubs, 20.0)
@@ -221,7 +222,7 @@ def end_to_end(bag: Path, domain_id: int, params: list[str], work: Path, warmup_
         m = ts.deserialize_cdr(raw, "visualization_msgs/msg/MarkerArray")
         if m.markers:
             h = m.markers[0].header.stamp
-            got.setdefault(int(h.sec) * NS_PER_S + int(h.nanosec), t)
+            got.setdefault(stamp_to_ns(h), t)
     first = min(published) if published else 0
     lat = [(got[s] - published[s]) / 1e6 for s in sorted(published) if s in got and s - first >= warmup_s * NS_PER_S]
     node_lat = np.asarray([x for x in diag.get("latency_ms_list", []) if not np.isnan(x)]) if diag else np.zeros(0)
