@@ -130,7 +130,8 @@ def infos(draw):
     return msg
 
 
-messages = st.one_of(clouds().map(lambda m: ("cloud", m)), images().map(lambda m: ("image", m)),
+#: (input kind, message) pairs; the kinds are core.input_kinds' names.
+messages = st.one_of(clouds().map(lambda m: ("lidar", m)), images().map(lambda m: ("camera", m)),
                      images(mono=True).map(lambda m: ("semantic", m)),
-                     tracks().map(lambda m: ("tracks", m)), odoms().map(lambda m: ("odom", m)),
-                     infos().map(lambda m: ("info", m)))
+                     tracks().map(lambda m: ("tracks", m)), odoms().map(lambda m: ("odometry", m)),
+                     infos().map(lambda m: ("camera_info", m)))

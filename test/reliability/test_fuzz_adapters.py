@@ -36,8 +36,8 @@ FAST = settings(max_examples=int(os.environ.get("CROSSMODAL_FUZZ_EXAMPLES", "200
 SLOW = settings(FAST, max_examples=1500, derandomize=False)
 
 ADAPTERS = {
-    "cloud": read_pointcloud2, "image": read_image, "semantic": lambda m: read_image(m, expect_mono=True),
-    "tracks": read_tracks_marker_array, "odom": read_odometry, "info": read_camera_info,
+    "lidar": read_pointcloud2, "camera": read_image, "semantic": lambda m: read_image(m, expect_mono=True),
+    "tracks": read_tracks_marker_array, "odometry": read_odometry, "camera_info": read_camera_info,
 }
 
 
@@ -52,8 +52,8 @@ def check_adapters(sequence):
 
 def check_engine(sequence):
     engine = PredictionEngine(NodeConfig())
-    handlers = {"cloud": engine.on_cloud, "image": engine.on_image, "semantic": engine.on_semantic,
-                "tracks": engine.on_tracks, "odom": engine.on_odometry, "info": engine.on_camera_info}
+    handlers = {"lidar": engine.on_cloud, "camera": engine.on_image, "semantic": engine.on_semantic,
+                "tracks": engine.on_tracks, "odometry": engine.on_odometry, "camera_info": engine.on_camera_info}
     result = None
     for kind, msg in sequence:
         COUNT["engine"] += 1

@@ -158,36 +158,36 @@ def bad_odom(**pose):
 # (id, handler, message factory, expected problem code, expected state of the input right after, note)
 CASES = [
     # PointCloud2
-    ("cloud missing x", "cloud", lambda: bad_cloud(fields=bad_cloud().fields[1:]), "cloud_missing_field", INVALID),
-    ("cloud int x", "cloud", lambda: set_attr(bad_cloud(), fields=[field("x", 0, 5), field("y", 4, 7), field("z", 8, 7)]),
+    ("cloud missing x", "lidar", lambda: bad_cloud(fields=bad_cloud().fields[1:]), "cloud_missing_field", INVALID),
+    ("cloud int x", "lidar", lambda: set_attr(bad_cloud(), fields=[field("x", 0, 5), field("y", 4, 7), field("z", 8, 7)]),
      "cloud_bad_datatype", INVALID),
-    ("cloud unknown datatype", "cloud", lambda: set_attr(bad_cloud(), fields=[field("x", 0, 42), field("y", 4, 7), field("z", 8, 7)]),
+    ("cloud unknown datatype", "lidar", lambda: set_attr(bad_cloud(), fields=[field("x", 0, 42), field("y", 4, 7), field("z", 8, 7)]),
      "cloud_bad_datatype", INVALID),
-    ("cloud point_step too big", "cloud", lambda: bad_cloud(point_step=20), "cloud_bad_layout", INVALID),
-    ("cloud point_step too small", "cloud", lambda: bad_cloud(point_step=8), "cloud_bad_layout", INVALID),
-    ("cloud row_step short", "cloud", lambda: bad_cloud(row_step=4), "cloud_bad_layout", INVALID),
-    ("cloud data short", "cloud", lambda: bad_cloud(data=bad_cloud().data[:-3]), "cloud_bad_layout", INVALID),
-    ("cloud 80% NaN", "cloud", lambda: cloud_pts(np.vstack([POINTS[:200], np.full((800, 3), np.nan)])),
+    ("cloud point_step too big", "lidar", lambda: bad_cloud(point_step=20), "cloud_bad_layout", INVALID),
+    ("cloud point_step too small", "lidar", lambda: bad_cloud(point_step=8), "cloud_bad_layout", INVALID),
+    ("cloud row_step short", "lidar", lambda: bad_cloud(row_step=4), "cloud_bad_layout", INVALID),
+    ("cloud data short", "lidar", lambda: bad_cloud(data=bad_cloud().data[:-3]), "cloud_bad_layout", INVALID),
+    ("cloud 80% NaN", "lidar", lambda: cloud_pts(np.vstack([POINTS[:200], np.full((800, 3), np.nan)])),
      "cloud_nonfinite", INVALID),
-    ("cloud all Inf", "cloud", lambda: cloud_pts(np.full((800, 3), np.inf)), "cloud_nonfinite", INVALID),
-    ("cloud zero points", "cloud", lambda: cloud_pts(np.zeros((0, 3))), "cloud_empty", INVALID),
-    ("cloud few points", "cloud", lambda: cloud_pts(POINTS[:20]), "cloud_too_few_points", INVALID),
-    ("cloud 5 million points", "cloud", five_million_points, "cloud_too_large", INVALID),
-    ("cloud big-endian", "cloud", big_endian_cloud, None, OK),
-    ("cloud organised, padded rows", "cloud", organised_cloud, None, OK),
-    ("cloud zero stamp", "cloud", lambda: cloud_msg(TS, 0, POINTS), "lidar_stamp_zero", OK),
-    ("cloud out of order", "cloud", lambda: cloud_msg(TS, stamp(INJECT_STEP) - 2 * DT, POINTS), "lidar_out_of_order", OK),
+    ("cloud all Inf", "lidar", lambda: cloud_pts(np.full((800, 3), np.inf)), "cloud_nonfinite", INVALID),
+    ("cloud zero points", "lidar", lambda: cloud_pts(np.zeros((0, 3))), "cloud_empty", INVALID),
+    ("cloud few points", "lidar", lambda: cloud_pts(POINTS[:20]), "cloud_too_few_points", INVALID),
+    ("cloud 5 million points", "lidar", five_million_points, "cloud_too_large", INVALID),
+    ("cloud big-endian", "lidar", big_endian_cloud, None, OK),
+    ("cloud organised, padded rows", "lidar", organised_cloud, None, OK),
+    ("cloud zero stamp", "lidar", lambda: cloud_msg(TS, 0, POINTS), "lidar_stamp_zero", OK),
+    ("cloud out of order", "lidar", lambda: cloud_msg(TS, stamp(INJECT_STEP) - 2 * DT, POINTS), "lidar_out_of_order", OK),
     # Image / CameraInfo
-    ("image yuv422", "image", lambda: bad_image(encoding="yuv422"), "image_bad_encoding", INVALID),
-    ("image 16UC1", "image", lambda: bad_image(encoding="16UC1"), "image_bad_encoding", INVALID),
-    ("image step short", "image", lambda: bad_image(step=10), "image_bad_step", INVALID),
-    ("image data short", "image", lambda: bad_image(data=bad_image().data[:100]), "image_bad_step", INVALID),
-    ("image zero size", "image", lambda: bad_image(width=0, height=0), "image_empty", INVALID),
-    ("image huge", "image", lambda: bad_image(width=100_000, height=10, step=300_000), "image_too_large", INVALID),
-    ("image wrong size for camera", "image", lambda: image_msg(TS, T_BAD, width=32, height=20), "image_size_mismatch", INVALID),
-    ("camera info zero K", "info", lambda: bad_info(k=np.zeros(9)), "camera_info_bad_intrinsics", INVALID),
-    ("camera info NaN K", "info", lambda: bad_info(k=[np.nan] * 9), "camera_info_bad_intrinsics", INVALID),
-    ("camera info zero size", "info", lambda: bad_info(width=0, height=0), "camera_info_bad_size", INVALID),
+    ("image yuv422", "camera", lambda: bad_image(encoding="yuv422"), "image_bad_encoding", INVALID),
+    ("image 16UC1", "camera", lambda: bad_image(encoding="16UC1"), "image_bad_encoding", INVALID),
+    ("image step short", "camera", lambda: bad_image(step=10), "image_bad_step", INVALID),
+    ("image data short", "camera", lambda: bad_image(data=bad_image().data[:100]), "image_bad_step", INVALID),
+    ("image zero size", "camera", lambda: bad_image(width=0, height=0), "image_empty", INVALID),
+    ("image huge", "camera", lambda: bad_image(width=100_000, height=10, step=300_000), "image_too_large", INVALID),
+    ("image wrong size for camera", "camera", lambda: image_msg(TS, T_BAD, width=32, height=20), "image_size_mismatch", INVALID),
+    ("camera info zero K", "camera_info", lambda: bad_info(k=np.zeros(9)), "camera_info_bad_intrinsics", INVALID),
+    ("camera info NaN K", "camera_info", lambda: bad_info(k=[np.nan] * 9), "camera_info_bad_intrinsics", INVALID),
+    ("camera info zero size", "camera_info", lambda: bad_info(width=0, height=0), "camera_info_bad_size", INVALID),
     # Tracks
     ("tracks NaN pose", "tracks", lambda: tracks_with(lambda ms: set_attr(ms[0].pose.position, x=np.nan)),
      "tracks_nonfinite_pose", OK),
@@ -206,19 +206,17 @@ CASES = [
     ("tracks unknown frame", "tracks", lambda: bad_tracks(frame="map"), "tracks_unknown_frame", OK),
     ("tracks out of order", "tracks", lambda: bad_tracks(t=stamp(INJECT_STEP) - 2 * DT), "tracks_out_of_order", OK),
     # Odometry
-    ("odometry teleport", "odom", lambda: bad_odom(x=500.0), "odometry_teleport", OK),
-    ("odometry NaN", "odom", lambda: bad_odom(x=np.nan), "odometry_not_finite", INVALID),
-    ("odometry zero quaternion", "odom", lambda: bad_odom(qw=0.0, qz=0.0), "odometry_not_finite", INVALID),
-    ("odometry non-normalised quaternion", "odom", lambda: bad_odom(qw=2.0), "odometry_quaternion_not_normalised", OK),
-    ("odometry far future", "odom", lambda: set_attr(bad_odom(), header=header(TS, T_BAD + 10**6 * NS, "odom")),
+    ("odometry teleport", "odometry", lambda: bad_odom(x=500.0), "odometry_teleport", OK),
+    ("odometry NaN", "odometry", lambda: bad_odom(x=np.nan), "odometry_not_finite", INVALID),
+    ("odometry zero quaternion", "odometry", lambda: bad_odom(qw=0.0, qz=0.0), "odometry_not_finite", INVALID),
+    ("odometry non-normalised quaternion", "odometry", lambda: bad_odom(qw=2.0), "odometry_quaternion_not_normalised", OK),
+    ("odometry far future", "odometry", lambda: set_attr(bad_odom(), header=header(TS, T_BAD + 10**6 * NS, "odom")),
      "odometry_stamp_far_future", OK),
 ]
-HANDLER_INPUT = {"cloud": "lidar", "image": "camera", "info": "camera_info", "tracks": "tracks", "odom": "odometry"}
-
-
 def handler_of(engine, kind):
-    return {"cloud": engine.on_cloud, "image": engine.on_image, "info": engine.on_camera_info,
-            "tracks": engine.on_tracks, "odom": engine.on_odometry}[kind]
+    """The engine callback of input ``kind`` (core.input_kinds)."""
+    return {"lidar": engine.on_cloud, "camera": engine.on_image, "camera_info": engine.on_camera_info,
+            "tracks": engine.on_tracks, "odometry": engine.on_odometry}[kind]
 
 
 @pytest.mark.parametrize("name, kind, make, code, state_after", CASES, ids=[c[0] for c in CASES])
@@ -229,7 +227,7 @@ def test_hostile_message_is_reported_and_the_node_keeps_predicting(name, kind, m
     t0 = time.perf_counter()
     handler_of(engine, kind)(msg)  # must not raise
     assert time.perf_counter() - t0 < 2.0
-    inp = engine.health.inputs[HANDLER_INPUT[kind]]
+    inp = engine.health.inputs[kind]
     assert inp.state == state_after, (inp.state, inp.reason)
     result = step(engine, INJECT_STEP + 1)  # the next good step
     new = {c for c, p in engine.problems.items() if p.count > before.get(c, 0)}
