@@ -8,7 +8,7 @@ for a window at each cycle's tracks stamp, so their preprocessing is identical.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 

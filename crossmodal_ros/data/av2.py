@@ -119,7 +119,7 @@ def read_feather(path: str | Path) -> dict[str, np.ndarray]:
         col = table.column(name)
         try:
             out[name] = col.to_numpy()
-        except Exception:  # strings etc.
+        except Exception:  # noqa: BLE001 - any column pyarrow cannot turn into an array is read as objects
             out[name] = np.asarray(col.to_pylist(), dtype=object)
     return out
 

@@ -79,10 +79,10 @@ def tracked_objects(stamp_ns: int, frame_id: str, tracks) -> object:
     for i in range(len(tracks.track_id)):
         cls = AGENT_CLASSES[int(tracks.class_id[i])]
         r, g, b, a = CLASS_RGBA[cls]
-        l, w, h = (float(v) for v in tracks.extent_m[i])
+        length, w, h = (float(v) for v in tracks.extent_m[i])
         markers.append(M(
             header=header(stamp_ns, frame_id), ns=cls, id=int(tracks.track_id[i]), type=M.CUBE, action=M.ADD,
-            pose=_pose(tracks.x_m[i], tracks.y_m[i], h / 2.0, tracks.yaw_rad[i]), scale=_vec3(l, w, h),
+            pose=_pose(tracks.x_m[i], tracks.y_m[i], h / 2.0, tracks.yaw_rad[i]), scale=_vec3(length, w, h),
             color=T["std_msgs/msg/ColorRGBA"](r=r, g=g, b=b, a=a),
             lifetime=T["builtin_interfaces/msg/Duration"](sec=0, nanosec=0), frame_locked=False,
             points=[], colors=[], texture_resource="",

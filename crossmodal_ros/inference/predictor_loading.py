@@ -33,7 +33,7 @@ def models_dir() -> Path:
         if share.is_dir():
             return share
     except Exception:  # noqa: BLE001 - not installed with ament: use the source tree
-        pass
+        return REPO_MODELS_DIR
     return REPO_MODELS_DIR
 
 

@@ -91,7 +91,7 @@ def fit(agents: dict, min_agents: int = 50, cv_ratios: tuple[float, ...] = CV_RA
         ctrv_accel_ratios: tuple[float, ...] = CTRV_ACCEL_RATIOS,
         ctrv_yaw_ratios: tuple[float, ...] = CTRV_YAW_RATIOS) -> dict:
     """The YAML content (see the module docstring)."""
-    CV_RATIOS, CTRV_ACCEL_RATIOS, CTRV_YAW_RATIOS = cv_ratios, ctrv_accel_ratios, ctrv_yaw_ratios  # noqa: N806
+    CV_RATIOS, CTRV_ACCEL_RATIOS, CTRV_YAW_RATIOS = cv_ratios, ctrv_accel_ratios, ctrv_yaw_ratios
     from tqdm import tqdm
 
     groups = class_groups(agents["class_ids"], min_agents)

@@ -7,10 +7,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from crossmodal_ros.core.markers import probability_alpha  # noqa: E402
+from crossmodal_ros.core.markers import probability_alpha
 
 
 def plot_birdseye(path: Path, panels: list[dict], extent_m: float = 45.0) -> Path:

@@ -7,10 +7,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from crossmodal_ros.core.types import BRANCHES  # noqa: E402
+from crossmodal_ros.core.types import BRANCHES
 
 
 def plot_timeline(path: Path, t_s: np.ndarray, branches: list[str], latency_ms: np.ndarray,

@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import pytest
 import yaml
 
@@ -10,7 +12,7 @@ def test_every_parameter_has_a_description():
 
 
 def test_shipped_params_file_matches_the_defaults():
-    data = yaml.safe_load(open("config/crossmodal_predictor.yaml"))["/**"]["ros__parameters"]
+    data = yaml.safe_load(Path("config/crossmodal_predictor.yaml").read_text())["/**"]["ros__parameters"]
     data.pop("use_sim_time")
     loaded = config_from_dict(NodeConfig, {k: {kk: tuple(vv) if isinstance(vv, list) else vv for kk, vv in v.items()}
                                            for k, v in data.items()})

@@ -42,7 +42,9 @@ def iou(a, b):
     iw = np.clip(np.minimum(a[:, 2], b[:, 2]) - np.maximum(a[:, 0], b[:, 0]), 0, None)
     ih = np.clip(np.minimum(a[:, 3], b[:, 3]) - np.maximum(a[:, 1], b[:, 1]), 0, None)
     inter = iw * ih
-    area = lambda r: (r[:, 2] - r[:, 0]) * (r[:, 3] - r[:, 1])
+    def area(r):
+        return (r[:, 2] - r[:, 0]) * (r[:, 3] - r[:, 1])
+
     return inter / (area(a) + area(b) - inter)
 
 
@@ -53,18 +55,18 @@ def test_projected_3d_boxes_match_2d_labels(record_property):
         if not calib.is_file():
             continue
         cam = kitti_camera(calib)
-        rows = [l.split() for l in label_file.read_text().splitlines() if l.strip()]
+        rows = [line.split() for line in label_file.read_text().splitlines() if line.strip()]
         rows = [r for r in rows if r[2] in CLASSES and int(r[3]) == 0]  # not truncated
         if not rows:
             continue
         v = np.array([[float(x) for x in r[6:17]] for r in rows])
-        bbox, (h, w, l), loc, ry = v[:, 0:4], v[:, 4:7].T, v[:, 7:10], v[:, 10]
+        bbox, (h, w, length), loc, ry = v[:, 0:4], v[:, 4:7].T, v[:, 7:10], v[:, 10]
         keep = loc[:, 2] > 2.0
         # KITTI rect camera (x right, y down, z forward) -> REP 103 ego at cam 0
         xy_ego = np.column_stack([loc[:, 2], -loc[:, 0]])
         z_bottom = -loc[:, 1]
         yaw = np.arctan2(-np.cos(ry), -np.sin(ry))
-        corners = box_corners_3d(xy_ego, z_bottom, yaw, np.column_stack([l, w, h]))
+        corners = box_corners_3d(xy_ego, z_bottom, yaw, np.column_stack([length, w, h]))
         rects, _, ok = project_box_rects(corners, cam)
         rects = np.clip(rects, 0, [IMAGE_W - 1, IMAGE_H - 1, IMAGE_W - 1, IMAGE_H - 1])
         sel = keep & ok

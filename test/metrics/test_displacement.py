@@ -4,7 +4,6 @@ import json
 import math
 
 import numpy as np
-import pytest
 
 from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
 from crossmodal_ros.metrics.displacement import best_of_n, displacement_errors, interpolate_at

@@ -8,7 +8,6 @@ from crossmodal_ros.core.geometry import se3_from_xyz_rpy, transform_points
 from crossmodal_ros.core.types import CITYSCAPES_TRAIN_IDS
 from crossmodal_ros.sim.boxes import BoxSet
 from crossmodal_ros.sim.camera_render import CameraRenderer
-from crossmodal_ros.sim.lidar import Lidar
 from crossmodal_ros.sim.recording import Scenario
 from crossmodal_ros.data.sensor_rig import SensorRig
 from crossmodal_ros.sim.world import build_world

@@ -27,8 +27,10 @@ def test_kl_of_known_gaussians():
 def test_kmax_of_known_trajectories():
     t = 4
     a = torch.zeros(t, 2)
-    b = torch.zeros(t, 2); b[:, 0] = 1.0  # distance 1 at every step: D = 1
-    c = torch.zeros(t, 2); c[:, 1] = 3.0  # distance 3 from a: D = 9; from b: D = 10
+    b = torch.zeros(t, 2)
+    b[:, 0] = 1.0  # distance 1 at every step: D = 1
+    c = torch.zeros(t, 2)
+    c[:, 1] = 3.0  # distance 3 from a: D = 9; from b: D = 10
     pred = torch.stack([a, b, c]).unsqueeze(0)  # (1, N=3, T, 2)
     mask = torch.ones(1, t, dtype=torch.bool)
     sigma = 0.5
@@ -39,7 +41,8 @@ def test_kmax_of_known_trajectories():
     assert torch.allclose(max_pairwise_similarity(same, mask, sigma), torch.tensor([1.0]))
     assert max_pairwise_similarity(pred[:, :1], mask, sigma).item() == 0.0
     # masked steps are ignored: a difference only at a masked step counts for nothing
-    d = a.clone(); d[-1, 0] = 100.0
+    d = a.clone()
+    d[-1, 0] = 100.0
     mask2 = torch.tensor([[True, True, True, False]])
     assert torch.allclose(max_pairwise_similarity(torch.stack([a, d]).unsqueeze(0), mask2, sigma), torch.tensor([1.0]))
 
