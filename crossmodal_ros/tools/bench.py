@@ -500,11 +500,14 @@ def main(argv: list[str] | None = None) -> int:
         print("crossmodal-bench: error: --train-steps must be >= 1 (use --skip train to leave training out)",
               file=sys.stderr)
         return 2
-    if args.bag is None:
-        args.bag = cached_recording(REPO / ".cache", BENCH_SEED, CACHED_DURATION_S)[1]
 
     def log(text: str) -> None:
         print(f"[crossmodal-bench {time.strftime('%H:%M:%S')} load {os.getloadavg()[0]:.2f}] {text}", flush=True)
+
+    if args.bag is None:
+        log(f"no --bag: the {CACHED_DURATION_S:g} s recording of seed {BENCH_SEED} in {REPO / '.cache'} "
+            "(generated now if missing, a few minutes)")
+        args.bag = cached_recording(REPO / ".cache", BENCH_SEED, CACHED_DURATION_S)[1]
 
     args.json.parent.mkdir(parents=True, exist_ok=True)
     report: dict = {"machine": {**machine_state(), "platform": platform.platform()},
