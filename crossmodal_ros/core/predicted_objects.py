@@ -246,6 +246,9 @@ def build_predicted_objects(predictions: Predictions | None, tracks: TrackedObje
 
 # ------------------------------------------------------------------ CDR
 _ZERO_COV = bytes(36 * 8)
+_ZERO_ACCEL = bytes(6 * 8 + 36 * 8)
+_U32 = struct.Struct("<I")
+_STEP_CONF = struct.Struct("<iIf")
 
 
 class _Cdr:
@@ -285,20 +288,24 @@ def predicted_objects_cdr(data: PredictedObjectsData) -> bytes:
         for label, prob in obj.classification:
             w.pack(1, "B", int(label))
             w.pack(4, "f", float(prob))
-        w.pack(8, "7d", *(float(v) for v in obj.initial_pose))
-        w.buf += _ZERO_COV
-        w.pack(8, "6d", *(float(v) for v in obj.initial_twist))
-        w.buf += _ZERO_COV
-        w.pack(8, "6d", 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        w.buf += _ZERO_COV
-        w.pack(4, "I", len(obj.paths))
+        w.align(8)
+        buf = w.buf
+        buf += np.ascontiguousarray(obj.initial_pose, dtype="<f8").tobytes()
+        buf += _ZERO_COV
+        buf += np.ascontiguousarray(obj.initial_twist, dtype="<f8").tobytes()
+        buf += _ZERO_COV
+        buf += _ZERO_ACCEL  # initial acceleration and its covariance
+        buf += _U32.pack(len(obj.paths))  # 8-aligned here: no padding before it
         for path in obj.paths:
-            w.pack(4, "I", len(path.poses))
-            if len(path.poses):
-                w.align(8)
-                w.buf += np.ascontiguousarray(path.poses, dtype="<f8").tobytes()
+            n = len(path.poses)
+            buf += _U32.pack(n)  # 4-aligned: the previous item ended on a multiple of 4
+            if n:
+                pad = -(len(buf) - 4) % 8
+                if pad:
+                    buf += bytes(pad)
+                buf += np.ascontiguousarray(path.poses, dtype="<f8").tobytes()
             step_ns = round(path.time_step_s * NS_PER_S)
-            w.pack(4, "iIf", step_ns // NS_PER_S, step_ns % NS_PER_S, float(path.confidence))
+            buf += _STEP_CONF.pack(step_ns // NS_PER_S, step_ns % NS_PER_S, float(path.confidence))
         w.pack(1, "B", int(obj.shape_type))
         w.pack(4, "I", len(obj.footprint))
         if len(obj.footprint):
