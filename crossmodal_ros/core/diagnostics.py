@@ -57,6 +57,8 @@ def cycle_statuses(result, problems: dict, cycles: int, overruns: int, model_nam
         values={
             "branch": d.branch, "reason": d.reason, "backend": result.backend, "model": model_name,
             "switched": str(d.changed).lower(), "cycle_latency_ms": f"{result.latency_ms:.2f}",
+            # a status-only result (tracks overdue) repeats the last cycle's branch at a sensor stamp
+            "status_only": str(result.note == "no tracks: status only").lower(),
             "agents": str(result.num_agents), "cycles": str(cycles), "overruns": str(overruns),
             "kinematic_agents": str(_kinematic_agents(result)),
             **{f"stage_{k}_ms": f"{v:.2f}" for k, v in result.stage_ms.items()},

@@ -76,8 +76,11 @@ class InputState:
     #: What the last message said, OK or INVALID (with ``verdict_reason``); None before any.
     verdict: str | None = None
     verdict_reason: str = ""
+    verdict_stamp_ns: int | None = None
     stats: ReceiveStats = field(default_factory=ReceiveStats)
     recent_stamps_ns: deque = field(default_factory=lambda: deque(maxlen=512), repr=False)
+    #: (stamp, reason) of recent messages that failed a check, for judging a cycle by stamps.
+    recent_invalid: deque = field(default_factory=lambda: deque(maxlen=128), repr=False)
 
     @property
     def usable(self) -> bool:
@@ -121,7 +124,8 @@ class HealthMonitor:
         s = self.inputs[name]
         s.received += 1
         if s.last_stamp_ns is not None and stamp_ns < s.last_stamp_ns:
-            self._invalid(s, stamp_ns, f"stamp went backwards by {(s.last_stamp_ns - stamp_ns) / 1e6:.1f} ms")
+            # judged at the newest stamp: the input is INVALID from there on, until a good message
+            self._invalid(s, s.last_stamp_ns, f"stamp went backwards by {(s.last_stamp_ns - stamp_ns) / 1e6:.1f} ms")
             return
         if s.last_stamp_ns is None or stamp_ns > s.last_stamp_ns:
             s.recent_stamps_ns.append(stamp_ns)
@@ -143,6 +147,9 @@ class HealthMonitor:
             s.last_stamp_ns = stamp_ns
         s.state, s.reason = INVALID, reason
         s.verdict, s.verdict_reason = INVALID, reason
+        s.verdict_stamp_ns = stamp_ns
+        if stamp_ns is not None:
+            s.recent_invalid.append((stamp_ns, reason))
 
     def evaluate(self, now_ns: int) -> dict[str, InputState]:
         """Apply timeouts at ``now_ns``: an input with no message within its timeout is STALE
@@ -151,11 +158,18 @@ class HealthMonitor:
         an input without a first message is STARTING during the start-up grace."""
         in_grace = self.start_ns is not None and now_ns - self.start_ns <= self.startup_grace_ns
         for s in self.inputs.values():
-            last = s.last_stamp_ns
-            if last is not None and last > now_ns:
-                # Judge by stamps, not arrival: a message stamped after ``now_ns`` that has already
-                # arrived (the tracks of a loaded node lag its sensors) says nothing about ``now_ns``.
-                last = next((t for t in reversed(s.recent_stamps_ns) if t <= now_ns), None)
+            # Judge by stamps, not arrival: messages stamped after ``now_ns`` that have already
+            # arrived (the tracks of a loaded node lag its sensors) say nothing about ``now_ns``.
+            ok_last = s.last_ok_stamp_ns
+            if ok_last is not None and ok_last > now_ns:
+                ok_last = next((t for t in reversed(s.recent_stamps_ns) if t <= now_ns), None)
+            bad = next(((t, r) for t, r in reversed(s.recent_invalid) if t <= now_ns), None)
+            if bad is not None and ok_last is not None and bad[0] < ok_last:
+                bad = None  # a good message came after it
+            if s.verdict == INVALID and s.verdict_stamp_ns is None:  # the latest message had no stamp
+                bad = (ok_last if ok_last is not None else now_ns, s.verdict_reason)
+            last = max(t for t in (ok_last, bad[0] if bad else None) if t is not None) \
+                if (ok_last is not None or bad is not None) else None
             s.stats = receive_stats(s.recent_stamps_ns, now_ns, self.stats_window_s)
             if last is None:
                 s.age_s = None
@@ -169,8 +183,8 @@ class HealthMonitor:
             if s.age_s > s.timeout_s:
                 s.state = STALE
                 s.reason = f"no message for {s.age_s:.2f} s (timeout {s.timeout_s:.2f} s)"
-            elif s.verdict == INVALID:
-                s.state, s.reason = INVALID, s.verdict_reason
+            elif bad is not None:
+                s.state, s.reason = INVALID, bad[1]
             elif s.stats.loss > DEGRADED_LOSS_FRACTION:
                 s.state = DEGRADED
                 s.reason = (f"{100 * s.stats.loss:.0f}% of messages lost in the last {self.stats_window_s:g} s, "

@@ -248,7 +248,8 @@ def summarise(observed: Observed, replay_counts: dict, start_ns: int, mutes: lis
         diag = list(observed.diag)
         clouds = list(observed.clouds)
     sequence = [b for _, b in branches]
-    cycles = [(t, d["branch"]) for t, d in diag if "branch" in d and d["branch"].get("cycles")]
+    cycles = [(t, d["branch"]) for t, d in diag if "branch" in d and d["branch"].get("cycles")
+              and d["branch"].get("status_only") != "true"]  # cycles only, not status-only results
     stamped = [((t - start_ns) / NS_PER_S, v["branch"]) for t, v in cycles]
     sent = replay_counts.get("sent_s_by_topic", {}).get(LIDAR, [])
     delays = []

@@ -81,28 +81,23 @@ class PredictorNode(Node):
         self._lock = threading.Lock()
         self._cycles: queue.Queue = queue.Queue(maxsize=CYCLE_QUEUE)
         self._worker = threading.Thread(target=self._cycle_worker, name="crossmodal_cycle", daemon=True)
-        intake = {}
-        self.create_subscription(PointCloud2, t.lidar_points, self._locked(self.engine.on_cloud), qos_profile_sensor_data,
-                                 **intake)
-        self.create_subscription(Image, t.camera_image, self._locked(self.engine.on_image), qos_profile_sensor_data,
-                                 **intake)
-        self.create_subscription(CameraInfo, t.camera_info, self._locked(self.engine.on_camera_info), CAMERA_INFO_QOS,
-                                 **intake)
+        self.create_subscription(PointCloud2, t.lidar_points, self._locked(self.engine.on_cloud), qos_profile_sensor_data)
+        self.create_subscription(Image, t.camera_image, self._locked(self.engine.on_image), qos_profile_sensor_data)
+        self.create_subscription(CameraInfo, t.camera_info, self._locked(self.engine.on_camera_info), CAMERA_INFO_QOS)
         if t.camera_semantic:
             self.create_subscription(Image, t.camera_semantic, self._locked(self.engine.on_semantic),
-                                     qos_profile_sensor_data, **intake)
+                                     qos_profile_sensor_data)
         self.create_subscription(track_type, t.tracked_objects, self._on_tracks, RELIABLE)
-        self.create_subscription(Odometry, t.odometry, self._locked(self.engine.on_odometry), RELIABLE, **intake)
+        self.create_subscription(Odometry, t.odometry, self._locked(self.engine.on_odometry), RELIABLE)
         self.markers_pub = self.create_publisher(MarkerArray, t.markers, RELIABLE)
         self.branch_pub = self.create_publisher(String, t.active_branch, LATCHED)
         self._planner_outputs(t)
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, RELIABLE)
-        cycle = {}
         if self.config.cycle.trigger == "timer":
-            self.create_timer(self.config.cycle.timer_period_s, self._on_timer, **cycle)
+            self.create_timer(self.config.cycle.timer_period_s, self._on_timer)
         else:  # no tracks = no cycles: report overdue tracks in /diagnostics anyway
-            self.create_timer(self.config.health.tracks_timeout_s / 5.0, self._on_idle_check, **cycle)
-        self.create_timer(1.0, self._log_new_problems, **cycle)  # problems of inputs that arrive between cycles
+            self.create_timer(self.config.health.tracks_timeout_s / 5.0, self._on_idle_check)
+        self.create_timer(1.0, self._log_new_problems)  # problems of inputs that arrive between cycles
         self.add_on_set_parameters_callback(lambda params: on_set_parameters(self, params))
         self._worker.start()
         self.get_logger().info(
@@ -137,7 +132,11 @@ class PredictorNode(Node):
                     self.engine.record_problem("cycle_error", f"cycle failed: {type(err).__name__}: {err}")
 
     def stop_worker(self, timeout_s: float = 5.0) -> None:
-        self._cycles.put(None)
+        """Let the worker finish the cycles already prepared (at most ``timeout_s``) and stop."""
+        try:
+            self._cycles.put(None, timeout=timeout_s)
+        except queue.Full:
+            return  # the worker is stuck in a cycle; it is a daemon thread and ends with the process
         self._worker.join(timeout_s)
 
     def apply_config(self, config) -> None:

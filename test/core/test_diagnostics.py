@@ -42,3 +42,11 @@ def test_problems_status_reports_the_last_10_s_only():
     st = by_name(cycle_statuses(result_at(30.0), {"cloud_empty": old, "image_bad_step": new}, 1, 0, "cv"))
     p = st["crossmodal_predictor: problems"]
     assert p.level == LEVEL_OK and p.message == "none in the last 10 s (4 since start)" and not p.values
+
+
+def test_a_status_only_result_says_so():
+    r = result_at(3.0)
+    r.note = "no tracks: status only"
+    assert by_name(cycle_statuses(r, {}, 1, 0, "cv"))["crossmodal_predictor: branch"].values["status_only"] == "true"
+    assert by_name(cycle_statuses(result_at(3.0), {}, 1, 0, "cv"))["crossmodal_predictor: branch"].values[
+        "status_only"] == "false"

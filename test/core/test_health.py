@@ -104,3 +104,13 @@ def test_health_is_judged_by_stamps_not_by_what_already_arrived():
     s = h.evaluate(int(11.2 * NS))  # a cycle at 11.2 s: the LiDAR was silent since 7.9 s
     assert s["lidar"].state == STALE and s["lidar"].reason == "no message for 3.30 s (timeout 0.45 s)"
     assert h.evaluate(int(12.1 * NS))["lidar"].state in (OK, "DEGRADED")  # and healthy again at 12.1 s
+
+
+def test_a_bad_message_stamped_after_the_cycle_does_not_fail_that_cycle():
+    h = HealthMonitor({"lidar": 0.45})
+    for k in range(14):  # 0.0 .. 1.3 s fine
+        h.message_ok("lidar", k * NS // 10)
+    h.message_invalid("lidar", int(2.1 * NS), "only 300 finite points (minimum 500)")  # already in, stamped 2.1 s
+    assert h.evaluate(int(1.6 * NS))["lidar"].state == OK
+    s = h.evaluate(int(2.1 * NS))["lidar"]
+    assert (s.state, s.reason) == (INVALID, "only 300 finite points (minimum 500)")

@@ -79,8 +79,9 @@ def test_staggered_faults_over_dds(tmp_path, ros_context, domain_id):
     assert node.returncode == 0 and "Traceback" not in out, out
     st = statuses_by_stamp(probe)
     def branch_at(lo, hi):
-        return {next(kv.value for kv in s["branch"].values if kv.key == "branch") for t, s in st
-                if lo <= t < hi and "branch" in s}
+        # cycles only: a status-only result (tracks overdue) repeats the last cycle's branch
+        return {v["branch"] for t, v in ((t, {kv.key: kv.value for kv in s["branch"].values}) for t, s in st
+                                          if lo <= t < hi and "branch" in s) if v.get("status_only") != "true"}
 
     def inputs_at(name, lo, hi):
         return [s[f"input {name}"] for t, s in st if lo <= t < hi and f"input {name}" in s]

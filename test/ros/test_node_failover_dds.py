@@ -29,8 +29,10 @@ def branch_statuses(probe):
     out = []
     for arr in probe.recording.decoded(DIAGNOSTICS_TOPIC):
         for s in arr.status:
-            if s.name.endswith(": branch"):
-                out.append((stamp_to_ns(arr.header.stamp), {kv.key: kv.value for kv in s.values}))
+            values = {kv.key: kv.value for kv in s.values}
+            # cycles only: a status-only result (tracks overdue, backend "none") repeats the last branch
+            if s.name.endswith(": branch") and values.get("status_only") != "true":
+                out.append((stamp_to_ns(arr.header.stamp), values))
     return out
 
 
