@@ -27,3 +27,15 @@ models:
     variant: trajectory_only
     config: config/train/eth_ucy_fold.yaml
     sha256: 03b13cbb437bdff2223ba89e174c201d4c7633af06e140e3657c1b97ea1b44b9
+  eth_ucy_8_12_zara1:
+    file: eth_ucy_8_12_zara1.pt
+    card: eth_ucy_8_12.md
+    variant: trajectory_only
+    config: config/train/eth_ucy_fold.yaml
+    sha256: 955b2753acdf069aafad448d19ae2295430530e2fd01bd0fd21cdb12cfd411b2
+  eth_ucy_8_12_zara2:
+    file: eth_ucy_8_12_zara2.pt
+    card: eth_ucy_8_12.md
+    variant: trajectory_only
+    config: config/train/eth_ucy_fold.yaml
+    sha256: 2ac0b1cd290590a1e9853c6af4c7f747a225526c184f9076607e66c9fa0923fe
