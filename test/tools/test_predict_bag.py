@@ -32,7 +32,7 @@ def test_predict_bag_summary_and_output_bag(tiny_bag, tmp_path):
     s = json.loads(summary_path.read_text())
     assert s["cycles"] == 60 and s["silent_cycles"] == 0
     assert [b for _, b in s["branch_timeline"]] == ["lidar", "rgb", "lidar"]
-    assert s["failover_delay_s"] == pytest.approx(0.4)  # last cloud at 1.9 s, STALE after 0.3 s, next cycle 2.3 s
+    assert s["failover_delay_s"] == pytest.approx(0.5)  # last cloud at 1.9 s, STALE after 0.45 s, next cycle 2.4 s
     # rgb cycles start after 2 s: no full 4 s future
     assert s["latency_ms"]["p50_ms"] > 0 and set(s["metrics"]["constant_velocity"]["N=1"]) == {"lidar"}
     cv = s["metrics"]["constant_velocity"]["N=1"]["lidar"]
@@ -54,5 +54,6 @@ def test_predict_bag_is_deterministic(tiny_bag, tmp_path):
                      "--checkpoint", "constant_velocity"]) == 0
         s = json.loads(path.read_text())
         s.pop("latency_ms")
+        s["problems"].pop("cycle_overrun", None)  # wall-clock budget: the one non-deterministic report
         outs.append(s)
     assert outs[0] == outs[1]
