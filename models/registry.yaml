@@ -1,6 +1,21 @@
-# Shipped checkpoints. The node loads `default` when model.checkpoint is empty.
-default: crossmodal_compact
+# Shipped checkpoints. The node loads `default` when model.checkpoint is empty and serves the
+# motion_only branch with `motion_only` (a registry model or a baseline name) when
+# model.motion_only is empty.
+default: crossmodal_smooth
+motion_only: crossmodal_tracks
 models:
+  crossmodal_smooth:
+    file: crossmodal_smooth.pt
+    card: crossmodal_smooth.md
+    variant: full
+    config: config/train/smooth.yaml
+    sha256: 1d3e99b06f87e662c306b11d9975f11880f5600abeb760fa84dfecf6e8efd9e8
+  crossmodal_tracks:
+    file: crossmodal_tracks.pt
+    card: crossmodal_tracks.md
+    variant: trajectory_only
+    config: config/train/smooth_tracks.yaml
+    sha256: 0b92f3118833b34947a46c6473cef53e2bd494562a81baeb3a8f4afad1f71b4e
   crossmodal_compact:
     file: crossmodal_compact.pt
     card: crossmodal_compact.md
