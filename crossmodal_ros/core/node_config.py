@@ -97,7 +97,7 @@ class ModelSelectionConfig:
     motion_only: str = ""
     num_samples: int = 20
     num_modes: int = 6
-    mode_temperature: float = 1.0
+    mode_temperature: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -176,10 +176,11 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
                          "(constant_velocity, kalman_cv, kalman_ctrv), a registry model or a tracks-only checkpoint; "
                          "empty = the registry's motion_only choice.",
     "model.num_samples": "Trajectory samples per agent (1 = z=0 mode; 20 as the paper).",
-    "model.num_modes": "Published modes per agent: the samples are clustered into at most this many, "
-                       "probability = share of samples (>= 1).",
-    "model.mode_temperature": "Calibration temperature on the cluster share: p ~ share^(1/T), "
-                              "1 = plain share (> 0; fitted on validation data, docs/results.md).",
+    "model.num_modes": "Published modes per agent (>= 1): z = 0 plus scored cluster centres with the model's "
+                       "mode-probability head, else clusters of the samples with probability = their share.",
+    "model.mode_temperature": "Calibration temperature on the mode probabilities: p ~ p_model^(1/T) (> 0); "
+                              "0.5 was fitted on validation for the shipped default model, 1 = uncalibrated "
+                              "(docs/results.md).",
 }
 
 TRACK_TYPES = (
