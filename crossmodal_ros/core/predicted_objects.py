@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from crossmodal_ros.core.cdr import CdrWriter
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import CLASS_ID, Predictions, TrackedObjects
 
@@ -251,33 +252,10 @@ _U32 = struct.Struct("<I")
 _STEP_CONF = struct.Struct("<iIf")
 
 
-class _Cdr:
-    """Little-endian XCDR1 into one bytearray; alignment relative to the 4-byte encapsulation header."""
-
-    __slots__ = ("buf",)
-
-    def __init__(self) -> None:
-        self.buf = bytearray(b"\x00\x01\x00\x00")
-
-    def align(self, n: int) -> None:
-        pad = -(len(self.buf) - 4) % n
-        if pad:
-            self.buf += bytes(pad)
-
-    def pack(self, align: int, fmt: str, *values) -> None:
-        self.align(align)
-        self.buf += struct.pack("<" + fmt, *values)
-
-    def string(self, text: str) -> None:
-        encoded = text.encode() + b"\x00"
-        self.pack(4, "I", len(encoded))
-        self.buf += encoded
-
-
 def predicted_objects_cdr(data: PredictedObjectsData) -> bytes:
     """``autoware_perception_msgs/msg/PredictedObjects`` CDR bytes of ``data`` (covariances zero,
     acceleration zero). Decodes with the message definitions (tested with ``rosbags``)."""
-    w = _Cdr()
+    w = CdrWriter()
     w.pack(4, "iI", int(data.stamp_ns // NS_PER_S), int(data.stamp_ns % NS_PER_S))
     w.string(data.frame_id)
     w.pack(4, "I", len(data.objects))

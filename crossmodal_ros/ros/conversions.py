@@ -12,6 +12,7 @@ from sensor_msgs.msg import CompressedImage, Image
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
+from crossmodal_ros.core.cdr import CdrWriter
 from crossmodal_ros.core.diagnostics import Status
 from crossmodal_ros.core.markers import LineStrip, TextLabel
 from crossmodal_ros.core.stamps import NS_PER_S
@@ -70,40 +71,15 @@ _POSE_SCALE = struct.Struct("<10d")
 _COLOR_LIFE = struct.Struct("<4fiI")
 
 
-class _CdrWriter:
-    """Little-endian CDR (XCDR1, what rmw_fastrtps publishes) into one bytearray; alignment is
-    relative to the end of the 4-byte encapsulation header."""
-
-    __slots__ = ("buf",)
-
-    def __init__(self) -> None:
-        self.buf = bytearray(b"\x00\x01\x00\x00")
-
-    def align(self, n: int) -> None:
-        pad = -(len(self.buf) - 4) % n
-        if pad:
-            self.buf += bytes(pad)
-
-    def u32(self, v: int) -> None:
-        self.align(4)
-        self.buf += struct.pack("<I", v)
-
-    def string(self, encoded: bytes) -> None:
-        """``encoded``: the UTF-8 bytes followed by one NUL."""
-        self.align(4)
-        self.buf += struct.pack("<I", len(encoded))
-        self.buf += encoded
-
-
-def _marker_cdr(w: _CdrWriter, sec: int, nanosec: int, frame: bytes, ns: bytes, marker_id: int, mtype: int,
+def _marker_cdr(w: CdrWriter, sec: int, nanosec: int, frame: bytes, ns: bytes, marker_id: int, mtype: int,
                 action: int, scale_x: float, rgba, lifetime: tuple[int, int], points: np.ndarray | None,
                 position=(0.0, 0.0, 0.0), scale_z: float = 0.0, text: bytes = b"\x00") -> None:
     """One visualization_msgs/Marker (unrotated pose at ``position``, empty colors/texture/uv/mesh;
     ``text`` = UTF-8 + NUL)."""
     w.align(4)
     w.buf += _I_I.pack(sec, nanosec)
-    w.string(frame)
-    w.string(ns)
+    w.string_bytes(frame)
+    w.string_bytes(ns)
     w.align(4)
     w.buf += _3I.pack(marker_id, mtype, action)
     w.align(8)
@@ -117,16 +93,16 @@ def _marker_cdr(w: _CdrWriter, sec: int, nanosec: int, frame: bytes, ns: bytes, 
         w.align(8)
         w.buf += np.ascontiguousarray(points, dtype="<f8").tobytes()
     w.u32(0)  # colors
-    w.string(b"\x00")  # texture_resource
+    w.string_bytes(b"\x00")  # texture_resource
     w.align(4)
     w.buf += _I_I.pack(0, 0)  # texture.header.stamp
-    w.string(b"\x00")  # texture.header.frame_id
-    w.string(b"\x00")  # texture.format
+    w.string_bytes(b"\x00")  # texture.header.frame_id
+    w.string_bytes(b"\x00")  # texture.format
     w.u32(0)  # texture.data
     w.u32(0)  # uv_coordinates
-    w.string(text)
-    w.string(b"\x00")  # mesh_resource
-    w.string(b"\x00")  # mesh_file.filename
+    w.string_bytes(text)
+    w.string_bytes(b"\x00")  # mesh_resource
+    w.string_bytes(b"\x00")  # mesh_file.filename
     w.u32(0)  # mesh_file.data
     w.buf += b"\x00"  # mesh_use_embedded_materials
 
@@ -160,7 +136,7 @@ def marker_array_cdr(strips: list[LineStrip], stamp_ns: int, frame_id: str, life
     life = duration_msg(lifetime_s)
     lifetime = (int(life.sec), int(life.nanosec))
     frame = frame_id.encode() + b"\x00"
-    w = _CdrWriter()
+    w = CdrWriter()
     w.u32(len(strips) + len(labels) + 1)
     _marker_cdr(w, sec, nanosec, frame, b"\x00", 0, 0, _DELETEALL, 0.0, (0.0, 0.0, 0.0, 0.0), (0, 0), None)
     buf = w.buf
