@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from crossmodal_ros.core.geometry import wrap_angle
 from crossmodal_ros.core.types import AGENT_CLASSES, CLASS_ID
 from crossmodal_ros.sim.agent_classes import (
     CLASS_LABEL,
@@ -240,7 +241,7 @@ class Traffic(VehicleDynamics, LaneChanges, PedestrianDynamics):
         """Ego ``base_link`` (rear axle) x, y (m), yaw (rad) in odom and forward speed (m/s)."""
         xy, h = self.vehicle_pose(self.ego)
         rear = xy - EGO_REAR_AXLE_TO_CENTRE_M * np.array([np.cos(h), np.sin(h)])
-        return float(rear[0]), float(rear[1]), float(np.angle(np.exp(1j * h))), float(self.ego.speed_mps)
+        return float(rear[0]), float(rear[1]), float(wrap_angle(h)), float(self.ego.speed_mps)
 
     def agent_states(self) -> dict[str, np.ndarray]:
         """Exact states of all alive agents except the ego (odom; box centre on the ground)."""
@@ -256,7 +257,7 @@ class Traffic(VehicleDynamics, LaneChanges, PedestrianDynamics):
         arr = np.array(rows, dtype=np.float64).reshape(-1, 10)
         return {
             "agent_id": arr[:, 0].astype(np.int64), "class_id": arr[:, 1].astype(np.int64),
-            "x_m": arr[:, 2], "y_m": arr[:, 3], "yaw_rad": np.angle(np.exp(1j * arr[:, 4])),
+            "x_m": arr[:, 2], "y_m": arr[:, 3], "yaw_rad": wrap_angle(arr[:, 4]),
             "vx_mps": arr[:, 5], "vy_mps": arr[:, 6], "length_m": arr[:, 7], "width_m": arr[:, 8], "height_m": arr[:, 9],
         }
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from crossmodal_ros.core.geometry import invert_se3, transform_points
+from crossmodal_ros.core.geometry import invert_se3, transform_points, wrap_angle
 from crossmodal_ros.sim.boxes import BoxSet
 from crossmodal_ros.sim.raycast import cast_box_into, cast_ground, hit_normals
 from crossmodal_ros.data.sensor_rig import SensorRig
@@ -68,7 +68,7 @@ class Lidar:
                 else:
                     az = np.arctan2(cl[:4, 1], cl[:4, 0])
                     a_c = float(np.arctan2(np.mean(cl[:4, 1]), np.mean(cl[:4, 0])))
-                    rel = np.angle(np.exp(1j * (az - a_c)))
+                    rel = wrap_angle(az - a_c)
                     i0 = int(np.floor((a_c + rel.min() + np.pi) / self.azimuth_step_rad)) - 1
                     i1 = int(np.ceil((a_c + rel.max() + np.pi) / self.azimuth_step_rad)) + 1
                     if i1 - i0 >= A:

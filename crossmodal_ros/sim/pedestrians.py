@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from crossmodal_ros.core.geometry import wrap_angle
 from crossmodal_ros.sim.agent_classes import CLASS_SPECS
 from crossmodal_ros.sim.paths import Path
 
@@ -169,9 +170,9 @@ class PedestrianDynamics:
                 (carrot,), (hc,) = npath.at([s_proj + look - path.length_m])
             carrot = carrot + p.lateral_m * np.array([-np.sin(hc), np.cos(hc)])
             desired_h = float(np.arctan2(carrot[1] - p.xy_m[1], carrot[0] - p.xy_m[0]))
-            dh = float(np.angle(np.exp(1j * (desired_h - p.heading_rad))))
+            dh = float(wrap_angle(desired_h - p.heading_rad))
             max_rate = 2.0
-            p.heading_rad = float(np.angle(np.exp(1j * (p.heading_rad + np.clip(dh, -max_rate * dt_s, max_rate * dt_s)))))
+            p.heading_rad = float(wrap_angle(p.heading_rad + np.clip(dh, -max_rate * dt_s, max_rate * dt_s)))
             if abs(dh) > 1.2:
                 target_speed = min(target_speed, 0.4)
             dv = target_speed - p.speed_mps

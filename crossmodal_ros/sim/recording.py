@@ -38,7 +38,7 @@ import numpy as np
 import yaml
 from rosbags.rosbag2 import StoragePlugin, Writer
 
-from crossmodal_ros.core.geometry import se3_from_xyz_rpy
+from crossmodal_ros.core.geometry import se3_from_xyz_rpy, wrap_angle
 from crossmodal_ros.core.input_kinds import CAMERA, CAMERA_INFO, DEFAULT_TOPICS, LIDAR, MESSAGE_TYPE, ODOMETRY, SEMANTIC, TRACKS
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.data import bag_messages as msgs
@@ -55,7 +55,7 @@ LOG = logging.getLogger(__name__)
 
 #: 2.0: lane changes, occlusion in the tracker, turn indicators and brake lights (RGB only),
 #: per-frame sensor noise generators, lane_graph.json; the no-op random draw at spawn removed.
-SIM_VERSION = "2.0"
+SIM_VERSION = "2.1"  # 2.1: core.geometry.wrap_angle for every angle wrap (differences ~1e-16 from 2.0)
 EPOCH_NS = 1_700_000_000 * NS_PER_S
 FRAME_DT_S = 0.1
 FRAME_DT_NS = 100_000_000
@@ -147,7 +147,7 @@ class Scenario:
         """Traffic state, ego and tracks at the current frame (before stepping); no sensors."""
         tr = self.traffic
         x, y, yaw, speed = tr.ego_base_link()
-        yaw_rate = 0.0 if self._prev_yaw is None else float(np.angle(np.exp(1j * (yaw - self._prev_yaw)))) / FRAME_DT_S
+        yaw_rate = 0.0 if self._prev_yaw is None else float(wrap_angle(yaw - self._prev_yaw)) / FRAME_DT_S
         self._prev_yaw = yaw
         states = tr.agent_states()
         boxes = BoxSet.concat([self.world.static_boxes, tr.boxes()])

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from crossmodal_ros.core.geometry import wrap_angle
 from crossmodal_ros.sim.boxes import BoxSet
 
 #: Lateral sample points of the line-of-sight test, as fractions of the agent's half size.
@@ -143,6 +144,6 @@ class Tracker:
             class_id=states["class_id"][idx].copy(),
             x_m=states["x_m"][idx] + cfg.position_noise_m * nz[:, 0],
             y_m=states["y_m"][idx] + cfg.position_noise_m * nz[:, 1],
-            yaw_rad=np.angle(np.exp(1j * (states["yaw_rad"][idx] + cfg.heading_noise_rad * nz[:, 2]))),
+            yaw_rad=wrap_angle(states["yaw_rad"][idx] + cfg.heading_noise_rad * nz[:, 2]),
             extent_m=ext * (1.0 + cfg.size_noise_frac * nz[:, 3:6]),
         )

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from crossmodal_ros.core.geometry import wrap_angle
 from crossmodal_ros.core.types import CITYSCAPES_TRAIN_IDS
 from crossmodal_ros.sim.boxes import BoxSet
 from crossmodal_ros.sim.paths import Path, bezier
@@ -257,7 +258,7 @@ def _build_lanes(roads: list[_Road], layout: str, n: int, speed_limit: float, ju
         for b in arms:
             if a == b:
                 continue
-            turn_ang = float(np.angle(np.exp(1j * (roads[b].centre.heading_rad[0] - (roads[a].centre.heading_rad[0] + np.pi)))))
+            turn_ang = float(wrap_angle(roads[b].centre.heading_rad[0] - (roads[a].centre.heading_rad[0] + np.pi)))
             turn = "straight" if abs(turn_ang) < 0.5 else ("left" if turn_ang > 0 else "right")
             pairs = [(k, k) for k in range(n)] if turn == "straight" else ([(0, 0)] if turn == "left" else [(n - 1, n - 1)])
             for ki, ko in pairs:

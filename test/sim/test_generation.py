@@ -11,7 +11,7 @@ import pytest
 from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.data.dataset import TrajectoryDataset, extract_bag
 from crossmodal_ros.sim.generation import GenerationConfig, generate_recording_samples, generate_split, sensor_frames
-from crossmodal_ros.sim.recording import Scenario, generate_recording
+from crossmodal_ros.sim.recording import SIM_VERSION, Scenario, generate_recording
 
 SEED, DURATION_S, AGENTS = 7, 8.0, 12
 
@@ -82,7 +82,7 @@ def test_split_resumes_and_reads_back(tmp_path):
     first = (tmp_path / "parts" / f"seed{seeds[0]}.json").stat().st_mtime_ns
     desc = generate_split("val", seeds, tmp_path, gen, workers=1, progress=False)
     assert (tmp_path / "parts" / f"seed{seeds[0]}.json").stat().st_mtime_ns == first  # skipped, not redone
-    assert desc["generation"]["seeds"] == seeds and desc["generation"]["sim_version"] == "2.0"
+    assert desc["generation"]["seeds"] == seeds and desc["generation"]["sim_version"] == SIM_VERSION
     assert desc["totals"]["bags"] == 2
     ds = TrajectoryDataset(tmp_path)
     assert len(ds) == desc["totals"]["samples"] > 0
