@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from crossmodal_ros.core.percentiles import latency_summary_ms
 from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
 from crossmodal_ros.core.gc_freeze import freeze_startup_objects
 from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS
@@ -233,8 +234,7 @@ def end_to_end(bag: Path, domain_id: int, params: list[str], work: Path, warmup_
         "overruns": int(diag.get("overruns", -1)) if diag else None,
         "over_100ms": int((np.asarray(lat) > 100.0).sum()) if lat else None,
         "node_cycles": int(diag.get("cycles", 0)) if diag else 0,
-        "node_cycle_latency_ms": {"p50": round(float(np.percentile(node_lat, 50)), 2),
-                                  "p99": round(float(np.percentile(node_lat, 99)), 2)} if node_lat.size else {},
+        "node_cycle_latency_ms": latency_summary_ms(node_lat, digits=2),
         "branch": diag.get("branch"), "backend": diag.get("backend"),
         "overrun_detail": diag.get("problems", {}).get("cycle_overrun"),
         "load_avg_1min": [round(load0, 2), round(load1, 2)],
@@ -242,14 +242,12 @@ def end_to_end(bag: Path, domain_id: int, params: list[str], work: Path, warmup_
 
 
 def latency_summary(latencies_ms: list[float]) -> dict:
-    """p50/p99/max of the end-to-end latencies; None (with an ``error``) when nothing was
-    received, never a 0 ms latency."""
-    if not latencies_ms:
-        return {"p50_ms": None, "p99_ms": None, "max_ms": None, "n": 0,
-                "error": "no markers received for any published tracks message: no latency measured"}
-    arr = np.asarray(latencies_ms, dtype=float)
-    return {"p50_ms": round(float(np.percentile(arr, 50)), 2), "p99_ms": round(float(np.percentile(arr, 99)), 2),
-            "max_ms": round(float(arr.max()), 2), "n": int(arr.size)}
+    """The project's latency summary (``core.percentiles.latency_summary_ms``, 2 decimals) of the
+    end-to-end latencies, with an ``error`` when nothing was received: never a 0 ms latency."""
+    summary = latency_summary_ms(latencies_ms, digits=2)
+    if summary["n"] == 0:
+        summary["error"] = "no markers received for any published tracks message: no latency measured"
+    return summary
 
 
 def markers_message_cost(agents_list, reps: int = 30) -> dict:
