@@ -256,15 +256,18 @@ def markers_message_cost(agents_list, reps: int = 30) -> dict:
     from rclpy.serialization import serialize_message
 
     from crossmodal_ros.core.markers import line_strips
+    from crossmodal_ros.core.modes import select_modes
     from crossmodal_ros.core.types import Predictions
     from crossmodal_ros.ros.conversions import marker_array, marker_array_cdr
 
     out = {}
     for k in agents_list:
         rng = np.random.default_rng(0)
+        # what the node publishes: 20 samples per agent -> 6 modes with their probabilities
+        modes = select_modes(rng.normal(size=(k, 20, 10, 2)).astype(np.float32), 6)
         pred = Predictions(stamp_ns=1, frame_id="odom", track_ids=np.arange(k), class_ids=np.zeros(k, np.int64),
-                           trajectories=rng.normal(size=(k, 20, 10, 2)).astype(np.float32),
-                           scores=np.tile(np.linspace(1, 0.5, 20, dtype=np.float32), (k, 1)), branch="lidar",
+                           trajectories=modes.trajectories, scores=modes.probabilities,
+                           probabilities=modes.probabilities, branch="lidar",
                            backend="x", dt_s=0.4, current_xy=np.zeros((k, 2), np.float32), stage_ms={})
         strips = line_strips(pred, 6, 0.3)
         build, ser, cdr, strip_ms = [], [], [], []
