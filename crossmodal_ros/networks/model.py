@@ -10,8 +10,9 @@ field names with a leading batch dimension B and K padded across the batch (opti
 ``agent_mask`` (B, K) bool marks real agents; otherwise an agent is real when any past step
 is valid). The dataset extra ``frontal_future_in_front`` (B, K, T_pred), when present, masks
 frontal target steps whose pixel position is meaningless; frontal steps far outside the
-image (:data:`crossmodal_ros.core.frontal.FRONTAL_TARGET_MARGIN`) are not targets either. Every agent with a valid past is a target; all targets of all windows go
-through one batched pass.
+image (:data:`crossmodal_ros.core.frontal.FRONTAL_TARGET_MARGIN`) are not targets either.
+Every agent with a valid past is a target; all targets of all windows go through one batched
+pass.
 
 Output parameterisation: the decoder predicts, per future step, the offset from the
 target's last observed (valid) position, divided by the modality scale

@@ -1,8 +1,8 @@
 """Model and training configuration: frozen dataclasses loaded from YAML.
 
 One YAML file (``config/train/<name>.yaml``) holds an :class:`ExperimentConfig` with two
-sections, ``model`` (:class:`crossmodal_ros.networks.config.ModelConfig`) and ``train`` (:class:`TrainConfig`). Unknown keys
-are rejected by :func:`crossmodal_ros.core.config_loading.config_from_dict`.
+sections, ``model`` (:class:`crossmodal_ros.networks.config.ModelConfig`) and ``train``
+(:class:`TrainConfig`). Unknown keys are rejected by :func:`crossmodal_ros.core.config_loading.config_from_dict`.
 
 Units: every ``*_scale_m`` / ``*_scale_px`` divides positions before they enter a network
 (metres for the top-down "bev" view, pixels for the frontal view); ``sigma_g`` is in those
