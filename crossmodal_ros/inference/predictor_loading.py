@@ -95,25 +95,35 @@ def _load_inner(model: ModelSelectionConfig) -> tuple[Predictor, str, InputsConf
     predictor, name, inputs = load_learned_predictor(path, num_samples=model.num_samples, num_modes=model.num_modes,
                                                      mode_temperature=model.mode_temperature)
     if not predictor.tracks_only:
-        predictor.motion_only = load_motion_only(model, inputs.predicted_steps)
+        predictor.motion_only = load_motion_only(model, inputs)
     return predictor, name, inputs
 
 
-def load_motion_only(model: ModelSelectionConfig, predicted_steps: int) -> Predictor:
+#: InputsConfig keys that shape a tracks-only model's window: they must match the node's windows.
+TRACKS_WINDOW_KEYS: tuple[str, ...] = ("dt_s", "observed_steps", "predicted_steps", "num_neighbors")
+
+
+def load_motion_only(model: ModelSelectionConfig, window_inputs: InputsConfig) -> Predictor:
     """The predictor of the ``motion_only`` branch (no LiDAR, no camera): ``model.motion_only``
     names a baseline, a registry model or a checkpoint file of a tracks-only model; empty = the
-    registry's ``motion_only`` choice. Raises ``PredictorLoadError`` with one line."""
+    registry's ``motion_only`` choice. ``window_inputs``: the inputs config the node's windows are
+    built with (the main model's). Raises ``PredictorLoadError`` with one line."""
     spec = model.motion_only.strip() or default_motion_only()
     if spec in BASELINE_PREDICTORS:
-        return baseline_predictor(spec, predicted_steps)
+        return baseline_predictor(spec, window_inputs.predicted_steps)
     path = registry_model_file(spec) or Path(spec)
     if not path.is_file():
         raise PredictorLoadError(f"model.motion_only '{spec}' is neither a baseline ({', '.join(BASELINE_PREDICTORS)}), "
                                  "a registry model nor a checkpoint file")
     from crossmodal_ros.inference.learned_predictor import load_learned_predictor
 
-    predictor, _, _ = load_learned_predictor(path, num_samples=model.num_samples, num_modes=model.num_modes,
-                                             mode_temperature=model.mode_temperature)
+    predictor, _, inputs = load_learned_predictor(path, num_samples=model.num_samples, num_modes=model.num_modes,
+                                                  mode_temperature=model.mode_temperature)
     if not predictor.tracks_only:
         raise PredictorLoadError(f"model.motion_only '{spec}' is not a tracks-only (trajectory_only) model")
+    differ = [f"{k}: {getattr(inputs, k)} vs {getattr(window_inputs, k)}" for k in TRACKS_WINDOW_KEYS
+              if getattr(inputs, k) != getattr(window_inputs, k)]
+    if differ:
+        raise PredictorLoadError(f"model.motion_only '{spec}' was trained on other windows than the node builds "
+                                 f"({'; '.join(differ)})")
     return predictor

@@ -43,7 +43,7 @@ def test_a_baseline_name_serves_motion_only_and_diagnostics_name_it(checkpoints)
 
 
 def test_a_tracks_only_checkpoint_serves_motion_only(checkpoints):
-    predictor = load_motion_only(ModelSelectionConfig(motion_only=str(checkpoints["tracks"])), 10)
+    predictor = load_motion_only(ModelSelectionConfig(motion_only=str(checkpoints["tracks"])), InputsConfig())
     pred = predictor.step(warm_up_window(InputsConfig()), BRANCH_MOTION_ONLY)
     assert pred.backend == "tiny-tracks:tracks"
     assert pred.trajectories.shape[0] == 2 and abs(float(pred.probabilities.sum(axis=1)[0]) - 1.0) < 1e-5
@@ -51,10 +51,18 @@ def test_a_tracks_only_checkpoint_serves_motion_only(checkpoints):
 
 def test_a_model_that_needs_sensors_is_refused_for_motion_only(checkpoints):
     with pytest.raises(PredictorLoadError, match="not a tracks-only"):
-        load_motion_only(ModelSelectionConfig(motion_only=str(checkpoints["full"])), 10)
+        load_motion_only(ModelSelectionConfig(motion_only=str(checkpoints["full"])), InputsConfig())
 
 
 def test_an_unknown_motion_only_choice_fails_in_one_line(tmp_path):
     with pytest.raises(PredictorLoadError, match="neither a baseline") as err:
-        load_motion_only(ModelSelectionConfig(motion_only=str(tmp_path / "nope.pt")), 10)
+        load_motion_only(ModelSelectionConfig(motion_only=str(tmp_path / "nope.pt")), InputsConfig())
     assert "\n" not in str(err.value)
+
+
+def test_a_tracks_model_of_other_windows_is_refused(checkpoints):
+    import dataclasses
+
+    with pytest.raises(PredictorLoadError, match="observed_steps: 5 vs 8"):
+        load_motion_only(ModelSelectionConfig(motion_only=str(checkpoints["tracks"])),
+                         dataclasses.replace(InputsConfig(), observed_steps=8))
