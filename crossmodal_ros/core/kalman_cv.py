@@ -65,3 +65,17 @@ def kalman_cv_state(past_xy: np.ndarray, past_valid: np.ndarray, class_ids: np.n
     lead_s = (np.asarray(past_xy).shape[1] - 1 - last) * dt_s
     state = np.where((last >= 0)[:, None], MODEL.propagate(np.nan_to_num(state), lead_s), np.nan)
     return state[:, :2], state[:, 2:4]
+
+
+def kalman_cv_prior(past_xy: np.ndarray, past_valid: np.ndarray, class_ids: np.ndarray, dt_s: float, steps: int,
+                    meas_std_by_class: np.ndarray, accel_psd_by_class: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The Kalman CV forecast as a learned model's prior: ``(positions (A, steps, 2), velocity
+    (A, 2) per second at the window's last step)``, both 0 for agents without a valid step.
+    Noise per class as arrays indexed by ``AGENT_CLASSES`` (a checkpoint carries them); other
+    ids get the last entry (``unknown``)."""
+    ids = np.asarray(class_ids, dtype=np.int64)
+    ids = np.where((ids >= 0) & (ids < len(meas_std_by_class)), ids, len(meas_std_by_class) - 1)
+    state, _, last = filter_window(MODEL, past_xy, past_valid, dt_s, meas_std_by_class[ids],
+                                   accel_psd_by_class[ids, None])
+    future = forecast(MODEL, state, last, np.asarray(past_xy).shape[1], dt_s, steps)[:, 0]
+    return np.nan_to_num(future), np.where((last >= 0)[:, None], np.nan_to_num(state[:, 2:4]), 0.0)

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from crossmodal_ros.core.config_loading import config_from_dict
+from crossmodal_ros.core.types import AGENT_CLASSES
 
 MODALITIES: tuple[str, ...] = ("bev", "frontal")
 
@@ -50,10 +51,15 @@ class ModelConfig:
     # (``cv_residual``; off = raw offsets). The prior is a straight line at constant speed:
     # ``prior: constant_velocity`` from the last two valid observations (session 1-2 models),
     # ``least_squares`` a line fitted to the last ``prior_fit_steps`` valid observations (it
-    # smooths tracker noise: the strongest kinematic baseline for pedestrians).
+    # smooths tracker noise), ``kalman_cv`` the constant-velocity Kalman baseline with per-class
+    # noise (top-down view; the frontal view then uses ``least_squares``). The Kalman noise per
+    # class (``AGENT_CLASSES`` order) is filled in from ``config/kalman_noise.yaml`` (fitted on the
+    # train split) when the model is built, and travels in the checkpoint.
     cv_residual: bool = True
     prior: str = "constant_velocity"
     prior_fit_steps: int = 5
+    prior_kalman_accel_psd_m2ps3: tuple[float, ...] = ()
+    prior_kalman_meas_std_m: tuple[float, ...] = ()
     # Agent-centric frame (top-down view only): each target's inputs, neighbours and future are
     # rotated into the heading of its prior velocity (identity below ``agent_frame_min_speed_mps``).
     agent_frame: bool = False
@@ -67,7 +73,7 @@ class ModelConfig:
     mode_scorer: bool = False
 
 
-PRIORS: tuple[str, ...] = ("constant_velocity", "least_squares")
+PRIORS: tuple[str, ...] = ("constant_velocity", "least_squares", "kalman_cv")
 DECODER_BASES: tuple[str, ...] = ("steps", "polynomial")
 
 
@@ -79,6 +85,10 @@ def validate_model_config(cfg: ModelConfig) -> ModelConfig:
         raise ValueError(f"model.decoder_basis must be one of {DECODER_BASES}, got {cfg.decoder_basis!r}")
     if cfg.prior_fit_steps < 2:
         raise ValueError(f"model.prior_fit_steps must be >= 2, got {cfg.prior_fit_steps}")
+    if cfg.prior == "kalman_cv" and not (
+            len(cfg.prior_kalman_accel_psd_m2ps3) == len(cfg.prior_kalman_meas_std_m) == len(AGENT_CLASSES)):
+        raise ValueError(f"model.prior kalman_cv needs prior_kalman_accel_psd_m2ps3 and prior_kalman_meas_std_m "
+                         f"with one value per class {AGENT_CLASSES}")
     if cfg.decoder_poly_degree < 1:
         raise ValueError(f"model.decoder_poly_degree must be >= 1, got {cfg.decoder_poly_degree}")
     return cfg

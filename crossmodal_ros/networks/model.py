@@ -35,6 +35,7 @@ import torch
 from torch import nn
 
 from crossmodal_ros.core.frontal import frontal_target_in_range
+from crossmodal_ros.core.kalman_cv import kalman_cv_prior
 from crossmodal_ros.core.model_inputs import InputsConfig, ModelInputs
 from crossmodal_ros.core.modes import select_modes
 from crossmodal_ros.networks.cvae import ModeScorer, PosteriorEncoder, TrajectoryDecoder
@@ -132,8 +133,11 @@ class ModalityBranch(nn.Module):
         self.use_env = spec.use_env
         self.use_soc = spec.use_soc
         self.cv_residual = bool(cfg.cv_residual)
-        self.prior = cfg.prior
+        # the Kalman noise is in metres: the frontal (pixel) view keeps a least-squares line
+        self.prior = "least_squares" if cfg.prior == "kalman_cv" and modality != "bev" else cfg.prior
         self.prior_fit_steps = int(cfg.prior_fit_steps)
+        self.kalman_noise = (np.asarray(cfg.prior_kalman_meas_std_m, np.float64),
+                             np.asarray(cfg.prior_kalman_accel_psd_m2ps3, np.float64))
         self.agent_frame_on = bool(cfg.agent_frame) and modality == "bev"
         self.agent_frame_min_step = float(cfg.agent_frame_min_speed_mps) * inputs_cfg.dt_s  # metres per step
         self.inputs_cfg = inputs_cfg
@@ -229,7 +233,9 @@ class ModalityBranch(nn.Module):
         b, k, t, _ = past.shape
         steps_pred = self.inputs_cfg.predicted_steps
         rot = None
-        if self.prior == "least_squares" and (self.cv_residual or self.agent_frame_on):
+        if self.prior == "kalman_cv" and (self.cv_residual or self.agent_frame_on):
+            prior_n, vel_per_step = self._kalman_offsets(past, valid, batch["class_ids"])
+        elif self.prior == "least_squares" and (self.cv_residual or self.agent_frame_on):
             p_mean, t_mean, vel_per_step = least_squares_line(past, valid, self.prior_fit_steps)
             ahead = (t - 1) + torch.arange(1, steps_pred + 1, device=past.device, dtype=past.dtype)
             fit = p_mean.unsqueeze(-2) + vel_per_step.unsqueeze(-2) * (ahead - t_mean.unsqueeze(-1)).unsqueeze(-1)
@@ -246,6 +252,22 @@ class ModalityBranch(nn.Module):
             e_y = torch.stack([-e_x[..., 1], e_x[..., 0]], dim=-1)
             rot = torch.stack([e_x, e_y], dim=-1)
         return AgentFrame(prior_n, rot)
+
+    def _kalman_offsets(self, past: torch.Tensor, valid: torch.Tensor, class_ids: torch.Tensor
+                        ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Normalised Kalman CV offsets (B, K, T_pred, 2) from the last observed position (the
+        window's last step, invalid steps filled) and the filtered velocity (B, K, 2) per step,
+        metres; zeros for agents without a valid step. Not differentiated (a fixed prior)."""
+        b, k, t, _ = past.shape
+        dt_s = self.inputs_cfg.dt_s
+        meas_std, accel_psd = self.kalman_noise
+        fut, vel = kalman_cv_prior(past.detach().reshape(b * k, t, 2).cpu().double().numpy(),
+                                   valid.reshape(b * k, t).cpu().numpy(), class_ids.reshape(b * k).cpu().numpy(),
+                                   dt_s, self.inputs_cfg.predicted_steps, meas_std, accel_psd)
+        _, last = fill_invalid_steps(past, valid)
+        fut_t = torch.from_numpy(fut).to(past).reshape(b, k, -1, 2)
+        vel_t = torch.from_numpy(vel * dt_s).to(past).reshape(b, k, 2)
+        return (fut_t - last.detach().unsqueeze(-2)) / self.scale, vel_t
 
     def _constant_velocity_offsets(self, past: torch.Tensor, valid: torch.Tensor
                                    ) -> tuple[torch.Tensor, torch.Tensor]:

@@ -4,7 +4,8 @@
 the static-map channel counts from the inputs configuration when the model config leaves
 them at 0, and returns an ``nn.Module`` with a ``predict(inputs, modality, num_samples)``
 method. ``resolve_model_config`` returns the config actually used (channel counts filled in,
-modalities forced to ("bev",) for the trajectory-only variant); checkpoints store it.
+modalities forced to ("bev",) for the trajectory-only variant, the ``kalman_cv`` prior's
+noise from ``config/kalman_noise.yaml``); checkpoints store it.
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ import logging
 
 from crossmodal_ros.core.bev import BASE_CHANNELS
 from crossmodal_ros.core.model_inputs import InputsConfig
-from crossmodal_ros.core.types import STATIC_LABELS
+from crossmodal_ros.core.kalman_noise import KalmanNoiseConfig, load_kalman_noise
+from crossmodal_ros.core.types import AGENT_CLASSES, STATIC_LABELS
 from crossmodal_ros.networks.model import SharedCrossModalModel, TrajectoryOnlyModel
 from crossmodal_ros.networks.variants import variant_spec
 from crossmodal_ros.networks.config import MODALITIES, ModelConfig, validate_model_config
@@ -35,6 +37,13 @@ def frontal_static_channels(inputs_cfg: InputsConfig) -> int:
     return len(STATIC_LABELS) if inputs_cfg.frontal.static_source == "labels" else 3
 
 
+def kalman_prior_noise(noise: KalmanNoiseConfig) -> dict[str, tuple[float, ...]]:
+    """``ModelConfig`` fields of a ``kalman_cv`` prior: the Kalman CV noise per class."""
+    cells = [getattr(noise.kalman_cv, name) for name in AGENT_CLASSES]
+    return {"prior_kalman_accel_psd_m2ps3": tuple(float(c.accel_psd_m2ps3) for c in cells),
+            "prior_kalman_meas_std_m": tuple(float(c.meas_std_m) for c in cells)}
+
+
 def resolve_model_config(cfg: ModelConfig, inputs_cfg: InputsConfig) -> ModelConfig:
     """Fill in derived fields and validate."""
     spec = variant_spec(cfg.variant)
@@ -45,6 +54,8 @@ def resolve_model_config(cfg: ModelConfig, inputs_cfg: InputsConfig) -> ModelCon
     unknown = set(changes.get("modalities", cfg.modalities)) - set(MODALITIES)
     if unknown:
         raise ValueError(f"unknown modalities {sorted(unknown)}; known: {MODALITIES}")
+    if cfg.prior == "kalman_cv" and not cfg.prior_kalman_meas_std_m:
+        changes.update(kalman_prior_noise(load_kalman_noise()))
     if not spec.trajectory_only:
         if cfg.bev_static_channels == 0:
             changes["bev_static_channels"] = bev_static_channels(inputs_cfg)

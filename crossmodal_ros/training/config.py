@@ -37,6 +37,9 @@ class TrainConfig:
     val_every_steps: int = 500
     val_max_batches: int = 0  # 0 = the whole validation set
     resume: bool = True  # continue from <out_dir>/last.pt when it exists
+    # Start from this checkpoint's weights (same architecture; a changed prior or loss is fine), not
+    # its optimiser or step count; ignored when resuming.
+    init_from: str = ""
     log_every_steps: int = 50
     max_minutes: float = 0.0  # 0 = no wall-clock limit
     # Loss.

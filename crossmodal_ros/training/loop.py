@@ -151,6 +151,10 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
         best_metrics = dict(ckpt["metrics"])
         if rank == 0:
             LOG.info("resumed from %s at epoch %d step %d (best %.4f)", last_path, epoch, step, best_score)
+    elif tc.init_from:
+        model.load_state_dict(load_checkpoint(tc.init_from)["state_dict"])
+        if rank == 0:
+            LOG.info("weights from %s (warm start at step 0)", tc.init_from)
     net: torch.nn.Module = model
     if world > 1:
         net = torch.nn.parallel.DistributedDataParallel(

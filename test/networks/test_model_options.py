@@ -7,6 +7,8 @@ import numpy as np
 import pytest
 import torch
 
+from crossmodal_ros.core.kalman_cv import kalman_cv_forecast
+from crossmodal_ros.core.kalman_noise import load_kalman_noise
 from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.networks.config import ModelConfig
 from crossmodal_ros.networks.cvae import polynomial_basis
@@ -68,6 +70,28 @@ def test_zero_decoder_predicts_the_least_squares_line():
     got = model.predict(batch, "bev", 1)[0][0, 0, 0]
     ahead = 4 + torch.arange(1, 11, dtype=torch.float32)
     assert torch.allclose(got, torch.stack([2.0 * ahead, 0.5 * ahead], dim=-1), atol=1e-4)
+
+
+def test_zero_decoder_predicts_the_kalman_cv_baseline_and_frontal_keeps_the_line():
+    """With ``prior: kalman_cv`` a zero residual is exactly the ``kalman_cv`` baseline (the noise
+    the build filled in from config/kalman_noise.yaml), per class; the pixel view keeps the line."""
+    model = build_model(smooth_cfg(prior="kalman_cv"), INPUTS).eval()
+    assert len(model.cfg.prior_kalman_meas_std_m) == 6  # filled in and stored in the checkpoint
+    assert model.branches["frontal"].prior == "least_squares"
+    for branch in model.branches.values():
+        torch.nn.init.zeros_(branch.decoder.net.out.weight)
+        torch.nn.init.zeros_(branch.decoder.net.out.bias)
+    batch = synthetic_batch(INPUTS, batch_size=1, num_agents=3, with_targets=False)
+    t = torch.arange(5, dtype=torch.float32)
+    batch["bev_past_m"][0, 0] = torch.stack([2.0 * t + 0.3 * (-1) ** t, 0.5 * t], dim=-1)  # noisy track
+    batch["bev_past_m"][0, 1] = torch.stack([1.2 * t, 0.1 * t ** 2], dim=-1)
+    batch["past_valid"][0, :2] = True
+    batch["class_ids"][0, :2] = torch.tensor([3, 0])  # a pedestrian and a car: different noise
+    got = model.predict(batch, "bev", 1)[0][0, :2, 0].numpy()
+    noise = load_kalman_noise()
+    want = kalman_cv_forecast(batch["bev_past_m"][0, :2].numpy(), batch["past_valid"][0, :2].numpy(),
+                              batch["class_ids"][0, :2].numpy(), INPUTS.dt_s, 10, noise.kalman_cv)[:, 0]
+    np.testing.assert_allclose(got, want, atol=1e-4)
 
 
 def test_agent_frame_makes_the_top_down_prediction_rotation_equivariant():
