@@ -62,10 +62,12 @@ def receive_stats(stamps_ns, now_ns: int, window_s: float) -> ReceiveStats:
 
 @dataclass
 class InputState:
-    """The monitor's view of one input. ``reason`` is empty when OK."""
+    """The monitor's view of one input. ``reason`` is empty when OK. ``degraded_timeout_s``: the
+    timeout while the input is losing messages (DEGRADED), when longer than ``timeout_s``."""
 
     name: str
     timeout_s: float
+    degraded_timeout_s: float = 0.0
     state: str = STALE
     reason: str = "no message yet"
     last_stamp_ns: int | None = None
@@ -92,19 +94,28 @@ class HealthMonitor:
 
     ``startup_grace_s``: from the first ``start(stamp_ns)`` (the node calls it at the first
     tracks message, and again after a reset), an input that has not delivered its first message
-    yet is STARTING, not STALE, for this long. ``stats_window_s``: window of ``ReceiveStats``."""
+    yet is STARTING, not STALE, for this long. ``stats_window_s``: window of ``ReceiveStats``.
+    ``degraded_timeouts_s``: per input, a longer timeout that applies while the input loses more
+    than ``DEGRADED_LOSS_FRACTION`` of its messages: a gap is then expected, and the input is
+    STALE only when the model can no longer use it (docs/reliability.md, issue 15)."""
 
-    def __init__(self, timeouts_s: dict[str, float], startup_grace_s: float = 0.0, stats_window_s: float = 5.0):
+    def __init__(self, timeouts_s: dict[str, float], startup_grace_s: float = 0.0, stats_window_s: float = 5.0,
+                 degraded_timeouts_s: dict[str, float] | None = None):
         self.inputs = {name: InputState(name, float(t)) for name, t in timeouts_s.items()}
+        self.set_timeouts({}, degraded_timeouts_s=degraded_timeouts_s)
         self.startup_grace_ns = int(startup_grace_s * NS)
         self.stats_window_s = float(stats_window_s)
         self.start_ns: int | None = None
 
-    def set_timeouts(self, timeouts_s: dict[str, float], startup_grace_s: float | None = None) -> None:
+    def set_timeouts(self, timeouts_s: dict[str, float], startup_grace_s: float | None = None,
+                     degraded_timeouts_s: dict[str, float] | None = None) -> None:
         """New timeouts (a runtime parameter change); the message history is kept."""
         for name, t in timeouts_s.items():
             if name in self.inputs:
                 self.inputs[name].timeout_s = float(t)
+        for name, t in (degraded_timeouts_s or {}).items():
+            if name in self.inputs:
+                self.inputs[name].degraded_timeout_s = float(t)
         if startup_grace_s is not None:
             self.startup_grace_ns = int(startup_grace_s * NS)
 
@@ -116,7 +127,8 @@ class HealthMonitor:
     def reset(self) -> None:
         """Forget everything (clock jumped): every input is STALE until it speaks, after a new grace."""
         for name, s in self.inputs.items():
-            self.inputs[name] = InputState(name, s.timeout_s, received=s.received, invalid=s.invalid)
+            self.inputs[name] = InputState(name, s.timeout_s, s.degraded_timeout_s, received=s.received,
+                                           invalid=s.invalid)
         self.start_ns = None
 
     def message_ok(self, name: str, stamp_ns: int) -> None:
@@ -154,8 +166,10 @@ class HealthMonitor:
     def evaluate(self, now_ns: int) -> dict[str, InputState]:
         """Apply timeouts at ``now_ns``: an input with no message within its timeout is STALE
         (an INVALID input stays INVALID while bad messages keep arriving); an OK input that
-        loses more than ``DEGRADED_LOSS_FRACTION`` of its messages is DEGRADED (still usable);
-        an input without a first message is STARTING during the start-up grace."""
+        loses more than ``DEGRADED_LOSS_FRACTION`` of its messages is DEGRADED (still usable) and
+        is judged by its ``degraded_timeout_s``; an input without a first message is STARTING
+        during the start-up grace. The loss is estimated from the stamps up to the newest
+        message, so the current gap itself never makes a healthy input DEGRADED."""
         in_grace = self.start_ns is not None and now_ns - self.start_ns <= self.startup_grace_ns
         for s in self.inputs.values():
             # Judge by stamps, not arrival: messages stamped after ``now_ns`` that have already
@@ -180,12 +194,15 @@ class HealthMonitor:
                     s.state, s.reason = STALE, "no message yet"
                 continue
             s.age_s = (now_ns - last) / NS
-            if s.age_s > s.timeout_s:
+            lossy = s.stats.loss > DEGRADED_LOSS_FRACTION
+            timeout_s = max(s.timeout_s, s.degraded_timeout_s) if lossy else s.timeout_s
+            if s.age_s > timeout_s:
                 s.state = STALE
-                s.reason = f"no message for {s.age_s:.2f} s (timeout {s.timeout_s:.2f} s)"
+                s.reason = (f"no message for {s.age_s:.2f} s (timeout {timeout_s:.2f} s"
+                            + (f" while losing {100 * s.stats.loss:.0f}% of messages)" if lossy else ")"))
             elif bad is not None:
                 s.state, s.reason = INVALID, bad[1]
-            elif s.stats.loss > DEGRADED_LOSS_FRACTION:
+            elif lossy:
                 s.state = DEGRADED
                 s.reason = (f"{100 * s.stats.loss:.0f}% of messages lost in the last {self.stats_window_s:g} s, "
                             f"largest gap {s.stats.largest_gap_s:.2f} s (still usable)")

@@ -2,7 +2,7 @@
 
 ``build_model_inputs`` renders, for each requested modality:
 - ``bev``: S from the LiDAR sweep of the first observed step (earliest available step when
-  step 0 has none), moved into the window frame with the ego pose of its step, with semantic
+  step 0 has none), moved into the window frame with the ego pose at the sweep's stamp, with semantic
   labels from the label image of the same step projected onto the points; O = DIS/TV-L1 flow
   between the per-step BEV box rasters; past positions in window-frame metres.
 - ``frontal`` (no LiDAR): S from the step-0 label image (or RGB image), O = flow between the
@@ -59,13 +59,14 @@ def build_bev_static(window: Window, config: InputsConfig) -> np.ndarray:
         LOG.debug("no LiDAR sweep at step 0; BEV S from step %d", step)
     cloud = window.clouds[step]
     T_ego_from_lidar = np.asarray(window.T_ego_from_lidar, dtype=np.float64)
-    points_in_window = lidar_points_in_window(cloud.points_in_lidar, T_ego_from_lidar,
-                                              window.ego_xyyaw_in_window[step])
+    poses = window.cloud_ego_xyyaw_in_window if window.cloud_ego_xyyaw_in_window is not None \
+        else window.ego_xyyaw_in_window
+    points_in_window = lidar_points_in_window(cloud.points_in_lidar, T_ego_from_lidar, poses[step])
     labels = None
     label_image = window.labels[step] if step < len(window.labels) else None
     if config.bev.semantic_channels and label_image is not None and window.camera is not None:
-        if step == 0:
-            points_in_ego = points_in_window  # ego frame at step 0 is the window frame
+        if not np.any(poses[step]):
+            points_in_ego = points_in_window  # the ego frame at the sweep is the window frame
         else:
             points_in_ego = lidar_points_in_window(cloud.points_in_lidar, T_ego_from_lidar, np.zeros(3))
         labels = point_labels_from_camera(points_in_ego, window.camera, label_image.pixels)

@@ -261,6 +261,8 @@ class Window:
     tracks' frame.
     Sensor data per observed step (``None`` where the buffer had nothing within tolerance):
     ``clouds`` in the LiDAR frame, ``images`` RGB, ``labels`` mono8 Cityscapes train ids.
+    ``cloud_ego_xyyaw_in_window`` (T_obs, 3): the ego pose at each cloud's own stamp (a sweep may
+    be up to half a step from its step); ``None`` = the steps' poses.
     ``T_ego_from_lidar`` (4, 4); ``camera`` is a ``PinholeCamera`` (core.camera) or ``None``
     when no CameraInfo has arrived.
     """
@@ -277,6 +279,7 @@ class Window:
     labels: tuple
     T_ego_from_lidar: np.ndarray
     camera: object | None
+    cloud_ego_xyyaw_in_window: np.ndarray | None = None
 
     @property
     def num_steps(self) -> int:

@@ -43,6 +43,9 @@ class BufferConfig:
     max_items: int = 64
     track_tolerance_s: float = 0.06
     sensor_tolerance_s: float = 0.06
+    #: A step's LiDAR sweep may be up to half a 0.4 s step from it (placed with the ego pose at
+    #: its own stamp), so a LiDAR that loses sweeps still fills the window (issue 15).
+    cloud_tolerance_s: float = 0.2
     odometry_extrapolation_s: float = 0.25
     clock_jump_back_s: float = 0.5
     #: Odometry "teleports" (relocalisation): a jump of more than ``teleport_min_m`` +
@@ -262,11 +265,19 @@ class InputPipeline:
             neighbor_idx=nearest_neighbors(xy[keep, -1], cfg.num_neighbors), velocity_mps=vel[keep],
         )
         sensor_tol = int(bcfg.sensor_tolerance_s * NS_PER_S)
+        clouds = tuple(self.clouds.nearest(int(t), int(bcfg.cloud_tolerance_s * NS_PER_S)) for t in steps)
+        cloud_ego = ego_in_window.copy()
+        if have_odometry:
+            for k, cloud in enumerate(clouds):
+                pose = self.ego_pose_at(cloud.stamp_ns) if cloud is not None and cloud.stamp_ns != steps[k] else None
+                if pose is not None:
+                    cloud_ego[k, :2] = transform_points_2d(T_window_from_odom, pose[None, :2])[0]
+                    cloud_ego[k, 2] = wrap_angle(pose[2] - ego_arr[0, 2])
         self.counters.windows += 1
         return Window(
             stamp_ns=int(stamp_ns), step_stamps_ns=steps, dt_s=cfg.dt_s, odom_frame_id=odom_frame,
             T_odom_from_window=T_odom_from_window, ego_xyyaw_in_window=ego_in_window, agents=agents,
-            clouds=tuple(self.clouds.nearest(int(t), sensor_tol) for t in steps),
+            clouds=clouds, cloud_ego_xyyaw_in_window=cloud_ego,
             images=tuple(self.images.nearest(int(t), sensor_tol) for t in steps),
             labels=tuple(self.labels.nearest(int(t), sensor_tol) for t in steps),
             T_ego_from_lidar=self.T_ego_from_lidar, camera=self.camera,

@@ -83,6 +83,24 @@ def test_lossy_but_recent_input_is_degraded_and_still_usable():
     assert s.age_s == pytest.approx(0.0)
 
 
+def test_a_lossy_input_gets_its_degraded_timeout_a_healthy_one_does_not():
+    """Issue 15: a LiDAR that has been losing sweeps is expected to leave gaps, so it is STALE only
+    after ``degraded_timeout_s`` (what the model can bridge); a healthy one that stops is STALE
+    after ``timeout_s`` as before (the current gap does not count as loss)."""
+    lossy = HealthMonitor({"lidar": 0.45}, degraded_timeouts_s={"lidar": 1.6})
+    healthy = HealthMonitor({"lidar": 0.45}, degraded_timeouts_s={"lidar": 1.6})
+    for k in range(31):  # 0.0 .. 3.0 s
+        healthy.message_ok("lidar", k * NS // 10)
+        if k % 3 != 2:
+            lossy.message_ok("lidar", k * NS // 10)
+    at = int(4.0 * NS)  # 1.0 s after the last message of both
+    assert healthy.evaluate(at)["lidar"].state == STALE
+    s = lossy.evaluate(at)["lidar"]
+    assert s.state == "DEGRADED" and s.usable, s.reason
+    s = lossy.evaluate(int(4.7 * NS))["lidar"]
+    assert s.state == STALE and s.reason == "no message for 1.70 s (timeout 1.60 s while losing 32% of messages)"
+
+
 def test_start_up_grace_from_the_first_tracks_then_stale():
     from crossmodal_ros.core.health import STARTING
 

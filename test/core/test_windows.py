@@ -101,3 +101,25 @@ def test_ego_heading_change_over_window():
         p.add_tracks(tracks(i * DT, [7], [[10.0, 3.0]]))
     w = p.window(29 * DT)
     assert w.ego_xyyaw_in_window[-1, 2] == pytest.approx(0.3 * 1.6)
+
+
+def test_a_sweep_half_a_step_off_serves_its_step_with_its_own_ego_pose():
+    """A LiDAR that lost the sweep at a step still fills it from a sweep up to 0.2 s away, placed
+    with the ego pose at that sweep's stamp (not the step's); 0.3 s away is too far."""
+    from crossmodal_ros.core.types import PointCloud
+
+    p = pipeline()
+    for i in range(30):
+        p.add_odometry(turning_ego(i))
+        p.add_tracks(tracks(i * DT, [7], [[10.0, 3.0]]))
+    empty = np.zeros(0, np.float32)
+    for i in (14, 24):  # steps at 1.3, 1.7, 2.1, 2.5, 2.9 s: 1.4 s is 0.1 s after step 0 (0.3 before step 1)
+        p.add_cloud(PointCloud(i * DT, "lidar", np.zeros((1, 3), np.float32), empty, np.zeros(0, np.uint16)))
+    w = p.window(29 * DT)
+    assert [c.stamp_ns // DT if c is not None else None for c in w.clouds] == [14, None, None, 24, None]
+    ego0, ego15 = turning_ego(13), turning_ego(14)
+    c, s = np.cos(ego0.yaw_rad), np.sin(ego0.yaw_rad)
+    d = ego15.xy_m - ego0.xy_m
+    np.testing.assert_allclose(w.cloud_ego_xyyaw_in_window[0],
+                               [c * d[0] + s * d[1], -s * d[0] + c * d[1], ego15.yaw_rad - ego0.yaw_rad], atol=1e-9)
+    np.testing.assert_allclose(w.cloud_ego_xyyaw_in_window[1:3], w.ego_xyyaw_in_window[1:3])  # no sweep: the steps'
