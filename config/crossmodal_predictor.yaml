@@ -2,17 +2,14 @@
 /**:
   ros__parameters:
     use_sim_time: false
-    topics:
-      lidar_points: "/sensing/lidar/points"
-      camera_image: "/sensing/camera/front/image_raw"
-      camera_info: "/sensing/camera/front/camera_info"
-      camera_semantic: "/sensing/camera/front/semantic"
-      tracked_objects: "/perception/tracked_objects"
+    # Topic names are not parameters: rename them by remapping (--ros-args -r FROM:=TO, the
+    # launch file's *_topic arguments); the node's names are in README.md ("Topics").
+    inputs:
       tracked_objects_type: "visualization_msgs/msg/MarkerArray"
-      odometry: "/localization/odometry"
-      markers: "~/markers"
-      active_branch: "~/active_branch"
-      overlay: ""
+      semantic: true
+    outputs:
+      overlay: false
+      predicted_objects: false
     cycle:
       trigger: "tracks"
       timer_period_s: 0.1

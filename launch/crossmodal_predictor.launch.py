@@ -4,7 +4,9 @@
         params_file:=/path/to/params.yaml use_sim_time:=true \
         lidar_topic:=/my/points tracks_topic:=/my/objects
 
-Topics are renamed by remapping (the ``*_topic`` arguments), as nav2 does. DDS settings are set
+Topics are renamed by remapping only (the ``*_topic`` arguments of the inputs; the node has no
+topic-name parameters), as nav2 does; the outputs (``~/markers``, ...) are remapped in a launch
+file of your own (``remappings=``) or with ``ros2 run ... --ros-args -r``. DDS settings are set
 for the node's process only, and only when asked (they used to be exported to everything
 launched after this file):
 
@@ -32,6 +34,7 @@ TOPIC_ARGUMENTS = {
     "/sensing/lidar/points": "lidar_topic",
     "/sensing/camera/front/image_raw": "camera_topic",
     "/sensing/camera/front/camera_info": "camera_info_topic",
+    "/sensing/camera/front/semantic": "semantic_topic",
     "/perception/tracked_objects": "tracks_topic",
     "/localization/odometry": "odometry_topic",
 }

@@ -151,7 +151,7 @@ class PredictionEngine:
                                     stats_window_s=h.stats_window_s)
         self.selector = self._new_selector()
         self.problems: dict[str, Problem] = {}
-        self.read_tracks = TRACK_READERS[config.topics.tracked_objects_type]
+        self.read_tracks = TRACK_READERS[config.inputs.tracked_objects_type]
         self.cycles = 0
         self.overruns = 0
         b = self.pipeline.buffers
@@ -175,7 +175,7 @@ class PredictionEngine:
         h = config.health
         timeouts = {LIDAR: h.lidar_timeout_s, CAMERA: h.camera_timeout_s, CAMERA_INFO: 1e9,
                     TRACKS: h.tracks_timeout_s, ODOMETRY: h.odometry_timeout_s}
-        if config.topics.camera_semantic:
+        if config.inputs.semantic:
             timeouts[SEMANTIC] = h.semantic_timeout_s
         return timeouts
 

@@ -1,8 +1,10 @@
 """The node's configuration: frozen dataclasses, declared as ROS parameters by ``ros/params.py``.
 
-Parameter names are the dotted field paths (``topics.lidar_points``, ``health.lidar_timeout_s``).
+Parameter names are the dotted field paths (``inputs.semantic``, ``health.lidar_timeout_s``).
 Every field has a description in ``PARAMETER_DESCRIPTIONS``; ``validate`` rejects bad values
-with a message naming the parameter.
+with a message naming the parameter. Topic names are not parameters: the node's topics are fixed
+(``core.input_kinds``) and renamed by remapping; a params file that still has the old
+``topics`` section is refused with that hint (``check_removed_parameters``).
 """
 
 from __future__ import annotations
@@ -12,21 +14,23 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from crossmodal_ros.core.config_loading import ConfigError, config_from_dict, flatten_dotted, unflatten_dotted
+from crossmodal_ros.core.input_kinds import MESSAGE_TYPE, TRACKS
 
 
 @dataclass(frozen=True)
-class TopicsConfig:
-    lidar_points: str = "/sensing/lidar/points"
-    camera_image: str = "/sensing/camera/front/image_raw"
-    camera_info: str = "/sensing/camera/front/camera_info"
-    camera_semantic: str = "/sensing/camera/front/semantic"
-    tracked_objects: str = "/perception/tracked_objects"
-    tracked_objects_type: str = "visualization_msgs/msg/MarkerArray"
-    odometry: str = "/localization/odometry"
-    markers: str = "~/markers"
-    active_branch: str = "~/active_branch"
-    overlay: str = ""
-    predicted_objects: str = ""
+class NodeInputsConfig:
+    """What the node reads beyond its fixed inputs' names (``core.input_kinds.DEFAULT_TOPICS``)."""
+
+    tracked_objects_type: str = MESSAGE_TYPE[TRACKS]
+    semantic: bool = True
+
+
+@dataclass(frozen=True)
+class NodeOutputsConfig:
+    """The optional outputs (``core.input_kinds.OUTPUT_TOPICS``), off by default."""
+
+    overlay: bool = False
+    predicted_objects: bool = False
 
 
 @dataclass(frozen=True)
@@ -102,7 +106,8 @@ class ModelSelectionConfig:
 
 @dataclass(frozen=True)
 class NodeConfig:
-    topics: TopicsConfig = field(default_factory=TopicsConfig)
+    inputs: NodeInputsConfig = field(default_factory=NodeInputsConfig)
+    outputs: NodeOutputsConfig = field(default_factory=NodeOutputsConfig)
     cycle: CycleConfig = field(default_factory=CycleConfig)
     health: HealthConfig = field(default_factory=HealthConfig)
     branch: BranchConfig = field(default_factory=BranchConfig)
@@ -114,20 +119,16 @@ class NodeConfig:
 
 
 PARAMETER_DESCRIPTIONS: dict[str, str] = {
-    "topics.lidar_points": "LiDAR sensor_msgs/PointCloud2 input (sensor-data QoS).",
-    "topics.camera_image": "Front camera sensor_msgs/Image input, rgb8/bgr8 (sensor-data QoS).",
-    "topics.camera_info": "Front camera sensor_msgs/CameraInfo (best effort: connects to reliable and best-effort publishers).",
-    "topics.camera_semantic": "Optional mono8 Cityscapes-train-id label image; empty disables.",
-    "topics.tracked_objects": "Tracked objects input (reliable).",
-    "topics.tracked_objects_type": "Type of the tracks topic: visualization_msgs/msg/MarkerArray, "
-                                   "autoware_perception_msgs/msg/TrackedObjects or vision_msgs/msg/Detection3DArray.",
-    "topics.odometry": "Ego nav_msgs/Odometry (reliable); predictions are published in its frame.",
-    "topics.markers": "Output visualization_msgs/MarkerArray of predicted trajectories.",
-    "topics.active_branch": "Output std_msgs/String: lidar, rgb or motion_only (transient local).",
-    "topics.overlay": "Optional output sensor_msgs/Image: the camera image with every agent's modes drawn, "
-                      "coloured by probability (sensor-data QoS); empty disables.",
-    "topics.predicted_objects": "Optional output autoware_perception_msgs/PredictedObjects (Autoware's name: "
-                                "/perception/object_recognition/objects); empty disables; needs the package.",
+    "inputs.tracked_objects_type": "Type of the tracks topic /perception/tracked_objects (rename by remapping): "
+                                   "visualization_msgs/msg/MarkerArray, autoware_perception_msgs/msg/TrackedObjects "
+                                   "or vision_msgs/msg/Detection3DArray.",
+    "inputs.semantic": "Subscribe to the mono8 Cityscapes-train-id label image /sensing/camera/front/semantic "
+                       "(rename by remapping); false: no semantic input.",
+    "outputs.overlay": "Publish ~/overlay, a sensor_msgs/Image: the camera image with every agent's modes drawn, "
+                       "coloured by probability (sensor-data QoS); rename by remapping.",
+    "outputs.predicted_objects": "Publish autoware_perception_msgs/PredictedObjects on ~/predicted_objects "
+                                 "(reliable; remap it to Autoware's /perception/object_recognition/objects); "
+                                 "needs the package.",
     "cycle.trigger": "'tracks': one cycle per tracked-objects message; 'timer': a cycle every timer_period_s.",
     "cycle.timer_period_s": "Cycle period in timer mode, seconds (> 0).",
     "cycle.torch_threads": "torch intra-op threads inside the executor (>= 1).",
@@ -154,7 +155,7 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
     "markers.text": "Also one text marker per agent (ns <branch>/label): track id, class, top mode probability.",
     "overlay.rate_hz": "Overlay images per second at most (drawn from the last cycle's result in a timer, "
                        "never inside a cycle; > 0).",
-    "overlay.compressed": "Also publish the overlay as sensor_msgs/CompressedImage (JPEG) on <topics.overlay>/compressed.",
+    "overlay.compressed": "Also publish the overlay as sensor_msgs/CompressedImage (JPEG) on <the overlay's topic>/compressed.",
     "overlay.jpeg_quality": "JPEG quality of the compressed overlay (1..100).",
     "overlay.line_width_px": "Overlay line width of a probability-1 mode, pixels (>= 1).",
     "overlay.max_modes": "At most this many modes per agent are drawn on the overlay (>= 1).",
@@ -188,6 +189,31 @@ TRACK_TYPES = (
     "autoware_perception_msgs/msg/TrackedObjects",
     "vision_msgs/msg/Detection3DArray",
 )
+
+
+#: Top-level sections that no longer exist -> what to do instead (``check_removed_parameters``).
+REMOVED_SECTIONS: dict[str, str] = {
+    "topics": "topics are renamed by remapping, not by parameters (--ros-args -r /sensing/lidar/points:=/my/points; "
+              "the launch file's *_topic arguments; the offline tools' --remap); the switches are inputs.* and "
+              "outputs.*: remove the 'topics' section",
+}
+
+
+def check_removed_parameters(names) -> None:
+    """Raise ``ConfigError`` when one of the dotted parameter ``names`` is in a removed section
+    (``REMOVED_SECTIONS``), naming it and saying what to do instead."""
+    for section, instead in REMOVED_SECTIONS.items():
+        found = sorted(n for n in names if n == section or n.startswith(section + "."))
+        if found:
+            more = f" (and {len(found) - 1} more)" if len(found) > 1 else ""
+            raise ConfigError(f"parameter '{found[0]}'{more}: {instead}")
+
+
+def node_config_from_dict(data: dict, where: str = "parameters") -> NodeConfig:
+    """The validated ``NodeConfig`` of a nested parameter dict; a removed section (``topics``) is
+    refused with what to do instead, other unknown keys as ``config_from_dict`` refuses them."""
+    check_removed_parameters(flatten_dotted(data))
+    return validate(config_from_dict(NodeConfig, data, where=where))
 
 
 def validate(config: NodeConfig) -> NodeConfig:
@@ -228,10 +254,9 @@ def validate(config: NodeConfig) -> NodeConfig:
     need(config.model.num_modes >= 1, "model.num_modes", "must be >= 1")
     need(isinstance(config.model.mode_temperature, (int, float)) and math.isfinite(config.model.mode_temperature)
          and config.model.mode_temperature > 0, "model.mode_temperature", "must be a positive number")
-    need(config.topics.tracked_objects_type in TRACK_TYPES, "topics.tracked_objects_type", f"must be one of {TRACK_TYPES}")
-    for name in ("topics.lidar_points", "topics.camera_image", "topics.camera_info", "topics.tracked_objects",
-                 "topics.odometry", "topics.markers", "topics.active_branch"):
-        need(isinstance(flat[name], str) and flat[name] != "", name, "must be a non-empty topic name")
+    need(config.inputs.tracked_objects_type in TRACK_TYPES, "inputs.tracked_objects_type", f"must be one of {TRACK_TYPES}")
+    for name in ("inputs.semantic", "outputs.overlay", "outputs.predicted_objects", "overlay.compressed", "markers.text"):
+        need(isinstance(flat[name], bool), name, "must be true or false")
     for name in ("extrinsics.lidar_xyz_m", "extrinsics.lidar_rpy_rad", "extrinsics.camera_xyz_m", "extrinsics.camera_rpy_rad"):
         v = flat[name]
         need(len(v) == 3 and all(math.isfinite(float(x)) for x in v), name, "must be three finite numbers")
@@ -250,5 +275,4 @@ def node_config_from_params_file(path: Path | None, overrides: dict | None = Non
             params.pop("use_sim_time", None)
             flat.update(flatten_dotted(params))
     flat.update(overrides or {})
-    return validate(config_from_dict(NodeConfig, unflatten_dotted({k: tuple(v) if isinstance(v, list) else v
-                                                                   for k, v in flat.items()}), where="parameters"))
+    return node_config_from_dict(unflatten_dotted({k: tuple(v) if isinstance(v, list) else v for k, v in flat.items()}))

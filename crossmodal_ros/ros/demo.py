@@ -43,7 +43,7 @@ logger = logging.getLogger("crossmodal-demo")
 REPO = Path(__file__).resolve().parents[2]
 LIDAR_TOPIC, TRACKS_TOPIC, ODOM_TOPIC = DEFAULT_TOPICS[LIDAR], DEFAULT_TOPICS[TRACKS], DEFAULT_TOPICS[ODOMETRY]
 MARKERS_TOPIC = "/crossmodal_predictor/markers"
-OVERLAY_TOPIC = "/crossmodal_predictor/overlay"
+OVERLAY_TOPIC = "/crossmodal_predictor/overlay"  # ~/overlay of the node (outputs.overlay)
 BRANCH_TOPIC = "/crossmodal_predictor/active_branch"
 
 
@@ -89,7 +89,7 @@ def write_overlay_pngs(out_dir: Path, images: list, picks: dict[str, int]) -> di
 
 def node_params(extrinsics: dict, checkpoint: str | None) -> list[str]:
     """The demo's ``-p`` overrides: diagnostics every cycle, all modes drawn, the recording's rig."""
-    params = ["cycle.diagnostics_period_s:=0.0", "markers.max_modes:=20", f"topics.overlay:={OVERLAY_TOPIC}",
+    params = ["cycle.diagnostics_period_s:=0.0", "markers.max_modes:=20", "outputs.overlay:=true",
               "overlay.rate_hz:=2.0", "overlay.compressed:=false"]
     lidar, cam = extrinsics.get("lidar", {}), extrinsics.get("camera_front", {})
     for name, value in (("extrinsics.lidar_xyz_m", lidar.get("xyz_m")), ("extrinsics.lidar_rpy_rad", lidar.get("rpy_rad")),

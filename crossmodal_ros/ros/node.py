@@ -1,7 +1,8 @@
 """The ``crossmodal_predictor`` node: a thin rclpy shell around ``core.engine.PredictionEngine``.
 
 Run: ``crossmodal_predictor --ros-args --params-file config/crossmodal_predictor.yaml`` or
-``python -m crossmodal_ros.ros.node --ros-args ...``.
+``python -m crossmodal_ros.ros.node --ros-args ...``. Its topics are ``core.input_kinds``'s
+(``DEFAULT_TOPICS``, ``OUTPUT_TOPICS``), renamed by remapping (``-r /sensing/lidar/points:=/my/points``).
 """
 
 from __future__ import annotations
@@ -29,6 +30,16 @@ from crossmodal_ros.core.diagnostics import cycle_statuses
 from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
 from crossmodal_ros.core.engine import CycleResult, PredictionEngine
 from crossmodal_ros.core.gc_freeze import freeze_startup_objects
+from crossmodal_ros.core.input_kinds import (
+    CAMERA,
+    CAMERA_INFO,
+    DEFAULT_TOPICS,
+    LIDAR,
+    ODOMETRY,
+    OUTPUT_TOPICS,
+    SEMANTIC,
+    TRACKS,
+)
 from crossmodal_ros.core.markers import line_strips, text_labels
 from crossmodal_ros.core.overlay import draw_cycle_overlay, encode_jpeg, overlay_inputs
 from crossmodal_ros.core.predicted_objects import build_predicted_objects, cycle_tracks, predicted_objects_cdr
@@ -55,7 +66,7 @@ def _track_message_type(type_name: str):
     try:
         return getattr(importlib.import_module(f"{package}.msg"), name)
     except (ImportError, AttributeError) as err:
-        raise ConfigError(f"parameter 'topics.tracked_objects_type' = {type_name!r}: package '{package}' is not "
+        raise ConfigError(f"parameter 'inputs.tracked_objects_type' = {type_name!r}: package '{package}' is not "
                           f"installed ({err}); use visualization_msgs/msg/MarkerArray") from None
 
 
@@ -73,25 +84,31 @@ class PredictorNode(Node):
         self._problem_logged_at: dict[str, float] = {}
         self._last_branch: str | None = None
         self._last_diag_ns: int | None = None
-        t = self.config.topics
-        track_type = _track_message_type(t.tracked_objects_type)
+        track_type = _track_message_type(self.config.inputs.tracked_objects_type)
         # Intake never waits for the model: the executor thread takes every message and prepares
         # each cycle (health, branch, window) under ``self._lock``; the predictor and publishing
         # run on the cycle worker thread (``_cycle_worker``), in stamp order, one at a time.
         self._lock = threading.Lock()
         self._cycles: queue.Queue = queue.Queue(maxsize=CYCLE_QUEUE)
         self._worker = threading.Thread(target=self._cycle_worker, name="crossmodal_cycle", daemon=True)
-        self.create_subscription(PointCloud2, t.lidar_points, self._locked(self.engine.on_cloud), qos_profile_sensor_data)
-        self.create_subscription(Image, t.camera_image, self._locked(self.engine.on_image), qos_profile_sensor_data)
-        self.create_subscription(CameraInfo, t.camera_info, self._locked(self.engine.on_camera_info), CAMERA_INFO_QOS)
-        if t.camera_semantic:
-            self.create_subscription(Image, t.camera_semantic, self._locked(self.engine.on_semantic),
-                                     qos_profile_sensor_data)
-        self.create_subscription(track_type, t.tracked_objects, self._on_tracks, RELIABLE)
-        self.create_subscription(Odometry, t.odometry, self._locked(self.engine.on_odometry), RELIABLE)
-        self.markers_pub = self.create_publisher(MarkerArray, t.markers, RELIABLE)
-        self.branch_pub = self.create_publisher(String, t.active_branch, LATCHED)
-        self._planner_outputs(t)
+        topic = DEFAULT_TOPICS  # fixed names; remapping renames them (resolved: ``sub.topic_name``)
+        subs = {
+            LIDAR: self.create_subscription(PointCloud2, topic[LIDAR], self._locked(self.engine.on_cloud),
+                                            qos_profile_sensor_data),
+            CAMERA: self.create_subscription(Image, topic[CAMERA], self._locked(self.engine.on_image),
+                                             qos_profile_sensor_data),
+            CAMERA_INFO: self.create_subscription(CameraInfo, topic[CAMERA_INFO],
+                                                  self._locked(self.engine.on_camera_info), CAMERA_INFO_QOS),
+        }
+        if self.config.inputs.semantic:
+            subs[SEMANTIC] = self.create_subscription(Image, topic[SEMANTIC], self._locked(self.engine.on_semantic),
+                                                      qos_profile_sensor_data)
+        subs[TRACKS] = self.create_subscription(track_type, topic[TRACKS], self._on_tracks, RELIABLE)
+        subs[ODOMETRY] = self.create_subscription(Odometry, topic[ODOMETRY], self._locked(self.engine.on_odometry),
+                                                  RELIABLE)
+        self.markers_pub = self.create_publisher(MarkerArray, OUTPUT_TOPICS["markers"], RELIABLE)
+        self.branch_pub = self.create_publisher(String, OUTPUT_TOPICS["active_branch"], LATCHED)
+        self._planner_outputs()
         self.diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, RELIABLE)
         if self.config.cycle.trigger == "timer":
             self.create_timer(self.config.cycle.timer_period_s, self._on_timer)
@@ -101,8 +118,10 @@ class PredictorNode(Node):
         self.add_on_set_parameters_callback(lambda params: on_set_parameters(self, params))
         self._worker.start()
         self.get_logger().info(
-            f"predicting with {self.model_name}; tracks from {t.tracked_objects} ({t.tracked_objects_type}), "
-            f"LiDAR {t.lidar_points}, camera {t.camera_image}; cycle trigger: {self.config.cycle.trigger}")
+            f"predicting with {self.model_name}; tracks from {subs[TRACKS].topic_name} "
+            f"({self.config.inputs.tracked_objects_type}), LiDAR {subs[LIDAR].topic_name}, camera "
+            f"{subs[CAMERA].topic_name}, odometry {subs[ODOMETRY].topic_name}; markers on "
+            f"{self.markers_pub.topic_name}; cycle trigger: {self.config.cycle.trigger}")
 
     def _locked(self, handler):
         def locked(msg) -> None:
@@ -145,25 +164,28 @@ class PredictorNode(Node):
             self.config = config
             self.engine.apply_runtime_config(config)
 
-    def _planner_outputs(self, t) -> None:
-        """PredictedObjects on ``topics.predicted_objects`` (needs ``autoware_perception_msgs``) and the
-        camera overlay on ``topics.overlay`` (+ ``/compressed``), each only when its topic is set."""
+    def _planner_outputs(self) -> None:
+        """PredictedObjects on ``~/predicted_objects`` (``outputs.predicted_objects``; needs
+        ``autoware_perception_msgs``) and the camera overlay on ``~/overlay`` (``outputs.overlay``),
+        with the JPEG one on ``<the overlay's resolved topic>/compressed`` (so a remapped overlay
+        takes its compressed topic along, as image_transport does)."""
+        out = self.config.outputs
         self.objects_pub = None
-        if t.predicted_objects:
+        if out.predicted_objects:
             try:
                 from autoware_perception_msgs.msg import PredictedObjects
             except ImportError as err:
-                raise ConfigError(f"parameter 'topics.predicted_objects' = {t.predicted_objects!r}: package "
-                                  f"'autoware_perception_msgs' is not installed ({err}); leave it empty") from None
-            self.objects_pub = self.create_publisher(PredictedObjects, t.predicted_objects, RELIABLE)
+                raise ConfigError(f"parameter 'outputs.predicted_objects' = True: package "
+                                  f"'autoware_perception_msgs' is not installed ({err}); set it false") from None
+            self.objects_pub = self.create_publisher(PredictedObjects, OUTPUT_TOPICS["predicted_objects"], RELIABLE)
         self.overlay_pub = self.overlay_jpeg_pub = None
         self._overlay_pred = None
         self._overlay_drawn_ns: int | None = None
-        if t.overlay:
-            self.overlay_pub = self.create_publisher(Image, t.overlay, qos_profile_sensor_data)
+        if out.overlay:
+            self.overlay_pub = self.create_publisher(Image, OUTPUT_TOPICS["overlay"], qos_profile_sensor_data)
             if self.config.overlay.compressed:
-                self.overlay_jpeg_pub = self.create_publisher(CompressedImage, t.overlay.rstrip("/") + "/compressed",
-                                                              qos_profile_sensor_data)
+                self.overlay_jpeg_pub = self.create_publisher(
+                    CompressedImage, self.overlay_pub.topic_name.rstrip("/") + "/compressed", qos_profile_sensor_data)
             # its own timer (default callback group): drawn from the last cycle's result, never inside a cycle
             self.create_timer(1.0 / self.config.overlay.rate_hz, self._on_overlay_timer)
 

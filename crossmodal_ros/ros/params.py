@@ -4,7 +4,8 @@ Every descriptor carries the range ``validate`` enforces (``ros2 param describe`
 ``read_only`` unless the parameter is in ``RUNTIME_PARAMETERS``: those are applied while the
 node runs (``on_set_parameters``), every other one is fixed at start-up, so ``ros2 param set``
 never reports a success that changes nothing. Topics are renamed by remapping
-(``--ros-args -r /sensing/lidar/points:=/my/points``), not by parameters.
+(``--ros-args -r /sensing/lidar/points:=/my/points``), not by parameters: a ``topics.*`` override
+(an old params file) is refused at start-up with that hint, not silently ignored.
 """
 
 from __future__ import annotations
@@ -21,13 +22,13 @@ from rcl_interfaces.msg import (
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 
-from crossmodal_ros.core.config_loading import (
-    ConfigError,
-    config_from_dict,
-    flatten_dotted,
-    unflatten_dotted,
+from crossmodal_ros.core.config_loading import ConfigError, flatten_dotted, unflatten_dotted
+from crossmodal_ros.core.node_config import (
+    PARAMETER_DESCRIPTIONS,
+    NodeConfig,
+    check_removed_parameters,
+    node_config_from_dict,
 )
-from crossmodal_ros.core.node_config import PARAMETER_DESCRIPTIONS, NodeConfig, validate
 
 #: Parameters applied at run time (the rest are read-only after start-up).
 RUNTIME_PARAMETERS = frozenset({
@@ -66,7 +67,9 @@ def descriptor(name: str, default) -> ParameterDescriptor:
 def declare_node_parameters(node: Node, defaults: NodeConfig | None = None) -> NodeConfig:
     """Declare every ``NodeConfig`` field as a parameter, read the values back (params file and
     ``-p`` overrides apply) and return the validated config. Raises ``ConfigError`` naming the
-    parameter (an override outside its descriptor's range gets ``validate``'s message)."""
+    parameter (an override outside its descriptor's range gets ``validate``'s message; an override
+    of a removed parameter such as ``topics.lidar_points`` says what replaced it)."""
+    check_removed_parameters(node._parameter_overrides)  # rclpy would ignore undeclared ones silently
     flat = flatten_dotted(defaults or NodeConfig())
     values = {}
     for name, default in flat.items():
@@ -78,18 +81,18 @@ def declare_node_parameters(node: Node, defaults: NodeConfig | None = None) -> N
         except InvalidParameterValueException:
             override = node._parameter_overrides.get(name)
             bad = override.value if override is not None else value
-            validate(config_from_dict(NodeConfig, unflatten_dotted({**flat, name: bad}), where="parameters"))
+            node_config_from_dict(unflatten_dotted({**flat, name: bad}))
             lo, hi = RANGES.get(name, (math.nan, math.nan))
             raise ConfigError(f"parameter '{name}' = {bad!r}: must be in [{lo:g}, {hi:g}]") from None
         got = node.get_parameter(name).value
         values[name] = tuple(got) if isinstance(default, tuple) else got
-    return validate(config_from_dict(NodeConfig, unflatten_dotted(values), where="parameters"))
+    return node_config_from_dict(unflatten_dotted(values))
 
 
 def updated_config(config: NodeConfig, changes: dict) -> NodeConfig:
     """``config`` with the dotted-name ``changes`` applied and validated (raises ``ConfigError``)."""
     flat = {**flatten_dotted(config), **changes}
-    return validate(config_from_dict(NodeConfig, unflatten_dotted(flat), where="parameters"))
+    return node_config_from_dict(unflatten_dotted(flat))
 
 
 def on_set_parameters(node, params) -> SetParametersResult:

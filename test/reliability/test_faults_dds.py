@@ -65,7 +65,7 @@ def statuses_by_stamp(probe):
 def test_staggered_faults_over_dds(tmp_path, ros_context, domain_id):
     bag = write_fault_bag(tmp_path / "bag")
     node = start_predictor(domain_id, ["cycle.diagnostics_period_s:=0.0", "model.checkpoint:=constant_velocity",
-                                       "topics.camera_semantic:=''"])
+                                       "inputs.semantic:=false"])
     probe = PredictorProbe(context=ros_context)
     executor = spin_in_background(probe, ros_context)
     try:

@@ -21,6 +21,8 @@ def cases(tmp_path):
     torch.save({"format": "something else", "weights": {"w": torch.zeros(2)}}, incompatible)
     wrong_type = tmp_path / "wrong_type.yaml"
     wrong_type.write_text("/**:\n  ros__parameters:\n    health:\n      min_points: lots\n")
+    old_topics = tmp_path / "old_topics.yaml"
+    old_topics.write_text("/**:\n  ros__parameters:\n    topics:\n      lidar_points: /my/points\n")
     bad_yaml = tmp_path / "bad.yaml"
     bad_yaml.write_text("/**:\n  ros__parameters:\n    health: [unclosed\n")
     return {
@@ -35,10 +37,12 @@ def cases(tmp_path):
         "unknown trigger": (["-p", "cycle.trigger:=sometimes"], 2,
                             "parameter 'cycle.trigger' = 'sometimes': must be 'tracks' or 'timer'"),
         "parameter of the wrong type": (["--params-file", str(wrong_type)], 2, "min_points"),
-        "unknown tracks type": (["-p", "topics.tracked_objects_type:=my_msgs/msg/Blobs"], 2,
-                                "'topics.tracked_objects_type'"),
-        "tracks type not installed": (["-p", "topics.tracked_objects_type:=autoware_perception_msgs/msg/TrackedObjects"],
+        "unknown tracks type": (["-p", "inputs.tracked_objects_type:=my_msgs/msg/Blobs"], 2,
+                                "'inputs.tracked_objects_type'"),
+        "tracks type not installed": (["-p", "inputs.tracked_objects_type:=autoware_perception_msgs/msg/TrackedObjects"],
                                       2, "autoware_perception_msgs"),
+        "old topics section": (["--params-file", str(old_topics)], 2,
+                               "parameter 'topics.lidar_points': topics are renamed by remapping"),
         "unparsable params file": (["--params-file", str(bad_yaml)], 2,
                                    f"cannot start ROS: RCLError: failed to initialize rcl: Couldn't parse params file: "
                                    f"'--params-file {bad_yaml}'. Error: Error parsing"),
@@ -50,7 +54,7 @@ def cases(tmp_path):
 
 #: The default suite starts these few (parallel node start-ups are costly on 2 shared cores);
 #: ``-m slow`` runs every case.
-QUICK = ("corrupt checkpoint", "tracks type not installed", "missing params file")
+QUICK = ("corrupt checkpoint", "tracks type not installed", "missing params file", "old topics section")
 
 
 def test_start_up_errors_are_one_line(tmp_path, domain_id):

@@ -20,7 +20,7 @@ def test_descriptors_carry_ranges_and_read_only():
     assert d.read_only and d.floating_point_range[0].from_value == 0.0 and d.floating_point_range[0].to_value == 1.0
     d = descriptor("markers.max_modes", 6)
     assert not d.read_only and d.integer_range[0].from_value == 1
-    assert descriptor("topics.lidar_points", "/x").read_only  # renamed by remapping, not at run time
+    assert descriptor("inputs.semantic", True).read_only and descriptor("outputs.overlay", False).read_only
 
 
 def fake_node(config=None):
@@ -73,5 +73,15 @@ def test_declared_parameters_are_described_and_read_only_in_rclpy(ros_context):
         assert not d.read_only and d.floating_point_range
         result = node.set_parameters([Parameter("cycle.trigger", value="timer")])[0]
         assert not result.successful  # read-only: rclpy refuses before any callback
+    finally:
+        node.destroy_node()
+
+
+def test_a_topics_override_is_refused_not_silently_ignored(ros_context):
+    node = Node("params_test3", context=ros_context,
+                parameter_overrides=[Parameter("topics.lidar_points", value="/my/points")])
+    try:
+        with pytest.raises(Exception, match=r"parameter 'topics.lidar_points': topics are renamed by remapping"):
+            declare_node_parameters(node)
     finally:
         node.destroy_node()

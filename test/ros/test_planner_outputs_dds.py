@@ -1,6 +1,10 @@
-"""The node's planner-facing outputs over loopback DDS: the camera overlay (+ compressed) and the
-PredictedObjects switch (``autoware_perception_msgs`` is not installable here: exit code 2)."""
+"""The node's planner-facing outputs over loopback DDS: the camera overlay (+ compressed, renamed by
+remapping) and the PredictedObjects switch (``autoware_perception_msgs`` is not installable here:
+exit code 2)."""
 
+import os
+import subprocess
+import sys
 import time
 
 import cv2
@@ -12,6 +16,7 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CompressedImage, Image
 
 from crossmodal_ros.ros.node_process import (
+    PARAMS_FILE,
     spin_in_background,
     start_predictor,
     stop_predictor,
@@ -22,16 +27,18 @@ from crossmodal_ros.ros.replay import replay
 pytestmark = pytest.mark.dds
 
 
-def test_overlay_and_its_compressed_twin_are_published(tmp_path, ros_context, domain_id):
+def test_overlay_and_its_compressed_twin_are_published_where_remapping_puts_them(tmp_path, ros_context, domain_id):
     bag = write_tiny_bag(tmp_path / "bag", duration_s=4.0)
-    node = start_predictor(domain_id, ["model.checkpoint:=constant_velocity", "topics.overlay:=~/overlay",
-                                       "overlay.rate_hz:=5.0"])
+    cmd = [sys.executable, "-m", "crossmodal_ros.ros.node", "--ros-args", "--params-file", str(PARAMS_FILE),
+           "-p", "model.checkpoint:=constant_velocity", "-p", "outputs.overlay:=true", "-p", "overlay.rate_hz:=5.0",
+           "-r", "~/overlay:=/viz/overlay"]  # the compressed twin follows: /viz/overlay/compressed
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    node = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     probe = PredictorProbe(context=ros_context)
     got = {"image": [], "jpeg": []}
     sub = Node("overlay_probe", context=ros_context)
-    sub.create_subscription(Image, "/crossmodal_predictor/overlay", got["image"].append, qos_profile_sensor_data)
-    sub.create_subscription(CompressedImage, "/crossmodal_predictor/overlay/compressed", got["jpeg"].append,
-                            qos_profile_sensor_data)
+    sub.create_subscription(Image, "/viz/overlay", got["image"].append, qos_profile_sensor_data)
+    sub.create_subscription(CompressedImage, "/viz/overlay/compressed", got["jpeg"].append, qos_profile_sensor_data)
     executor = spin_in_background(probe, ros_context)
     executor.add_node(sub)
     try:
@@ -54,9 +61,8 @@ def test_overlay_and_its_compressed_twin_are_published(tmp_path, ros_context, do
 
 
 def test_predicted_objects_without_the_package_exits_2_with_one_line(domain_id):
-    node = start_predictor(domain_id, ["model.checkpoint:=constant_velocity",
-                                       "topics.predicted_objects:=/perception/object_recognition/objects"])
+    node = start_predictor(domain_id, ["model.checkpoint:=constant_velocity", "outputs.predicted_objects:=true"])
     out, _ = node.communicate(timeout=60)
     assert node.returncode == 2, out
-    assert "parameter 'topics.predicted_objects'" in out and "autoware_perception_msgs" in out
+    assert "parameter 'outputs.predicted_objects' = True" in out and "autoware_perception_msgs" in out
     assert "Traceback" not in out
