@@ -12,12 +12,12 @@ import logging
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterator
+from typing import Iterator, Mapping
 
 from crossmodal_ros.core import readers
 from crossmodal_ros.core.muting import MuteWindow, is_muted
-from crossmodal_ros.core.input_kinds import CAMERA, CAMERA_INFO, LIDAR, ODOMETRY, SEMANTIC, TRACKS, input_topics
-from crossmodal_ros.core.node_config import TopicsConfig
+from crossmodal_ros.core.input_kinds import CAMERA, CAMERA_INFO, DEFAULT_TOPICS, LIDAR, ODOMETRY, SEMANTIC, TRACKS
+from crossmodal_ros.core.remapping import input_topics
 from crossmodal_ros.core.stamps import NS_PER_S
 
 LOG = logging.getLogger(__name__)
@@ -57,22 +57,23 @@ def convert_message(kind: str, msg):
     raise ValueError(kind)
 
 
-def read_bag(bag_path: str | Path, topics: TopicsConfig | None = None, mute: tuple[MuteWindow, ...] = (),
+def read_bag(bag_path: str | Path, remaps: Mapping[str, str] | None = None, mute: tuple[MuteWindow, ...] = (),
              kinds: tuple[str, ...] | None = None, stats: ReadStats | None = None) -> Iterator[tuple[str, object]]:
     """Yield ``(kind, core_object)`` for the bag's input messages in log-time order.
 
-    ``kind`` is one of ``core.input_kinds.INPUT_KINDS``; ``topics`` (default: the node's default
-    topics) names the topic of each input, an empty topic is not read.
+    ``kind`` is one of ``core.input_kinds.INPUT_KINDS``, read from the node's topic of that input
+    (``DEFAULT_TOPICS``) unless ``remaps`` (``core.remapping``: node topic -> recording topic,
+    ``--remap``) names another recording topic for it (ValueError for a rule that is no input's).
 
     ``kinds`` restricts what is deserialised (e.g. skip images to save time); ``stats``, when
     given, is filled with counts; ``mute`` (``core.muting.MuteWindow``s, seconds from the bag's first message) drops
-    topics over time windows (failover tests).
+    inputs over time windows (failover tests), named by the node's topic (after remapping).
     """
     from rosbags.highlevel import AnyReader
 
     from crossmodal_ros.data.rosbags_messages import jazzy_typestore
 
-    by_topic = {topic: kind for kind, topic in input_topics(topics).items() if topic}
+    by_topic = {topic: kind for kind, topic in input_topics(remaps).items()}
     if kinds is not None:
         by_topic = {t: k for t, k in by_topic.items() if k in kinds}
     stats = stats if stats is not None else ReadStats()
@@ -86,7 +87,7 @@ def read_bag(bag_path: str | Path, topics: TopicsConfig | None = None, mute: tup
         for conn, log_ns, raw in reader.messages(connections=conns):
             kind = by_topic[conn.topic]
             rel_s = (log_ns - start_ns) / NS_PER_S
-            if mute and is_muted(list(mute), conn.topic, rel_s):
+            if mute and is_muted(list(mute), DEFAULT_TOPICS[kind], rel_s):
                 stats.muted[kind] += 1
                 continue
             try:
@@ -99,11 +100,11 @@ def read_bag(bag_path: str | Path, topics: TopicsConfig | None = None, mute: tup
             yield kind, obj
 
 
-def read_messages(items, topics: TopicsConfig | None = None, stats: ReadStats | None = None
+def read_messages(items, remaps: Mapping[str, str] | None = None, stats: ReadStats | None = None
                   ) -> Iterator[tuple[str, object]]:
     """Yield ``(kind, core_object)`` for in-memory ``(topic, message)`` items (e.g. the simulator's
     messages before serialisation), converted and counted exactly as ``read_bag`` does."""
-    by_topic = {topic: kind for kind, topic in input_topics(topics).items() if topic}
+    by_topic = {topic: kind for kind, topic in input_topics(remaps).items()}
     stats = stats if stats is not None else ReadStats()
     for topic, msg in items:
         kind = by_topic.get(topic)

@@ -38,7 +38,6 @@ from crossmodal_ros.core.config_loading import config_from_dict, config_to_dict
 from crossmodal_ros.core.flow import flow_method_label
 from crossmodal_ros.core.inputs import MODALITIES, build_model_inputs, fill_targets, frontal_future_px
 from crossmodal_ros.core.model_inputs import InputsConfig, ModelInputs
-from crossmodal_ros.core.node_config import TopicsConfig
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.windows import InputPipeline
 from crossmodal_ros.data.bag_reading import ReadStats, feed, read_bag
@@ -234,10 +233,11 @@ def iter_windows(messages, config: InputsConfig, T_ego_from_lidar: np.ndarray, T
 
 
 def iter_bag_windows(bag_path: str | Path, config: InputsConfig, T_ego_from_lidar: np.ndarray,
-                     T_ego_from_camera: np.ndarray, stride_s: float = 0.4, topics: TopicsConfig | None = None,
+                     T_ego_from_camera: np.ndarray, stride_s: float = 0.4, remaps: dict[str, str] | None = None,
                      read_stats: ReadStats | None = None):
-    """``iter_windows`` over a bag's messages (see ``WindowSchedule`` for which stamps)."""
-    yield from iter_windows(read_bag(bag_path, topics, stats=read_stats), config, T_ego_from_lidar,
+    """``iter_windows`` over a bag's messages (see ``WindowSchedule`` for which stamps); ``remaps``:
+    ``core.remapping`` rules (node topic -> the recording's topic)."""
+    yield from iter_windows(read_bag(bag_path, remaps, stats=read_stats), config, T_ego_from_lidar,
                             T_ego_from_camera, stride_s)
 
 
@@ -324,10 +324,10 @@ def extract_windows(windows, gt: GroundTruth, out_dir: str | Path, name: str, co
 def extract_bag(bag_path: str | Path, out_dir: str | Path, config: InputsConfig | None = None,
                 stride_s: float = 0.4, modalities=MODALITIES, ground_truth_path: str | Path | None = None,
                 extrinsics_path: str | Path | None = None, shard_size: int = 256,
-                topics: TopicsConfig | None = None, progress_position: int | None = None) -> ExtractionStats:
+                remaps: dict[str, str] | None = None, progress_position: int | None = None) -> ExtractionStats:
     """Extract one bag's samples into ``<out_dir>/shards/`` and write ``<out_dir>/parts/<bag>.json``
     (its stats + sample index; ``build_dataset`` merges parts into ``dataset.json``); see
-    ``extract_windows``."""
+    ``extract_windows``. ``remaps``: ``core.remapping`` rules for a recording on other topics."""
     config = config or InputsConfig()
     bag_path = Path(bag_path)
     out_dir = Path(out_dir)
@@ -339,24 +339,26 @@ def extract_bag(bag_path: str | Path, out_dir: str | Path, config: InputsConfig 
     gt = GroundTruth.load(gt_path)
     T_ego_from_lidar, T_ego_from_camera = load_extrinsics(ext_path)
     read_stats = ReadStats()
-    windows = iter_bag_windows(bag_path, config, T_ego_from_lidar, T_ego_from_camera, stride_s, topics, read_stats)
+    windows = iter_bag_windows(bag_path, config, T_ego_from_lidar, T_ego_from_camera, stride_s, remaps, read_stats)
     return extract_windows(windows, gt, out_dir, recording_name(bag_path), config, modalities, shard_size,
                            ExtractionStats(bag=str(bag_path)), read_stats, progress_position)
 
 
 def _extract_job(args):
-    bag, out_dir, config_dict, stride_s, modalities, shard_size, position = args
+    bag, out_dir, config_dict, stride_s, modalities, shard_size, position, remaps = args
     config = config_from_dict(InputsConfig, config_dict)
-    return extract_bag(bag, out_dir, config, stride_s, tuple(modalities), shard_size=shard_size,
+    return extract_bag(bag, out_dir, config, stride_s, tuple(modalities), shard_size=shard_size, remaps=remaps,
                        progress_position=position).to_dict()
 
 
 def build_dataset(bags: list[str | Path], out_dir: str | Path, config: InputsConfig | None = None,
                   stride_s: float = 0.4, modalities=MODALITIES, shard_size: int = 256,
-                  workers: int | None = None, progress: bool = True, overwrite: bool = False) -> dict:
+                  workers: int | None = None, progress: bool = True, overwrite: bool = False,
+                  remaps: dict[str, str] | None = None) -> dict:
     """Extract every bag (one process per bag, ``workers`` at a time) and write ``dataset.json``.
     Returns the dataset description (as written). An existing dataset in ``out_dir`` is an
-    error unless ``overwrite`` (then its shards and parts are removed first)."""
+    error unless ``overwrite`` (then its shards and parts are removed first). ``remaps``:
+    ``core.remapping`` rules (node topic -> recording topic) applied to every bag."""
     import multiprocessing as mp
     import shutil
 
@@ -372,7 +374,7 @@ def build_dataset(bags: list[str | Path], out_dir: str | Path, config: InputsCon
     label = flow_method_label(config.flow_method)  # fail early if the method is unavailable
     workers = max(1, min(workers or os.cpu_count() or 1, len(bags)))
     jobs = [(str(b), str(out_dir), config_to_dict(config), stride_s, list(modalities), shard_size,
-             (i % workers) + 1 if progress else None) for i, b in enumerate(bags)]
+             (i % workers) + 1 if progress else None, dict(remaps or {})) for i, b in enumerate(bags)]
     results = []
     bar = None
     if progress:

@@ -19,9 +19,9 @@ from crossmodal_ros.data.rosbags_messages import autoware_typestore, default_mes
 
 MARKERS_TOPIC = "/crossmodal_predictor/markers"
 BRANCH_TOPIC = "/crossmodal_predictor/active_branch"
-#: Where the bag holds PredictedObjects unless ``topics.predicted_objects`` names a topic (Autoware's
-#: own predictor publishes /perception/object_recognition/objects; a bag replayed into a stack beside
-#: it must not collide with it).
+#: Where the bag holds PredictedObjects unless the writer is given another topic: the node's
+#: ``~/predicted_objects`` (Autoware's own predictor publishes /perception/object_recognition/objects;
+#: a bag replayed into a stack beside it must not collide with it).
 PREDICTED_OBJECTS_TOPIC = "/crossmodal_predictor/predicted_objects"
 PREDICTED_OBJECTS_TYPE = "autoware_perception_msgs/msg/PredictedObjects"
 LINE_STRIP, TEXT_VIEW_FACING, ADD, DELETEALL = 4, 9, 0, 3

@@ -9,6 +9,7 @@ to a new bag.
 from __future__ import annotations
 
 import logging
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -17,6 +18,7 @@ from tqdm import tqdm
 
 from crossmodal_ros.core.diagnostics import cycle_statuses
 from crossmodal_ros.core.engine import PredictionEngine
+from crossmodal_ros.core.input_kinds import CAMERA, CAMERA_INFO, DEFAULT_TOPICS, LIDAR, ODOMETRY, SEMANTIC, TRACKS
 from crossmodal_ros.core.lane_following import LANE_FOLLOWING, LaneFollowingPredictor
 from crossmodal_ros.core.lane_graph import LaneGraph
 from crossmodal_ros.core.markers import line_strips, text_labels
@@ -24,6 +26,7 @@ from crossmodal_ros.core.predicted_objects import cycle_predicted_objects, predi
 from crossmodal_ros.core.muting import MuteWindow, is_muted
 from crossmodal_ros.core.node_config import NodeConfig
 from crossmodal_ros.core.readers import header_stamp_ns
+from crossmodal_ros.core.remapping import input_topics
 from crossmodal_ros.core.predictor import BASELINE_PREDICTORS, baseline_predictor
 from crossmodal_ros.core.run_summary import CycleRecord, summarize_run
 from crossmodal_ros.core.stamps import NS_PER_S
@@ -85,36 +88,40 @@ def record_of(stamp_ns: int, branch: str, backend: str, latency_ms: float | None
 
 def run_bag(bag: Path, config: NodeConfig, mutes: list[MuteWindow], out_bag: Path | None = None,
             truth_path: Path | None = None, progress: bool = True,
-            baselines: tuple[str, ...] = DEFAULT_BASELINES) -> BagRun:
+            baselines: tuple[str, ...] = DEFAULT_BASELINES, remaps: Mapping[str, str] | None = None) -> BagRun:
     """Run the engine over ``bag`` (muting as given) and return the summary and cycle records.
 
-    Each of ``baselines`` also predicts every cycle, from the very window the engine built, so the
-    summary's ``metrics`` score the model and the baselines on the same (stamp, track) rows
-    (``metrics.run_scoring``)."""
+    The inputs are read from the node's topics (``core.input_kinds``) unless ``remaps``
+    (``core.remapping``, ``--remap``: node topic -> recording topic) names other recording topics;
+    ``mutes`` name the node's topics. Each of ``baselines`` also predicts every cycle, from the
+    very window the engine built, so the summary's ``metrics`` score the model and the baselines
+    on the same (stamp, track) rows (``metrics.run_scoring``)."""
     predictor, model_name, inputs = load_predictor(config.model, config.predict)
     engine = PredictionEngine(config, predictor, inputs)
-    t = config.topics
-    handlers = {t.lidar_points: engine.on_cloud, t.camera_image: engine.on_image, t.camera_info: engine.on_camera_info,
-                t.odometry: engine.on_odometry}
-    if t.camera_semantic:
-        handlers[t.camera_semantic] = engine.on_semantic
+    recorded = input_topics(remaps)  # input kind -> the recording's topic
+    on = {LIDAR: engine.on_cloud, CAMERA: engine.on_image, CAMERA_INFO: engine.on_camera_info,
+          ODOMETRY: engine.on_odometry}
+    if config.inputs.semantic:
+        on[SEMANTIC] = engine.on_semantic
+    kind_of = {recorded[kind]: kind for kind in (*on, TRACKS)}
     cycles: list[CycleRecord] = []
     shadows = shadow_predictors(bag, tuple(baselines), model_name, inputs.predicted_steps)
     baseline_cycles: dict[str, list[CycleRecord]] = {name: [] for name in shadows}
     tracks_stamps, lidar_stamps = [], []
-    writer = PredictionBagWriter(out_bag, t.predicted_objects) if out_bag is not None else None
+    writer = PredictionBagWriter(out_bag) if out_bag is not None else None
     with AnyReader([bag]) as reader:
         start_ns = reader.start_time
-        conns = [c for c in reader.connections if c.topic in handlers or c.topic == t.tracked_objects]
+        conns = [c for c in reader.connections if c.topic in kind_of]
         total = sum(c.msgcount for c in conns)
         for conn, t_ns, raw in tqdm(reader.messages(connections=conns), total=total, disable=not progress,
                                     desc=f"predict {bag.name}", unit="msg"):
-            if is_muted(mutes, conn.topic, (t_ns - start_ns) / NS_PER_S):
+            kind = kind_of[conn.topic]
+            if is_muted(mutes, DEFAULT_TOPICS[kind], (t_ns - start_ns) / NS_PER_S):
                 continue
             msg = reader.deserialize(raw, conn.msgtype)
-            if conn.topic != t.tracked_objects:
-                handlers[conn.topic](msg)
-                if conn.topic == t.lidar_points:
+            if kind != TRACKS:
+                on[kind](msg)
+                if kind == LIDAR:
                     lidar_stamps.append(header_stamp_ns(msg) or t_ns)
                 continue
             result = engine.on_tracks(msg)
@@ -144,7 +151,7 @@ def run_bag(bag: Path, config: NodeConfig, mutes: list[MuteWindow], out_bag: Pat
         truth = TruthLookup(truth_path, inputs.predicted_steps, inputs.dt_s)
         metrics, _ = score_runs({model_name: cycles, **baseline_cycles}, truth, bag.name, inputs.dt_s,
                                 inputs.predicted_steps)
-    summary = summarize_run(cycles, tracks_stamps, lidar_stamps, mutes, t.lidar_points, start_ns, metrics)
+    summary = summarize_run(cycles, tracks_stamps, lidar_stamps, mutes, DEFAULT_TOPICS[LIDAR], start_ns, metrics)
     summary["model"] = model_name
     summary["problems"] = {p.code: p.count for p in engine.problems.values()}
     return BagRun(summary, cycles, baseline_cycles)

@@ -43,6 +43,7 @@ from crossmodal_ros.core.percentiles import latency_summary_ms
 from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
 from crossmodal_ros.core.gc_freeze import freeze_startup_objects
 from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS
+from crossmodal_ros.core.remapping import node_topic, parse_input_remaps
 from crossmodal_ros.core.readers import stamp_to_ns
 from crossmodal_ros.core.stamps import NS_PER_S
 
@@ -58,9 +59,11 @@ def _env() -> dict:
 
 
 # ------------------------------------------------------------------ the prepared recording
-def prepare_bag(src: Path, out: Path, agents: int, cloud_mb: float, seconds: float | None) -> dict:
+def prepare_bag(src: Path, out: Path, agents: int, cloud_mb: float, seconds: float | None,
+                remaps: dict[str, str] | None = None) -> dict:
     """Write ``out`` (MCAP): ``src`` with clouds densified to ``cloud_mb`` MB and tracks
-    replicated to ``agents`` agents; other messages copied byte for byte."""
+    replicated to ``agents`` agents; other messages copied byte for byte. Topics are written under
+    the names the node reads them as under ``remaps`` (``core.remapping``, ``--remap``)."""
     from rosbags.highlevel import AnyReader
     from rosbags.rosbag2 import StoragePlugin, Writer
 
@@ -70,17 +73,21 @@ def prepare_bag(src: Path, out: Path, agents: int, cloud_mb: float, seconds: flo
     ts = jazzy_typestore()
     sizes = []
     with AnyReader([Path(src)]) as reader, Writer(out, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-        conns = {c.topic: writer.add_connection(c.topic, c.msgtype, typestore=ts) for c in reader.connections}
+        names = {c.topic: node_topic(remaps or {}, c.topic) for c in reader.connections}
+        conns = {c.topic: writer.add_connection(names[c.topic], c.msgtype, typestore=ts)
+                 for c in reader.connections if names[c.topic] is not None}
         t0 = reader.start_time
-        for i, (conn, t_ns, raw) in enumerate(reader.messages()):
+        for i, (conn, t_ns, raw) in enumerate(reader.messages(connections=[c for c in reader.connections
+                                                                           if c.topic in conns])):
             if seconds is not None and (t_ns - t0) / NS_PER_S > seconds:
                 break
-            if conn.topic == LIDAR:
+            topic = names[conn.topic]
+            if topic == LIDAR:
                 msg = reader.deserialize(raw, conn.msgtype)
                 points = int(cloud_mb * 1e6 / int(msg.point_step))
                 raw = ts.serialize_cdr(densify_cloud(msg, points, seed=i), conn.msgtype)
                 sizes.append(len(raw))
-            elif conn.topic == TRACKS:
+            elif topic == TRACKS:
                 raw = ts.serialize_cdr(replicate_tracks(reader.deserialize(raw, conn.msgtype), agents), conn.msgtype)
             writer.write(conns[conn.topic], t_ns, bytes(raw))
     return {"cloud_bytes_mean": float(np.mean(sizes)) if sizes else 0.0, "clouds": len(sizes)}
@@ -331,6 +338,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--rss-rate", type=float, default=2.0)
     p.add_argument("--skip-rss", action="store_true")
     p.add_argument("--skip-dds", action="store_true")
+    p.add_argument("--remap", action="append", default=[], metavar="FROM:=TO",
+                   help="as crossmodal-bench: read the node's topic FROM from --bag's topic TO; repeatable")
     p.add_argument("--domain-id", type=int, default=87)
     p.add_argument("--node-src", type=Path, default=None, help="run the node from this source tree "
                    "(e.g. `git archive` of an older commit) for before/after figures")
@@ -354,7 +363,8 @@ def main(argv: list[str] | None = None) -> int:
         result["markers_message"] = markers_message_cost([8, 32, 128])
         if not args.markers_only:
             log(f"preparing {bag}: {args.agents} agents, {args.cloud_mb} MB clouds, {args.seconds} s")
-            result["recording"] = prepare_bag(args.bag, bag, args.agents, args.cloud_mb, args.seconds)
+            result["recording"] = prepare_bag(args.bag, bag, args.agents, args.cloud_mb, args.seconds,
+                                              parse_input_remaps(args.remap))
         log(f"markers message: {result['markers_message']}")
         if args.markers_only:
             args.skip_dds = args.skip_rss = True

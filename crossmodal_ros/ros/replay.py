@@ -3,7 +3,11 @@
 Publishes every topic's serialised CDR bytes as recorded (no re-serialisation), ``/clock``
 for ``use_sim_time``, waits for subscribers first, loops, mutes topics in time windows
 (``--mute /sensing/lidar/points@8-14``) and drops a fraction of a topic's messages at random
-(``--drop /sensing/lidar/points:0.5``, seeded by ``--seed``) for failover tests.
+(``--drop /sensing/lidar/points:0.5``, seeded by ``--seed``) for failover tests. A recording whose
+topics have other names is published under the node's names with ``--remap FROM:=TO``
+(``core.remapping``: ``--remap /sensing/lidar/points:=/my/points`` publishes the recording's
+``/my/points`` as ``/sensing/lidar/points``, what the node's ``--ros-args -r`` with the same rule
+would read); ``--mute``, ``--drop`` and ``--topics`` name the published topics (after ``--remap``).
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from rosbags.highlevel import AnyReader
 from rosgraph_msgs.msg import Clock
 
 from crossmodal_ros.core.muting import is_muted, parse_mute
+from crossmodal_ros.core.remapping import node_topic, parse_remaps
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.ros.conversions import time_msg
 
@@ -68,13 +73,16 @@ def wait_for_subscribers(node: Node, publishers: dict, timeout_s: float) -> list
 def replay(bag: Path, rate: float = 1.0, loop: bool = False, mutes: list[str] | None = None,
            wait_s: float = 10.0, clock: bool = True, topics: list[str] | None = None,
            node: Node | None = None, max_loops: int | None = None, drops: list[str] | None = None,
-           seed: int = 0) -> dict:
-    """Replay ``bag``; returns counts {published, muted, dropped, loops, published_by_topic,
+           seed: int = 0, remaps: list[str] | None = None) -> dict:
+    """Replay ``bag``, its topics renamed by the ``FROM:=TO`` ``remaps`` (``core.remapping``; the
+    topics ``mutes``, ``drops``, ``topics`` and the counts name are the published ones); returns
+    counts {published, muted, dropped, loops, published_by_topic,
     sent_s_by_topic (bag-relative seconds of what was published, for topics in ``drops`` and
     ``mutes``), publish_late_ms (how much later than the recording's timing messages went out),
     publish_call_ms (time inside ``publish()`` for those topics)}. ``drops``: ``TOPIC:FRACTION`` specs, drawn with ``numpy.random.default_rng(seed)``
     in bag order, so a seed drops the same messages every run. Uses ``node`` or creates one."""
     windows = [parse_mute(m) for m in (mutes or [])]
+    rules = parse_remaps(remaps or [])
     drop_fraction = dict(parse_drop(d) for d in (drops or []))
     rng = np.random.default_rng(seed)
     watched = set(drop_fraction) | {w.topic for w in windows}
@@ -85,11 +93,13 @@ def replay(bag: Path, rate: float = 1.0, loop: bool = False, mutes: list[str] | 
     late_ms: list[float] = []  # publication later than the recording's timing (this process starved)
     publish_ms: dict[str, list[float]] = {}  # time inside publish() for the watched topics
     with AnyReader([Path(bag)]) as reader:
-        connections = [c for c in reader.connections if topics is None or c.topic in topics]
+        name = {c.topic: node_topic(rules, c.topic) for c in reader.connections}  # None: renamed away
+        connections = [c for c in reader.connections
+                       if name[c.topic] is not None and (topics is None or name[c.topic] in topics)]
         publishers = {}
         for c in connections:
-            if c.topic not in publishers:
-                publishers[c.topic] = node.create_publisher(message_class(c.msgtype), c.topic, PUB_QOS)
+            if name[c.topic] not in publishers:
+                publishers[name[c.topic]] = node.create_publisher(message_class(c.msgtype), name[c.topic], PUB_QOS)
         clock_pub = node.create_publisher(Clock, "/clock", PUB_QOS) if clock else None
         missing = wait_for_subscribers(node, publishers, wait_s)
         if missing:
@@ -101,30 +111,31 @@ def replay(bag: Path, rate: float = 1.0, loop: bool = False, mutes: list[str] | 
         while True:
             wall0 = time.monotonic()
             for conn, t_ns, raw in reader.messages(connections=connections):
+                topic = name[conn.topic]
                 t_rel_s = (t_ns - t0_bag) / NS_PER_S
                 delay = wall0 + t_rel_s / rate - time.monotonic()
                 if delay > 0:
                     time.sleep(delay)
                 if clock_pub is not None:
                     clock_pub.publish(Clock(clock=time_msg(t_ns)))
-                if is_muted(windows, conn.topic, t_rel_s):
+                if is_muted(windows, topic, t_rel_s):
                     counts["muted"] += 1
                     continue
-                fraction = drop_fraction.get(conn.topic)
+                fraction = drop_fraction.get(topic)
                 if fraction is not None and rng.random() < fraction:
                     counts["dropped"] += 1
                     continue
                 t_call = time.monotonic()
-                publishers[conn.topic].publish(bytes(raw))
+                publishers[topic].publish(bytes(raw))
                 t_done = time.monotonic()
                 late_ms.append((t_call - (wall0 + t_rel_s / rate)) * 1e3)
-                if conn.topic in watched:
-                    publish_ms.setdefault(conn.topic, []).append((t_done - t_call) * 1e3)
+                if topic in watched:
+                    publish_ms.setdefault(topic, []).append((t_done - t_call) * 1e3)
                 counts["published"] += 1
                 by_topic = counts["published_by_topic"]
-                by_topic[conn.topic] = by_topic.get(conn.topic, 0) + 1
-                if conn.topic in watched:
-                    counts["sent_s_by_topic"][conn.topic].append(round(t_rel_s, 4))
+                by_topic[topic] = by_topic.get(topic, 0) + 1
+                if topic in watched:
+                    counts["sent_s_by_topic"][topic].append(round(t_rel_s, 4))
             counts["loops"] += 1
             if not loop or (max_loops is not None and counts["loops"] >= max_loops):
                 break
@@ -155,7 +166,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--wait-subscribers-s", type=float, default=10.0,
                    help="wait this long for subscribers on every topic before starting (default 10)")
     p.add_argument("--no-clock", action="store_true", help="do not publish /clock")
-    p.add_argument("--topics", nargs="+", help="replay only these topics")
+    p.add_argument("--topics", nargs="+", help="replay only these topics (published names)")
+    p.add_argument("--remap", action="append", default=[], metavar="FROM:=TO",
+                   help="publish the recording's topic TO as FROM (e.g. /sensing/lidar/points:=/my/points: the "
+                        "LiDAR is on /my/points in this recording), the meaning of the node's --ros-args -r "
+                        "FROM:=TO; --mute, --drop and --topics name FROM; repeatable")
     return p
 
 
@@ -173,6 +188,7 @@ def main(argv: list[str] | None = None) -> int:
             parse_mute(m)
         for d in args.drop:
             parse_drop(d)
+        parse_remaps(args.remap)
     except ValueError as err:
         logger.error("%s", err)
         return 2
@@ -182,7 +198,7 @@ def main(argv: list[str] | None = None) -> int:
     rclpy.init(args=None)
     try:
         counts = replay(args.bag, args.rate, args.loop, args.mute, args.wait_subscribers_s, not args.no_clock, args.topics,
-                        drops=args.drop, seed=args.seed)
+                        drops=args.drop, seed=args.seed, remaps=args.remap)
         logger.info("done: %d published, %d muted, %d dropped, %d loop(s)", counts["published"], counts["muted"],
                     counts["dropped"], counts["loops"])
         if args.report is not None:

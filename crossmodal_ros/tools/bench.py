@@ -20,6 +20,7 @@ Measures, on the machine it runs on:
 Writes JSON (``cycle[variant]["<agents>"]["N=<n>"]``, ``dds``, ``rss_growth_pct``, ``train``,
 ``machine``), a Markdown table beside it (``.md``) and a PNG of latency vs agents (``.png``).
 Weights do not change the cost: variants without a checkpoint are built with random weights.
+A ``--bag`` whose topics have other names is read with ``--remap FROM:=TO`` (``core.remapping``).
 """
 
 from __future__ import annotations
@@ -38,8 +39,9 @@ from pathlib import Path
 
 import numpy as np
 
-from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS, LIDAR, TRACKS
+from crossmodal_ros.core.input_kinds import CAMERA, CAMERA_INFO, DEFAULT_TOPICS, LIDAR, ODOMETRY, SEMANTIC, TRACKS
 from crossmodal_ros.core.percentiles import latency_summary_ms
+from crossmodal_ros.core.remapping import REMAP_HELP, node_topic, parse_input_remaps
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.offline.workloads import densify_cloud, replicate_tracks
 from crossmodal_ros.sim.cached_recording import BENCH_SEED, CACHED_DURATION_S, cached_recording
@@ -75,17 +77,21 @@ def cpu_s() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def load_messages(bag: Path, seconds: float | None = None) -> list[tuple[str, object]]:
-    """[(topic, message)] in log-time order (rosbags objects)."""
+def load_messages(bag: Path, seconds: float | None = None, remaps: dict[str, str] | None = None
+                  ) -> list[tuple[str, object]]:
+    """[(topic, message)] in log-time order (rosbags objects), topics named as the node reads them
+    under ``remaps`` (``core.remapping``: node topic -> recording topic)."""
     from rosbags.highlevel import AnyReader
 
     out = []
     with AnyReader([Path(bag)]) as reader:
+        names = {c.topic: node_topic(remaps or {}, c.topic) for c in reader.connections}
+        conns = [c for c in reader.connections if names[c.topic] is not None]
         t0 = reader.start_time
-        for conn, t_ns, raw in reader.messages():
+        for conn, t_ns, raw in reader.messages(connections=conns):
             if seconds is not None and (t_ns - t0) / NS_PER_S > seconds:
                 break
-            out.append((conn.topic, reader.deserialize(raw, conn.msgtype)))
+            out.append((names[conn.topic], reader.deserialize(raw, conn.msgtype)))
     return out
 
 
@@ -160,20 +166,19 @@ def run_cycles(messages, variant: str, predictor, inputs_cfg, agents: int, cycle
     from crossmodal_ros.core.predicted_objects import cycle_predicted_objects, predicted_objects_cdr
 
     config = NodeConfig()
-    tp = config.topics
+    tp = DEFAULT_TOPICS
     inputs_cfg = dataclasses.replace(inputs_cfg, max_agents=max(inputs_cfg.max_agents, agents))
     engine = PredictionEngine(config, TimedPredictor(predictor), inputs_cfg)
     mute_lidar = variant == "rgb"
-    handlers = {tp.lidar_points: engine.on_cloud, tp.camera_image: engine.on_image,
-                tp.camera_info: engine.on_camera_info, tp.camera_semantic: engine.on_semantic,
-                tp.odometry: engine.on_odometry}
+    handlers = {tp[LIDAR]: engine.on_cloud, tp[CAMERA]: engine.on_image, tp[CAMERA_INFO]: engine.on_camera_info,
+                tp[SEMANTIC]: engine.on_semantic, tp[ODOMETRY]: engine.on_odometry}
     totals, stages_acc, agents_seen, branches, backends = [], {}, [], {}, {}
     decode_ms = 0.0
     done = 0
     cpu0 = None
     wall0 = None
     for topic, msg in messages:
-        if topic == tp.tracked_objects:
+        if topic == tp[TRACKS]:
             t0 = time.perf_counter()
             result = engine.on_tracks(msg)
             t_tracks = (time.perf_counter() - t0) * 1e3
@@ -221,7 +226,7 @@ def run_cycles(messages, variant: str, predictor, inputs_cfg, agents: int, cycle
                 break
             continue
         h = handlers.get(topic)
-        if h is None or (mute_lidar and topic == tp.lidar_points):
+        if h is None or (mute_lidar and topic == tp[LIDAR]):
             continue
         t0 = time.perf_counter()
         h(msg)
@@ -245,7 +250,7 @@ def cycle_benchmark(args, checkpoints: dict[str, Path], log) -> dict:
     import torch
 
     torch.set_num_threads(args.threads)
-    base = load_messages(args.bag, args.seconds)
+    base = load_messages(args.bag, args.seconds, args.remaps)
     tp_tracks, tp_lidar = DEFAULT_TOPICS[TRACKS], DEFAULT_TOPICS[LIDAR]
     log(f"recording {args.bag}: {len(base)} messages, {agents_per_message(base, tp_tracks):.1f} agents per tracks "
         f"message; clouds densified to {args.cloud_points} points")
@@ -369,7 +374,8 @@ def dds_benchmark(args, checkpoint: Path | None, out_json: Path, log) -> dict:
     cmd = [sys.executable, "-m", "crossmodal_ros.ros.bench_dds", "--out", str(out_json),
            "--bag", str(args.bag), "--agents", str(args.dds_agents), "--seconds", str(args.dds_seconds),
            "--cloud-mb", str(args.dds_cloud_mb), "--rss-minutes", str(args.rss_minutes),
-           "--rss-rate", str(args.rss_rate), "--threads", str(args.threads)]
+           "--rss-rate", str(args.rss_rate), "--threads", str(args.threads),
+           *[f"--remap={spec}" for spec in args.remap]]
     if checkpoint is not None:
         cmd += ["--checkpoint", str(checkpoint)]
     if args.skip_rss:
@@ -459,6 +465,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"recording (default: the {CACHED_DURATION_S:g} s synthetic one of seed {BENCH_SEED}, "
                         "generated once into .cache/)")
     p.add_argument("--seconds", type=float, default=None, help="use only the first SECONDS of the recording")
+    p.add_argument("--remap", action="append", default=[], metavar="FROM:=TO", help=REMAP_HELP)
     p.add_argument("--cycles", type=int, default=150, help="measured cycles per configuration")
     p.add_argument("--warmup", type=int, default=12,
                    help="cycles before measuring (the first 5 have no full window; 12 at 10 Hz outlast the 1 s "
@@ -496,6 +503,11 @@ def main(argv: list[str] | None = None) -> int:
             if flag not in given:
                 setattr(args, flag[2:].replace("-", "_"), value)
     args.skip_rss = "rss" in args.skip
+    try:
+        args.remaps = parse_input_remaps(args.remap)
+    except ValueError as err:
+        print(f"crossmodal-bench: error: {err}", file=sys.stderr)
+        return 2
     if args.train_steps < 1 and "train" not in args.skip:
         print("crossmodal-bench: error: --train-steps must be >= 1 (use --skip train to leave training out)",
               file=sys.stderr)

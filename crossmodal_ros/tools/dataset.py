@@ -2,6 +2,7 @@
 
     crossmodal-dataset build BAG... --out DIR [--stride-s 0.4] [--config inputs.yaml]
                        [--set key=value ...] [--modalities bev,frontal] [--workers N] [--overwrite]
+                       [--remap /sensing/lidar/points:=/my/points ...]
     crossmodal-dataset generate --split {train,val,test} --recordings N --out DIR [--duration-s S]
                        [--seed-base SEED] [--workers 2] [--keep-bags] [--config inputs.yaml] [--set k=v]
     crossmodal-dataset info DIR
@@ -11,6 +12,7 @@ Each BAG is a rosbag2 directory (or .mcap/.db3 file) with ``ground_truth.npz`` a
 ``generate`` runs the simulator and writes the samples directly (``sim.generation``: same readers,
 windows and rasterisation as ``build``; no bags unless --keep-bags); it resumes where a previous
 run stopped (finished recordings are skipped). Default seeds: ``sim.generation.CORPUS_SEED_BASE``.
+A recording whose topics have other names is read with ``--remap`` (``core.remapping``).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import sys
 
 from crossmodal_ros.core.config_loading import ConfigError, apply_overrides, config_from_dict, load_yaml_config
 from crossmodal_ros.core.model_inputs import InputsConfig
+from crossmodal_ros.core.remapping import REMAP_HELP, parse_input_remaps
 
 LOG = logging.getLogger("crossmodal_ros.tools.dataset")
 
@@ -60,6 +63,7 @@ def main(argv=None) -> int:
     b.add_argument("--shard-size", type=int, default=256)
     b.add_argument("--no-progress", action="store_true")
     b.add_argument("--overwrite", action="store_true", help="replace a dataset already in --out")
+    b.add_argument("--remap", action="append", default=[], metavar="FROM:=TO", help=REMAP_HELP)
     g = sub.add_parser("generate", help="simulate recordings and write their samples directly")
     g.add_argument("--split", required=True, choices=("train", "val", "test"))
     g.add_argument("--recordings", type=int, required=True, help="number of recordings (seeds)")
@@ -108,9 +112,10 @@ def main(argv=None) -> int:
     try:
         config = _config(args)
         modalities = tuple(m for m in args.modalities.split(",") if m)
+        remaps = parse_input_remaps(args.remap)
         desc = build_dataset(args.bags, args.out, config, stride_s=args.stride_s, modalities=modalities,
                              shard_size=args.shard_size, workers=args.workers, progress=not args.no_progress,
-                             overwrite=args.overwrite)
+                             overwrite=args.overwrite, remaps=remaps)
     except (ConfigError, FlowMethodUnavailable, FileNotFoundError, FileExistsError, ValueError) as err:
         print(f"crossmodal-dataset: {err}", file=sys.stderr)
         return 2

@@ -4,7 +4,9 @@ Deterministic (``offline.bag_run``): predictions (markers + branch + diagnostics
 that Foxglove/RViz can open, and a summary JSON (see ``core.run_summary``) is written beside it.
 With ground truth, the summary's ``metrics`` score the model and the baselines (constant velocity,
 Kalman CV and CTRV, lane following where a ``lane_graph.json`` is beside the bag) on the same
-cycles and agents (``metrics.run_scoring``); they are printed as Markdown tables too.
+cycles and agents (``metrics.run_scoring``); they are printed as Markdown tables too. A recording
+whose topics have other names is read with ``--remap FROM:=TO`` (``core.remapping``: as the
+node's ``--ros-args -r``); ``--mute`` names the node's topics.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from pathlib import Path
 from crossmodal_ros.core.config_loading import ConfigError
 from crossmodal_ros.core.muting import parse_mute
 from crossmodal_ros.core.node_config import node_config_from_params_file
+from crossmodal_ros.core.remapping import REMAP_HELP, parse_input_remaps
 from crossmodal_ros.inference.predictor_loading import PredictorLoadError
 from crossmodal_ros.metrics.tables import results_to_markdown
 from crossmodal_ros.offline.bag_run import DEFAULT_BASELINES, find_ground_truth, run_bag
@@ -29,7 +32,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="crossmodal-predict-bag", description=__doc__.splitlines()[0])
     p.add_argument("bag", type=Path, help="input rosbag2 folder")
     p.add_argument("--out", type=Path, required=True, help="output bag folder for markers/branch/diagnostics (must not exist)")
-    p.add_argument("--mute", action="append", default=[], metavar="TOPIC[@START-END]", help="as crossmodal-replay")
+    p.add_argument("--mute", action="append", default=[], metavar="TOPIC[@START-END]",
+                   help="as crossmodal-replay (the node's topic, after --remap)")
+    p.add_argument("--remap", action="append", default=[], metavar="FROM:=TO", help=REMAP_HELP)
     p.add_argument("--summary-json", type=Path, help="write the run summary here (default OUT/../<out>_summary.json)")
     p.add_argument("--params-file", type=Path, help="the node's ros__parameters YAML")
     p.add_argument("--checkpoint", help="model.checkpoint override ('constant_velocity' for none)")
@@ -44,6 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="[crossmodal-predict-bag] %(message)s")
     try:
         mutes = [parse_mute(m) for m in args.mute]
+        remaps = parse_input_remaps(args.remap)
         overrides = {"model.checkpoint": args.checkpoint} if args.checkpoint else {}
         config = node_config_from_params_file(args.params_file, overrides)
         if args.out.exists():
@@ -51,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
         if not args.bag.exists():
             raise ConfigError(f"bag {args.bag} does not exist")
         truth = args.ground_truth or find_ground_truth(args.bag)
-        run = run_bag(args.bag, config, mutes, args.out, truth, baselines=tuple(args.baselines))
+        run = run_bag(args.bag, config, mutes, args.out, truth, baselines=tuple(args.baselines), remaps=remaps)
     except (ConfigError, PredictorLoadError, ValueError) as err:
         logger.error("%s", err)
         return 2

@@ -156,6 +156,21 @@ def test_read_bag_converts_and_mutes(bag):
     assert set(kinds) == set(INPUT_KINDS)
 
 
+
+def test_read_bag_reads_a_renamed_input_through_a_remap_and_mutes_it_by_the_nodes_name(bag, tmp_path):
+    from renamed_bags import write_renamed_bag
+
+    lidar = DEFAULT_TOPICS["lidar"]
+    renamed = write_renamed_bag(bag, tmp_path / "renamed", {lidar: "/my/points"})
+    stats = ReadStats()
+    list(read_bag(renamed, stats=stats))
+    assert stats.yielded["lidar"] == 0 and stats.yielded["tracks"] == 81  # /my/points is no input
+    stats = ReadStats()
+    list(read_bag(renamed, {lidar: "/my/points"}, mute=(MuteWindow(lidar, 2.0, 4.0),), stats=stats))
+    assert stats.yielded["lidar"] == 61 and stats.muted["lidar"] == 20 and stats.yielded["tracks"] == 81
+    with pytest.raises(ValueError, match="not an input of the node"):
+        list(read_bag(renamed, {"/my/points": lidar}))
+
 def test_ground_truth_interpolation_and_targets(bag):
     gt = GroundTruth.load(bag / "ground_truth.npz")
     assert gt.agent_for_track(101, 2 * NS) == 1 and gt.agent_for_track(555, 2 * NS) == -1

@@ -57,3 +57,34 @@ def test_predict_bag_is_deterministic(tiny_bag, tmp_path):
         s["problems"].pop("cycle_overrun", None)  # wall-clock budget: the one non-deterministic report
         outs.append(s)
     assert outs[0] == outs[1]
+
+
+def test_a_recording_on_other_topics_is_read_with_remap(tiny_bag, tmp_path):
+    from renamed_bags import write_renamed_bag
+
+    from crossmodal_ros.offline.bag_run import find_ground_truth
+
+    renamed = write_renamed_bag(tiny_bag, tmp_path / "renamed", {DEFAULT_TOPICS["lidar"]: "/my/points",
+                                                                 DEFAULT_TOPICS["tracks"]: "/my/objects"})
+    truth = str(find_ground_truth(tiny_bag))
+    common = ["--checkpoint", "constant_velocity", "--ground-truth", truth, "--mute", f"{DEFAULT_TOPICS['lidar']}@2-3.5"]
+    summaries = []
+    for i, (bag, extra) in enumerate([(tiny_bag, []), (renamed, ["--remap", f"{DEFAULT_TOPICS['lidar']}:=/my/points",
+                                                                 "--remap", f"{DEFAULT_TOPICS['tracks']}:=/my/objects"])]):
+        path = tmp_path / f"s{i}.json"
+        assert main([str(bag), "--out", str(tmp_path / f"o{i}"), "--summary-json", str(path), *common, *extra]) == 0
+        s = json.loads(path.read_text())
+        s.pop("latency_ms")
+        s["problems"].pop("cycle_overrun", None)
+        summaries.append(s)
+    assert summaries[0] == summaries[1] and summaries[0]["cycles"] == 60  # --mute names the node's topic
+    # without --remap the renamed recording has no tracks for the node: no cycle at all
+    assert main([str(renamed), "--out", str(tmp_path / "o2"), "--summary-json", str(tmp_path / "s2.json"),
+                 *common]) == 0
+    assert json.loads((tmp_path / "s2.json").read_text())["cycles"] == 0
+
+
+def test_a_remap_of_no_input_is_refused(tiny_bag, tmp_path, caplog):
+    assert main([str(tiny_bag), "--out", str(tmp_path / "o"), "--checkpoint", "constant_velocity",
+                 "--remap", "/sensing/lidar/point:=/my/points"]) == 2
+    assert "/sensing/lidar/point: not an input of the node" in caplog.text
