@@ -17,6 +17,7 @@
       diagnostics_period_s: 0.5
     health:
       lidar_timeout_s: 0.45
+      lidar_degraded_timeout_s: 1.6
       camera_timeout_s: 0.45
       semantic_timeout_s: 0.5
       tracks_timeout_s: 0.5

@@ -148,7 +148,8 @@ class PredictionEngine:
         )
         h = config.health
         self.health = HealthMonitor(self._timeouts(config), startup_grace_s=h.startup_grace_s,
-                                    stats_window_s=h.stats_window_s)
+                                    stats_window_s=h.stats_window_s,
+                                    degraded_timeouts_s={LIDAR: h.lidar_degraded_timeout_s})
         self.selector = self._new_selector()
         self.problems: dict[str, Problem] = {}
         self.read_tracks = TRACK_READERS[config.inputs.tracked_objects_type]
@@ -186,7 +187,8 @@ class PredictionEngine:
         """Take the parameters that may change at run time (``RUNTIME_PARAMETERS``: timeouts,
         start-up grace, hysteresis, dwell, markers, diagnostics period) from ``config``."""
         self.config = config
-        self.health.set_timeouts(self._timeouts(config), config.health.startup_grace_s)
+        self.health.set_timeouts(self._timeouts(config), config.health.startup_grace_s,
+                                 {LIDAR: config.health.lidar_degraded_timeout_s})
         self.selector.hysteresis_ns = int(config.branch.hysteresis_s * NS)
         self.selector.min_dwell_ns = int(config.branch.min_dwell_s * NS)
 

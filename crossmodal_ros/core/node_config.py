@@ -44,6 +44,7 @@ class CycleConfig:
 @dataclass(frozen=True)
 class HealthConfig:
     lidar_timeout_s: float = 0.45
+    lidar_degraded_timeout_s: float = 1.6
     camera_timeout_s: float = 0.45
     semantic_timeout_s: float = 0.5
     tracks_timeout_s: float = 0.5
@@ -134,8 +135,14 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
     "cycle.torch_threads": "torch intra-op threads inside the executor (>= 1).",
     "cycle.diagnostics_period_s": "Publish /diagnostics at most this often, seconds (0 = every cycle); "
                                   "always at once on a branch change.",
-    "health.lidar_timeout_s": "LiDAR is STALE (its branch is dropped) when no cloud arrived within this many seconds; "
-                              "0.45 = one 0.4 s model step plus margin: the newest step has no sweep.",
+    "health.lidar_timeout_s": "LiDAR is STALE (its branch is dropped) when no cloud arrived within this many seconds "
+                              "while it delivers its sweeps (0.45 = one 0.4 s model step plus margin: a real dropout "
+                              "fails over within 0.6 s).",
+    "health.lidar_degraded_timeout_s": "While the LiDAR loses more than 20 % of its sweeps (DEGRADED), it is STALE only "
+                                       "after this many seconds without one: 1.6 = the window's observed span, within "
+                                       "which a single sweep still gives the model its top-down map (0 = always "
+                                       "health.lidar_timeout_s). A healthy LiDAR that stops still fails over after "
+                                       "health.lidar_timeout_s.",
     "health.camera_timeout_s": "Camera is STALE when no image arrived within this many seconds (as the LiDAR's).",
     "health.semantic_timeout_s": "Semantic labels are STALE after this many seconds.",
     "health.tracks_timeout_s": "Tracks are STALE after this many seconds (timer mode).",
@@ -232,6 +239,7 @@ def validate(config: NodeConfig) -> NodeConfig:
     need(config.cycle.trigger in ("tracks", "timer"), "cycle.trigger", "must be 'tracks' or 'timer'")
     need(config.cycle.torch_threads >= 1, "cycle.torch_threads", "must be >= 1")
     need(config.cycle.diagnostics_period_s >= 0, "cycle.diagnostics_period_s", "must be >= 0")
+    need(config.health.lidar_degraded_timeout_s >= 0, "health.lidar_degraded_timeout_s", "must be >= 0")
     need(config.health.min_points >= 0, "health.min_points", "must be >= 0")
     need(0.0 <= config.health.max_nonfinite_fraction <= 1.0, "health.max_nonfinite_fraction", "must be in [0, 1]")
     need(config.branch.hysteresis_s >= 0, "branch.hysteresis_s", "must be >= 0")

@@ -32,7 +32,7 @@ from crossmodal_ros.core.node_config import (
 
 #: Parameters applied at run time (the rest are read-only after start-up).
 RUNTIME_PARAMETERS = frozenset({
-    "health.lidar_timeout_s", "health.camera_timeout_s", "health.semantic_timeout_s", "health.tracks_timeout_s",
+    "health.lidar_timeout_s", "health.lidar_degraded_timeout_s", "health.camera_timeout_s", "health.semantic_timeout_s", "health.tracks_timeout_s",
     "health.odometry_timeout_s", "health.startup_grace_s", "branch.hysteresis_s", "branch.min_dwell_s",
     "markers.lifetime_s", "markers.line_width_m", "markers.height_m", "markers.max_modes", "markers.text",
     "cycle.diagnostics_period_s",

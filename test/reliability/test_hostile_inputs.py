@@ -421,3 +421,47 @@ def test_no_overrun_within_the_budget():
     for i in range(3):
         step(engine, i)
     assert engine.overruns == 0 and "cycle_overrun" not in engine.problems
+
+
+# ---------------------------------------------------------------- a lossy LiDAR (issue 15)
+#: Sweeps kept out of every 12 (10 Hz): three (75 % lost), with gaps of 0.3, 0.7 and 0.2 s. Irregular, as
+#: transport loss is (a regular one-in-three loss would look like a healthy 3.3 Hz LiDAR).
+BURSTY_LOSS = (True, False, False, True, False, False, False, False, False, False, True, False)
+
+
+def lossy_steps(engine: PredictionEngine, first: int, last: int, keep) -> list:
+    """Healthy steps ``first..last-1``; the cloud only where ``keep(i)``. Returns the cycles."""
+    return [step(engine, i, skip=() if keep(i) else ("lidar",)) for i in range(first, last)]
+
+
+def test_a_lidar_losing_most_sweeps_in_bursts_keeps_its_branch():
+    """A LiDAR that delivers one sweep in four, with gaps up to 0.7 s (a loaded machine with a
+    default-configured publisher), is DEGRADED, not dead: once its loss shows in the receive
+    statistics (``health.stats_window_s``, 5 s) every cycle stays ``lidar`` and every window still
+    has a sweep for the top-down map. (The first long gap of a LiDAR that was healthy until then
+    cannot be told from a dropout, so that one may still fail over.)"""
+    engine = healthy()
+    keep = lambda i: BURSTY_LOSS[i % len(BURSTY_LOSS)]  # noqa: E731
+    lossy_steps(engine, INJECT_STEP + 1, INJECT_STEP + 51, keep)
+    results = lossy_steps(engine, INJECT_STEP + 51, INJECT_STEP + 151, keep)
+    assert [r.decision.branch for r in results] == ["lidar"] * 100
+    assert all(r.health["lidar"].state == DEGRADED for r in results)
+    assert all(any(c is not None for c in engine.pipeline.window(r.stamp_ns).clouds) for r in results[-12:])
+
+
+def test_a_healthy_lidar_that_stops_fails_over_after_its_timeout():
+    engine = healthy()
+    results = lossy_steps(engine, INJECT_STEP + 1, INJECT_STEP + 60, lambda i: i < INJECT_STEP + 30)
+    first_down = next(r for r in results if r.decision.branch != "lidar")
+    assert (first_down.stamp_ns - stamp(INJECT_STEP + 29)) / NS == pytest.approx(0.5)  # > 0.45 s
+
+
+def test_a_lossy_lidar_that_stops_fails_over_when_the_window_has_no_sweep():
+    """While DEGRADED the timeout is ``health.lidar_degraded_timeout_s`` (1.6 s, the window's span)."""
+    engine = healthy()
+    keep = lambda i: BURSTY_LOSS[i % len(BURSTY_LOSS)] and i < INJECT_STEP + 70  # noqa: E731
+    results = lossy_steps(engine, INJECT_STEP + 1, INJECT_STEP + 100, keep)
+    last_cloud = max(i for i in range(INJECT_STEP + 1, INJECT_STEP + 70) if keep(i))
+    first_down = next(r for r in results if r.stamp_ns > stamp(INJECT_STEP + 60) and r.decision.branch != "lidar")
+    assert (first_down.stamp_ns - stamp(last_cloud)) / NS == pytest.approx(1.7)
+    assert "while losing" in first_down.health["lidar"].reason
