@@ -23,6 +23,10 @@ OK, DEGRADED, STALE, INVALID, STARTING = "OK", "DEGRADED", "STALE", "INVALID", "
 USABLE = (OK, DEGRADED, STARTING)
 #: Estimated loss above which a usable input is reported DEGRADED.
 DEGRADED_LOSS_FRACTION = 0.2
+#: Messages in the stats window below which an input's loss is not known yet (its first second
+#: at 10 Hz, or just after a long gap): a gap is then judged with its degraded timeout, since a
+#: sensor that loses messages cannot yet be told from one that has stopped.
+MIN_MESSAGES_FOR_LOSS = 10
 
 
 @dataclass(frozen=True)
@@ -81,6 +85,9 @@ class InputState:
     verdict_stamp_ns: int | None = None
     stats: ReceiveStats = field(default_factory=ReceiveStats)
     recent_stamps_ns: deque = field(default_factory=lambda: deque(maxlen=512), repr=False)
+    #: Stamps of every message that arrived, good or bad: the receive statistics are about delivery
+    #: (a burst of bad clouds is INVALID, not lost).
+    delivered_stamps_ns: deque = field(default_factory=lambda: deque(maxlen=512), repr=False)
     #: (stamp, reason) of recent messages that failed a check, for judging a cycle by stamps.
     recent_invalid: deque = field(default_factory=lambda: deque(maxlen=128), repr=False)
 
@@ -141,6 +148,7 @@ class HealthMonitor:
             return
         if s.last_stamp_ns is None or stamp_ns > s.last_stamp_ns:
             s.recent_stamps_ns.append(stamp_ns)
+            s.delivered_stamps_ns.append(stamp_ns)
         s.last_stamp_ns = stamp_ns
         s.last_ok_stamp_ns = stamp_ns
         s.state, s.reason = OK, ""
@@ -157,6 +165,7 @@ class HealthMonitor:
         s.invalid += 1
         if stamp_ns is not None and (s.last_stamp_ns is None or stamp_ns > s.last_stamp_ns):
             s.last_stamp_ns = stamp_ns
+            s.delivered_stamps_ns.append(stamp_ns)
         s.state, s.reason = INVALID, reason
         s.verdict, s.verdict_reason = INVALID, reason
         s.verdict_stamp_ns = stamp_ns
@@ -167,8 +176,9 @@ class HealthMonitor:
         """Apply timeouts at ``now_ns``: an input with no message within its timeout is STALE
         (an INVALID input stays INVALID while bad messages keep arriving); an OK input that
         loses more than ``DEGRADED_LOSS_FRACTION`` of its messages is DEGRADED (still usable) and
-        is judged by its ``degraded_timeout_s``; an input without a first message is STARTING
-        during the start-up grace. The loss is estimated from the stamps up to the newest
+        is judged by its ``degraded_timeout_s``, as is one with fewer than ``MIN_MESSAGES_FOR_LOSS``
+        messages in the stats window; an input without a first message is STARTING during the
+        start-up grace. The loss is estimated from the stamps up to the newest
         message, so the current gap itself never makes a healthy input DEGRADED."""
         in_grace = self.start_ns is not None and now_ns - self.start_ns <= self.startup_grace_ns
         for s in self.inputs.values():
@@ -184,7 +194,7 @@ class HealthMonitor:
                 bad = (ok_last if ok_last is not None else now_ns, s.verdict_reason)
             last = max(t for t in (ok_last, bad[0] if bad else None) if t is not None) \
                 if (ok_last is not None or bad is not None) else None
-            s.stats = receive_stats(s.recent_stamps_ns, now_ns, self.stats_window_s)
+            s.stats = receive_stats(s.delivered_stamps_ns, now_ns, self.stats_window_s)
             if last is None:
                 s.age_s = None
                 if in_grace:
@@ -195,11 +205,14 @@ class HealthMonitor:
                 continue
             s.age_s = (now_ns - last) / NS
             lossy = s.stats.loss > DEGRADED_LOSS_FRACTION
-            timeout_s = max(s.timeout_s, s.degraded_timeout_s) if lossy else s.timeout_s
+            unknown = s.stats.received < MIN_MESSAGES_FOR_LOSS
+            timeout_s = max(s.timeout_s, s.degraded_timeout_s) if lossy or unknown else s.timeout_s
             if s.age_s > timeout_s:
                 s.state = STALE
-                s.reason = (f"no message for {s.age_s:.2f} s (timeout {timeout_s:.2f} s"
-                            + (f" while losing {100 * s.stats.loss:.0f}% of messages)" if lossy else ")"))
+                why = (f" while losing {100 * s.stats.loss:.0f}% of messages" if lossy else
+                       f", {s.stats.received} messages too few to know its loss" if unknown and timeout_s > s.timeout_s
+                       else "")
+                s.reason = f"no message for {s.age_s:.2f} s (timeout {timeout_s:.2f} s{why})"
             elif bad is not None:
                 s.state, s.reason = INVALID, bad[1]
             elif lossy:

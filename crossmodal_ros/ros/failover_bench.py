@@ -260,7 +260,10 @@ def summarise(observed: Observed, replay_counts: dict, start_ns: int, mutes: lis
         before = [s for s in sent if s < w.start_s]
         down = next((t for t, b in stamped if t >= w.start_s and b != "lidar"), None)
         back = next((t for t, b in stamped if down is not None and t > down and b == "lidar"), None)
-        delays.append({"mute": m, "last_cloud_s": before[-1] if before else None,
+        # the node's own view of the LiDAR just before the mute: OK (0.45 s timeout) or DEGRADED (1.6 s)
+        at_mute = next((d["input lidar"].get("state") for t, d in reversed(diag)
+                        if "input lidar" in d and (t - start_ns) / NS_PER_S < w.start_s), None)
+        delays.append({"mute": m, "lidar_state_at_mute": at_mute, "last_cloud_s": before[-1] if before else None,
                        "first_down_s": down, "failover_delay_s": round(down - before[-1], 3) if down and before else None,
                        "back_s": back, "back_after_end_s": round(back - w.end_s, 3) if back and w.end_s else None})
     last_lidar = next((d["input lidar"] for _, d in reversed(diag) if "input lidar" in d), {})

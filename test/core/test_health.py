@@ -132,3 +132,20 @@ def test_a_bad_message_stamped_after_the_cycle_does_not_fail_that_cycle():
     assert h.evaluate(int(1.6 * NS))["lidar"].state == OK
     s = h.evaluate(int(2.1 * NS))["lidar"]
     assert (s.state, s.reason) == (INVALID, "only 300 finite points (minimum 500)")
+
+
+def test_a_gap_before_the_loss_is_known_gets_the_degraded_timeout():
+    """In its first second (fewer than MIN_MESSAGES_FOR_LOSS messages) a LiDAR's loss is unknown:
+    a loaded start-up's first gap is not a dropout yet."""
+    from crossmodal_ros.core.health import MIN_MESSAGES_FOR_LOSS
+
+    h = HealthMonitor({"lidar": 0.45}, degraded_timeouts_s={"lidar": 1.6})
+    for k in range(MIN_MESSAGES_FOR_LOSS - 1):
+        h.message_ok("lidar", k * NS // 10)
+    last = (MIN_MESSAGES_FOR_LOSS - 2) * NS // 10
+    assert h.evaluate(last + NS)["lidar"].state == "OK"  # 1.0 s gap, 9 messages so far
+    s = h.evaluate(last + int(1.7 * NS))["lidar"]
+    assert s.state == STALE and s.reason == "no message for 1.70 s (timeout 1.60 s, 9 messages too few to know its loss)"
+    plain = HealthMonitor({"lidar": 0.45})  # no degraded timeout configured: as before
+    plain.message_ok("lidar", 0)
+    assert plain.evaluate(int(0.5 * NS))["lidar"].state == STALE
