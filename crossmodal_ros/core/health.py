@@ -21,8 +21,9 @@ from crossmodal_ros.core.types import CameraImage, CameraIntrinsics, PointCloud
 OK, DEGRADED, STALE, INVALID, STARTING = "OK", "DEGRADED", "STALE", "INVALID", "STARTING"
 #: States in which an input can serve its branch.
 USABLE = (OK, DEGRADED, STARTING)
-#: Estimated loss above which a usable input is reported DEGRADED.
-DEGRADED_LOSS_FRACTION = 0.2
+#: Estimated loss above which a usable input is reported DEGRADED (and judged by its degraded
+#: timeout): three sweeps of a 10 Hz LiDAR in 5 s. A healthy sensor loses none.
+DEGRADED_LOSS_FRACTION = 0.05
 #: Messages in the stats window below which an input's loss is not known yet (its first second
 #: at 10 Hz, or just after a long gap): a gap is then judged with its degraded timeout, since a
 #: sensor that loses messages cannot yet be told from one that has stopped.
@@ -35,8 +36,9 @@ class ReceiveStats:
 
     ``rate_hz``: messages per second of stamp time; ``largest_gap_s``: the longest interval
     without a message, including the one up to now; ``period_s``: the observed period (the
-    10th percentile of stamp differences, so lost messages do not lengthen it); ``loss``:
-    1 - received / expected at that period (0 when fewer than 3 messages)."""
+    10th percentile of stamp differences, so lost messages do not lengthen it); ``loss``: the
+    share of messages missing between the received ones at that period, each interval rounded to
+    whole periods (0 when fewer than 3 messages)."""
 
     received: int = 0
     rate_hz: float = 0.0
@@ -59,9 +61,10 @@ def receive_stats(stamps_ns, now_ns: int, window_s: float) -> ReceiveStats:
     diffs = diffs[diffs > 0]
     period = float(np.percentile(diffs, 10)) if len(diffs) else 0.0
     span = (t[-1] - t[0]) / NS
-    expected = span / period + 1.0 if period > 0 else float(len(t))
+    # messages missing inside each interval, rounded: stamp jitter within half a period is no loss
+    missed = float(np.maximum(np.rint(diffs / period) - 1.0, 0.0).sum()) if period > 0 else 0.0
     return ReceiveStats(len(t), (len(t) - 1) / span if span > 0 else 0.0, largest, period,
-                        max(0.0, 1.0 - len(t) / expected))
+                        missed / (len(t) + missed))
 
 
 @dataclass

@@ -138,7 +138,7 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
     "health.lidar_timeout_s": "LiDAR is STALE (its branch is dropped) when no cloud arrived within this many seconds "
                               "while it delivers its sweeps (0.45 = one 0.4 s model step plus margin: a real dropout "
                               "fails over within 0.6 s).",
-    "health.lidar_degraded_timeout_s": "While the LiDAR loses more than 20 % of its sweeps (DEGRADED), it is STALE only "
+    "health.lidar_degraded_timeout_s": "While the LiDAR loses more than 5 % of its sweeps (DEGRADED), it is STALE only "
                                        "after this many seconds without one: 1.6 = the window's observed span, within "
                                        "which a single sweep still gives the model its top-down map (0 = always "
                                        "health.lidar_timeout_s). A healthy LiDAR that stops still fails over after "
