@@ -71,6 +71,16 @@ def test_receive_stats_of_a_stream_that_lost_every_third_message():
     assert s.rate_hz == pytest.approx(20 / 3.0)
 
 
+def test_stamp_jitter_is_not_loss_but_a_missing_message_is():
+    from crossmodal_ros.core.health import receive_stats
+
+    jitter = [0, 12, -9, 5, -14, 8, 0, -6, 13, -11, 4] * 3  # ms around a 10 Hz grid
+    stamps = [k * NS // 10 + j * NS // 1000 for k, j in enumerate(jitter[:31])]
+    assert receive_stats(stamps, now_ns=stamps[-1], window_s=5.0).loss == 0.0
+    del stamps[15]  # one sweep lost: 1 of 31
+    assert receive_stats(stamps, now_ns=stamps[-1], window_s=5.0).loss == pytest.approx(1 / 31)
+
+
 def test_lossy_but_recent_input_is_degraded_and_still_usable():
     from crossmodal_ros.core.health import DEGRADED
 
