@@ -36,7 +36,8 @@ class ReceiveStats:
 
     ``rate_hz``: messages per second of stamp time; ``largest_gap_s``: the longest interval
     without a message, including the one up to now; ``period_s``: the observed period (the
-    10th percentile of stamp differences, so lost messages do not lengthen it); ``loss``: the
+    median of the stamp differences below 1.5x their 10th percentile, so neither lost messages
+    nor stamp jitter change it); ``loss``: the
     share of messages missing between the received ones at that period, each interval rounded to
     whole periods (0 when fewer than 3 messages)."""
 
@@ -59,7 +60,10 @@ def receive_stats(stamps_ns, now_ns: int, window_s: float) -> ReceiveStats:
         return ReceiveStats(len(t), len(t) / window_s, largest)
     diffs = np.diff(t) / NS
     diffs = diffs[diffs > 0]
-    period = float(np.percentile(diffs, 10)) if len(diffs) else 0.0
+    period = 0.0
+    if len(diffs):  # the median of the one-period intervals: robust to loss (p10) and to jitter (median)
+        p10 = float(np.percentile(diffs, 10))
+        period = float(np.median(diffs[diffs < 1.5 * p10])) if (diffs < 1.5 * p10).any() else p10
     span = (t[-1] - t[0]) / NS
     # messages missing inside each interval, rounded: stamp jitter within half a period is no loss
     missed = float(np.maximum(np.rint(diffs / period) - 1.0, 0.0).sum()) if period > 0 else 0.0
