@@ -61,6 +61,11 @@ class TrainConfig:
     # horizon; weight ``mode_score_weight``.
     mode_candidates: int = 6
     mode_score_weight: float = 1.0
+    # Per-class weight of every loss term (AGENT_CLASSES order: car, truck, bus, pedestrian,
+    # cyclist, unknown; empty = 1 for all). Pedestrians' errors are a few decimetres in a loss
+    # dominated by cars' metres; weights ~ 1 / the class's Kalman-CV FDE make each class count by
+    # its error relative to its kinematic baseline.
+    class_loss_weights: tuple[float, ...] = ()
     # Where to train: "auto" (CUDA when available, else CPU), "cpu" or "cuda". Under torchrun the
     # backend is NCCL on CUDA and gloo on the CPU. ``mixed_precision`` (CUDA only): bfloat16 autocast.
     device: str = "auto"

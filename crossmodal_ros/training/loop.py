@@ -114,7 +114,7 @@ def training_step(net: torch.nn.Module, modalities: tuple[str, ...], batch: dict
     with torch.autocast("cuda", dtype=autocast_dtype or torch.bfloat16, enabled=autocast_dtype is not None):
         outputs = net(batch, num_samples=weights.samples, zero_z=weights.zero_z > 0,
                       mode_candidates=weights.mode_candidates if weights.mode_score > 0 else 0)
-        loss, parts = total_loss(outputs, weights, modalities)
+        loss, parts = total_loss(outputs, weights, modalities, batch.get("class_ids"))
     opt.zero_grad(set_to_none=True)
     loss.backward()
     if grad_clip > 0:

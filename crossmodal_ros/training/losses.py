@@ -89,7 +89,7 @@ def mode_score_loss(logits: torch.Tensor, candidates: torch.Tensor, target: torc
 
 def _masked_mean(values: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
     m = mask.to(values.dtype)
-    return (values * m).sum() / m.sum().clamp(min=1.0)
+    return (values * m).sum() / m.sum().clamp(min=1e-6)  # m: a bool mask or per-agent weights
 
 
 @dataclass(frozen=True)
@@ -106,6 +106,7 @@ class LossWeights:
     samples: int = 10  # posterior samples per target in training (1 without the regulariser)
     mode_candidates: int = 0  # candidates the mode-probability head is trained on (0 = no head term)
     mode_score: float = 1.0
+    class_weights: tuple[float, ...] = ()  # per AGENT_CLASSES entry: each agent's terms count this much
 
     @staticmethod
     def from_config(train_cfg: TrainConfig, diversity_on: bool = True) -> "LossWeights":
@@ -116,18 +117,35 @@ class LossWeights:
                            sigma_g=train_cfg.sigma_g, cross=train_cfg.cross_weight,
                            modality=tuple(train_cfg.modality_weights), zero_z=train_cfg.zero_z_weight,
                            samples=train_cfg.train_samples if diversity_on else 1,
-                           mode_candidates=train_cfg.mode_candidates, mode_score=train_cfg.mode_score_weight)
+                           mode_candidates=train_cfg.mode_candidates, mode_score=train_cfg.mode_score_weight,
+                           class_weights=tuple(train_cfg.class_loss_weights))
 
 
-def total_loss(outputs: dict, weights: LossWeights, modalities: tuple[str, ...]) -> tuple[torch.Tensor, dict[str, float]]:
+def agent_weights(class_ids: torch.Tensor, class_weights: tuple[float, ...]) -> torch.Tensor | None:
+    """(B, K) weight of each agent's loss terms from its class (``AGENT_CLASSES`` order; ids out of
+    range get the last entry), or None without class weights."""
+    if not class_weights:
+        return None
+    table = torch.tensor(class_weights, dtype=torch.float32, device=class_ids.device)
+    return table[class_ids.clamp(0, len(class_weights) - 1)]
+
+
+def total_loss(outputs: dict, weights: LossWeights, modalities: tuple[str, ...],
+               class_ids: torch.Tensor | None = None) -> tuple[torch.Tensor, dict[str, float]]:
     """The scalar objective of :meth:`SharedCrossModalModel.forward`'s outputs and a dict of
-    its parts (floats, for logging)."""
+    its parts (floats, for logging). With ``weights.class_weights`` and the batch's ``class_ids``
+    (B, K), every term is a weighted mean over agents."""
     total = None
     parts: dict[str, float] = {}
+    aw = agent_weights(class_ids, weights.class_weights) if class_ids is not None else None
+
+    def weighted(mask: torch.Tensor) -> torch.Tensor:
+        return mask if aw is None else mask.to(aw.dtype) * aw
+
     for i, m in enumerate(modalities):
         v = outputs["views"][m]
         w_m = weights.modality[i] if i < len(weights.modality) else 1.0
-        mask = v["agent_mask"]
+        mask = weighted(v["agent_mask"])
         kl = _masked_mean(kl_standard_normal(v["mu"], v["logvar"]), mask)
         recon = _masked_mean(best_of_n(sample_errors(v["pred"], v["target"], v["step_mask"]))[0], mask)
         term = weights.kl * kl + weights.recon * recon
@@ -146,7 +164,8 @@ def total_loss(outputs: dict, weights: LossWeights, modalities: tuple[str, ...])
             parts[f"{m}/kmax"] = float(kmax.detach())
         total = w_m * term if total is None else total + w_m * term
     for name, v in outputs.get("cross", {}).items():
-        recon = _masked_mean(best_of_n(sample_errors(v["pred"], v["target"], v["step_mask"]))[0], v["agent_mask"])
+        recon = _masked_mean(best_of_n(sample_errors(v["pred"], v["target"], v["step_mask"]))[0],
+                             weighted(v["agent_mask"]))
         total = total + weights.cross * weights.recon * recon
         parts[f"cross/{name}"] = float(recon.detach())
     parts["total"] = float(total.detach())

@@ -93,3 +93,20 @@ def test_without_the_regulariser_training_is_a_plain_cvae():
     assert (with_reg.samples, with_reg.diversity) == (10, 10.0)
     assert (without.samples, without.diversity) == (1, 0.0)  # one posterior sample: no best-of-N
     assert without.zero_z == with_reg.zero_z == 1.0
+
+
+def test_class_weights_make_every_term_a_weighted_mean_over_agents():
+    b, k, n, t, zd = 1, 2, 1, 1, 2
+    target = torch.zeros(b, k, t, 2)
+    pred = torch.zeros(b, k, n, t, 2)
+    pred[0, 0, 0, 0, 0] = 1.0  # a car, squared error 1
+    pred[0, 1, 0, 0, 0] = 2.0  # a pedestrian, squared error 4
+    view = {"pred": pred, "target": target, "step_mask": torch.ones(b, k, t, dtype=torch.bool),
+            "agent_mask": torch.ones(b, k, dtype=torch.bool), "mu": torch.zeros(b, k, zd), "logvar": torch.zeros(b, k, zd)}
+    outputs = {"views": {"bev": view}, "cross": {}}
+    class_ids = torch.tensor([[0, 3]])
+    plain = LossWeights(diversity=0.0, class_weights=())
+    weighted = LossWeights(diversity=0.0, class_weights=(0.5, 1.0, 1.0, 3.0, 1.0, 1.0))
+    assert total_loss(outputs, plain, ("bev",), class_ids)[1]["bev/recon"] == 2.5  # (1 + 4) / 2
+    assert math.isclose(total_loss(outputs, weighted, ("bev",), class_ids)[1]["bev/recon"], (0.5 * 1 + 3 * 4) / 3.5)
+    assert LossWeights.from_config(TrainConfig(class_loss_weights=(1.0, 2.0))).class_weights == (1.0, 2.0)
