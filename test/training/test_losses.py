@@ -108,5 +108,6 @@ def test_class_weights_make_every_term_a_weighted_mean_over_agents():
     plain = LossWeights(diversity=0.0, class_weights=())
     weighted = LossWeights(diversity=0.0, class_weights=(0.5, 1.0, 1.0, 3.0, 1.0, 1.0))
     assert total_loss(outputs, plain, ("bev",), class_ids)[1]["bev/recon"] == 2.5  # (1 + 4) / 2
-    assert math.isclose(total_loss(outputs, weighted, ("bev",), class_ids)[1]["bev/recon"], (0.5 * 1 + 3 * 4) / 3.5)
+    assert math.isclose(total_loss(outputs, weighted, ("bev",), class_ids)[1]["bev/recon"], (0.5 * 1 + 3 * 4) / 3.5,
+                        rel_tol=1e-6)  # float32
     assert LossWeights.from_config(TrainConfig(class_loss_weights=(1.0, 2.0))).class_weights == (1.0, 2.0)
