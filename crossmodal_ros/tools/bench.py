@@ -16,6 +16,10 @@ Measures, on the machine it runs on:
   rclpy): end-to-end latency over DDS between three processes and the node's RSS over a
   looping replay.
 - **train**: training throughput (windows/s) of the compact config on a synthetic dataset.
+- **failover** (``crossmodal_ros.ros.failover_bench`` in a subprocess, once per DDS setting):
+  the real node under ``--failover-burners`` CPU burners with the LiDAR muted for 4 s: the
+  branch sequence an outside subscriber saw, changes, the failover delay and the LiDAR's state at
+  the mute (issue 15's load test, too slow for the default test suite).
 
 Writes JSON (``cycle[variant]["<agents>"]["N=<n>"]``, ``dds``, ``rss_growth_pct``, ``train``,
 ``machine``), a Markdown table beside it (``.md``) and a PNG of latency vs agents (``.png``).
@@ -393,6 +397,46 @@ def dds_benchmark(args, checkpoint: Path | None, out_json: Path, log) -> dict:
     return json.loads(out_json.read_text())
 
 
+# ------------------------------------------------------------------ failover under load (subprocess)
+#: (node, replay) Fast DDS settings of the failover runs: a default-configured driver, and both profiled.
+FAILOVER_SETTINGS = (("default", "default"), ("shipped", "shipped"))
+FAILOVER_MUTE_S = (8.0, 12.0)
+
+
+def failover_benchmark(args, checkpoint: Path | None, tmp: Path, log) -> dict:
+    """Runs ``python -m crossmodal_ros.ros.failover_bench`` for each of ``FAILOVER_SETTINGS``."""
+    from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS
+
+    out: dict = {}
+    for node_profile, replay_profile in FAILOVER_SETTINGS:
+        name = f"node {node_profile} / replay {replay_profile}"
+        path = tmp / f"failover_{node_profile}_{replay_profile}.json"
+        cmd = [sys.executable, "-m", "crossmodal_ros.ros.failover_bench", "--bag", str(args.bag), "--burners",
+               str(args.failover_burners), "--node-profile", node_profile, "--replay-profile", replay_profile,
+               "--mute", f"{DEFAULT_TOPICS['lidar']}@{FAILOVER_MUTE_S[0]:g}-{FAILOVER_MUTE_S[1]:g}",
+               "--domain-id", "93", "--out", str(path)]
+        if checkpoint is not None:
+            cmd += ["--param", f"model.checkpoint:={checkpoint}"]
+        log("running: " + " ".join(cmd))
+        env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+        proc = subprocess.run(cmd, env=env, cwd=REPO, timeout=600, text=True, capture_output=True)
+        if proc.returncode != 0 or not path.is_file():
+            log(f"failover_bench failed (exit {proc.returncode})")
+            out[name] = {"error": f"failover_bench exit {proc.returncode}", "stderr_tail": proc.stderr[-2000:]}
+            continue
+        r = json.loads(path.read_text())
+        f = (r.get("failover") or [{}])[0]
+        out[name] = {"branch_sequence": r["branch_sequence"], "changes_after_start": r["changes_after_start"],
+                     "switch_stamps_s": r["switch_stamps_s"], "failover_delay_s": f.get("failover_delay_s"),
+                     "lidar_state_at_mute": f.get("lidar_state_at_mute"), "back_after_end_s": f.get("back_after_end_s"),
+                     "clouds_published": r["clouds_published"],
+                     "clouds_accepted_by_node": r["node_lidar_status"].get("received"),
+                     "burners": r["burners"], "load_avg_1min": r["load_avg_1min"]}
+        log(f"failover, {name}: {r['branch_sequence']} ({r['changes_after_start']} changes; 2 = the mute only), "
+            f"delay {f.get('failover_delay_s')} s with the LiDAR {f.get('lidar_state_at_mute')}")
+    return out
+
+
 # ------------------------------------------------------------------ outputs
 def markdown(report: dict) -> str:
     lines = [f"# crossmodal-bench {report['machine']['time_utc']}", "",
@@ -418,6 +462,18 @@ def markdown(report: dict) -> str:
                                                                    indent=1), "```", ""]
     if "rss_growth_pct" in report:
         lines += [f"RSS growth after warm-up: {report['rss_growth_pct']} %", ""]
+    if report.get("failover"):
+        lines += [f"## Failover under load (LiDAR muted {FAILOVER_MUTE_S[0]:g}-{FAILOVER_MUTE_S[1]:g} s)", "",
+                  "| DDS | branches | changes (2 = the mute) | delay s | LiDAR at the mute | clouds accepted / sent | load |",
+                  "|---|---|---|---|---|---|---|"]
+        for name, r in report["failover"].items():
+            if "error" in r:
+                lines.append(f"| {name} | {r['error']} | | | | | |")
+                continue
+            lines.append(f"| {name} | {', '.join(r['branch_sequence'])} | {r['changes_after_start']} | "
+                         f"{r['failover_delay_s']} | {r['lidar_state_at_mute']} | {r['clouds_accepted_by_node']} / "
+                         f"{r['clouds_published']} | {r['load_avg_1min'][0]}–{r['load_avg_1min'][1]} |")
+        lines.append("")
     if report.get("train"):
         lines += ["## Training throughput", "", "```", json.dumps(report["train"], indent=1), "```", ""]
     return "\n".join(lines)
@@ -481,16 +537,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dds-cloud-mb", type=float, default=1.2)
     p.add_argument("--rss-minutes", type=float, default=10.0, help="recording minutes of the looping replay for RSS")
     p.add_argument("--rss-rate", type=float, default=2.0, help="replay speed factor of the RSS run")
-    p.add_argument("--skip", nargs="*", default=[], choices=["cycle", "dds", "rss", "train"])
+    p.add_argument("--failover-burners", type=int, default=2, help="CPU burners during the failover runs")
+    p.add_argument("--skip", nargs="*", default=[], choices=["cycle", "dds", "rss", "train", "failover"])
     p.add_argument("--quick", action="store_true", help="tiny settings (smoke test): 1 and 8 agents, N=1 and 2, "
-                   "10 cycles, no DDS/RSS/training unless asked")
+                   "10 cycles, no DDS/RSS/failover/training unless asked")
     return p
 
 
 #: ``--quick`` settings, applied to the options not given on the command line.
 QUICK_DEFAULTS = {
     "--agents": [1, 8], "--samples": [1, 2], "--cycles": 10, "--warmup": 12, "--seconds": 4.0,
-    "--cloud-points": 30_000, "--skip": ["dds", "rss", "train"], "--train-steps": 2,
+    "--cloud-points": 30_000, "--skip": ["dds", "rss", "train", "failover"], "--train-steps": 2,
     "--dds-seconds": 5.0, "--rss-minutes": 0.5,
 }
 
@@ -530,7 +587,7 @@ def main(argv: list[str] | None = None) -> int:
         checkpoints: dict[str, Path] = {}
         weights: dict[str, str] = {}
         for variant, (cfg_path, _) in VARIANT_CONFIG.items():
-            node_needs_it = variant == "lidar" and not {"dds", "rss"} <= set(args.skip)
+            node_needs_it = variant == "lidar" and not {"dds", "rss", "failover"} <= set(args.skip)
             if cfg_path is None or (variant not in args.variants and not node_needs_it):
                 continue
             if variant in ("lidar", "rgb") and shipped is not None:
@@ -551,6 +608,8 @@ def main(argv: list[str] | None = None) -> int:
             if "rss" not in args.skip:
                 report["rss"] = d.get("rss", d)
                 report["rss_growth_pct"] = d.get("rss", {}).get("rss_growth_pct")
+        if "failover" not in args.skip:
+            report["failover"] = failover_benchmark(args, checkpoints.get("lidar"), tmp, log)
         if "train" not in args.skip:
             report["train"] = train_benchmark(args, log)
     report["machine_end"] = machine_state()
