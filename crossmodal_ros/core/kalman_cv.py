@@ -33,6 +33,13 @@ class ConstantVelocityModel:
         dt = np.broadcast_to(np.asarray(dt_s, dtype=np.float64), x.shape[:1])[:, None]
         return np.concatenate([x[:, :2] + x[:, 2:4] * dt, x[:, 2:4]], axis=1)
 
+    def jacobian(self, x: np.ndarray, dt_s: np.ndarray) -> np.ndarray:
+        """d propagate / d x (A, 4, 4): [[I, dt I], [0, I]] (linear, exact)."""
+        dt = np.broadcast_to(np.asarray(dt_s, dtype=np.float64), x.shape[:1])
+        out = np.broadcast_to(np.eye(4), (x.shape[0], 4, 4)).copy()
+        out[:, 0, 2] = out[:, 1, 3] = dt
+        return out
+
     def process_noise(self, x: np.ndarray, dt_s: np.ndarray, params: np.ndarray) -> np.ndarray:
         dt = np.broadcast_to(np.asarray(dt_s, dtype=np.float64), x.shape[:1])
         q = params[:, 0]

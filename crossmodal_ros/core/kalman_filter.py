@@ -54,6 +54,15 @@ class MotionModel(Protocol):
         """Q (A, n, n) over ``dt_s`` (A,) for per-agent noise ``params`` (A, p)."""
 
 
+def propagation_jacobian(model: MotionModel, x: np.ndarray, dt_s: np.ndarray) -> np.ndarray:
+    """d propagate / d x (A, n, n): the model's own ``jacobian`` when it has one (a linear model's
+    is constant), else central differences."""
+    own = getattr(model, "jacobian", None)
+    if own is not None:
+        return own(x, dt_s)
+    return numerical_jacobian(lambda s: model.propagate(s, dt_s), x, model.angle_indices)
+
+
 def numerical_jacobian(fn, x: np.ndarray, angle_outputs: tuple[int, ...] = ()) -> np.ndarray:
     """d fn(x) / dx for batched ``x`` (A, m) -> (A, n, m), central differences; differences of the
     outputs listed in ``angle_outputs`` are wrapped to [-pi, pi) (a heading near +-pi)."""
@@ -135,7 +144,7 @@ def filter_window(model: MotionModel, past_xy: np.ndarray, past_valid: np.ndarra
             continue
         gap_s = (step - prev[upd]) * dt_s
         xs = x[upd]
-        f = numerical_jacobian(lambda s, g=gap_s: model.propagate(s, g), xs, model.angle_indices)
+        f = propagation_jacobian(model, xs, gap_s)
         xs = model.propagate(xs, gap_s)
         ps = np.einsum("aij,ajk,alk->ail", f, cov[upd], f) + model.process_noise(xs, gap_s, params[upd])
         innov = xy[upd, step] - xs[:, :2]
@@ -163,6 +172,7 @@ def forecast(model: MotionModel, state: np.ndarray, last_valid_step: np.ndarray,
     if not ok.any():
         return out
     lead_s = (observed_steps - 1 - last_valid_step[ok]) * dt_s
-    for j in range(steps):
-        out[ok, 0, j] = model.propagate(state[ok], lead_s + (j + 1) * dt_s)[:, :2]
+    ahead_s = lead_s[:, None] + dt_s * np.arange(1, steps + 1)[None, :]  # (A_ok, steps)
+    x = np.repeat(state[ok], steps, axis=0)  # one propagate call for every agent and step
+    out[ok, 0] = model.propagate(x, ahead_s.reshape(-1))[:, :2].reshape(-1, steps, 2)
     return out

@@ -143,3 +143,14 @@ def test_every_baseline_is_a_predictor_by_name(name):
     assert pred.backend == name and pred.trajectories.shape == (1, 1, STEPS, 2)
     end = line(FUTURE_T)[-1]
     np.testing.assert_allclose(pred.trajectories[0, 0, -1], [10.0 - end[1], end[0]], atol=1e-4)
+
+
+def test_constant_velocity_jacobian_is_exact():
+    """The CV model's analytic Jacobian (the filter's fast path) equals central differences."""
+    from crossmodal_ros.core.kalman_cv import MODEL
+    from crossmodal_ros.core.kalman_filter import numerical_jacobian
+
+    rng = np.random.default_rng(0)
+    x, dt = rng.normal(size=(7, 4)), rng.uniform(0.1, 1.0, 7)
+    np.testing.assert_allclose(MODEL.jacobian(x, dt), numerical_jacobian(lambda s: MODEL.propagate(s, dt), x),
+                               atol=1e-8)
