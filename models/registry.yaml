@@ -1,9 +1,21 @@
 # Shipped checkpoints. The node loads `default` when model.checkpoint is empty and serves the
 # motion_only branch with `motion_only` (a registry model or a baseline name) when
 # model.motion_only is empty.
-default: crossmodal_smooth
-motion_only: crossmodal_tracks
+default: crossmodal_kalman
+motion_only: crossmodal_kalman_tracks
 models:
+  crossmodal_kalman:
+    file: crossmodal_kalman.pt
+    card: crossmodal_kalman.md
+    variant: full
+    config: config/train/kalman_cw.yaml
+    sha256: 36c6682af1a3eba39286ffbb779ae35e87a7eabe76b6d45862c39b1ea2b39b4a
+  crossmodal_kalman_tracks:
+    file: crossmodal_kalman_tracks.pt
+    card: crossmodal_kalman_tracks.md
+    variant: trajectory_only
+    config: config/train/kalman_tracks_cw.yaml
+    sha256: 16e507b35884db48c3ffaa015fb712a1c7d84c328dd2418bb55e131f8f5ab42b
   crossmodal_smooth:
     file: crossmodal_smooth.pt
     card: crossmodal_smooth.md

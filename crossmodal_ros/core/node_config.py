@@ -102,7 +102,7 @@ class ModelSelectionConfig:
     motion_only: str = ""
     num_samples: int = 20
     num_modes: int = 6
-    mode_temperature: float = 0.5
+    mode_temperature: float = 0.66
 
 
 @dataclass(frozen=True)
@@ -187,7 +187,8 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
     "model.num_modes": "Published modes per agent (>= 1): z = 0 plus scored cluster centres with the model's "
                        "mode-probability head, else clusters of the samples with probability = their share.",
     "model.mode_temperature": "Calibration temperature on the mode probabilities: p ~ p_model^(1/T) (> 0); "
-                              "0.5 was fitted on validation for the shipped default model, 1 = uncalibrated "
+                              "0.66 was fitted on validation (brier-minFDE) for the shipped default model "
+                              "(crossmodal_kalman), 1 = uncalibrated "
                               "(docs/results.md).",
 }
 
