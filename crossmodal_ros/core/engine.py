@@ -21,7 +21,7 @@ from collections.abc import Callable
 from contextlib import nullcontext
 from dataclasses import dataclass, field
 
-from crossmodal_ros.core.branch import BranchDecision, BranchSelector
+from crossmodal_ros.core.branch import BRANCH_MOTION_ONLY, BranchDecision, BranchSelector
 from crossmodal_ros.core.camera import camera_extrinsics
 from crossmodal_ros.core.geometry import se3_from_xyz_rpy
 from crossmodal_ros.core.health import (
@@ -180,8 +180,8 @@ class PredictionEngine:
             timeouts[SEMANTIC] = h.semantic_timeout_s
         return timeouts
 
-    def _new_selector(self) -> BranchSelector:
-        return BranchSelector(self.config.branch.hysteresis_s, min_dwell_s=self.config.branch.min_dwell_s)
+    def _new_selector(self, initial: str = BRANCH_MOTION_ONLY) -> BranchSelector:
+        return BranchSelector(self.config.branch.hysteresis_s, initial=initial, min_dwell_s=self.config.branch.min_dwell_s)
 
     def apply_runtime_config(self, config: NodeConfig) -> None:
         """Take the parameters that may change at run time (``RUNTIME_PARAMETERS``: timeouts,
@@ -414,7 +414,9 @@ class PredictionEngine:
         else:
             self.record_problem("clock_jump_forward", "input stamps jumped forward: buffers reset", now_ns)
         self.health.reset()
-        self.selector = self._new_selector()
+        # the branch clocks restart, the branch itself carries over: a loop or a pause is not a
+        # fault, and the first cycles of the new pass (inputs STARTING) keep it
+        self.selector = self._new_selector(initial=self.selector.branch)
         self._last_cycle_ns = None
         self._waiting_for_tracks_since_ns = None
 

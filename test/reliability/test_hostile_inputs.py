@@ -291,6 +291,27 @@ def test_bag_loop_resets_cleanly_without_stamp_complaints():
     assert all(s.state == OK for n, s in results[-1].health.items() if n != "semantic")  # no semantic topic here
 
 
+def test_a_bag_loop_keeps_the_branch_until_the_new_pass_says_otherwise():
+    """At a loop the buffers, health and branch clocks restart but the branch carries over: every
+    cycle of the new pass is ``lidar``, and a status-only result while the new pass's tracks are
+    still on their way (a lagging node) does not announce ``motion_only``."""
+    engine = healthy()
+    for i in range(INJECT_STEP + 1, 60):
+        step(engine, i)
+    overdue = []
+    for i in range(8):  # the new pass: sensors and odometry first, its tracks late
+        t = stamp(i)
+        engine.on_odometry(odom_msg(TS, t, 5.0 * i / 10, 0.0, 0.0, 5.0))
+        engine.on_cloud(cloud_msg(TS, t, POINTS))
+        engine.on_image(image_msg(TS, t))
+        overdue.append(engine.idle_check())  # the node's periodic check
+    assert engine.problems["clock_jump_back"].count == 1
+    overdue = [r for r in overdue if r is not None]
+    assert overdue and all(r.decision.branch == "lidar" for r in overdue), overdue
+    results = [step(engine, i) for i in range(8, 30)]
+    assert [r.decision.branch for r in results] == ["lidar"] * 22
+
+
 def test_pause_of_every_input_is_a_forward_jump_not_a_rejection():
     engine = healthy()
     results = [step(engine, i) for i in range(200, 220)]  # 18.7 s later
