@@ -37,9 +37,8 @@ class ReceiveStats:
     ``rate_hz``: messages per second of stamp time; ``largest_gap_s``: the longest interval
     without a message, including the one up to now; ``period_s``: the observed period (the
     median of the stamp differences below 1.5x their 10th percentile, so neither lost messages
-    nor stamp jitter change it); ``loss``: the
-    share of messages missing between the received ones at that period, each interval rounded to
-    whole periods (0 when fewer than 3 messages)."""
+    nor stamp jitter change it); ``loss``: the share of messages missing between the received
+    ones at that period, each interval rounded to whole periods (0 when fewer than 3 messages)."""
 
     received: int = 0
     rate_hz: float = 0.0
