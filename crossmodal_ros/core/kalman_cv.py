@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from crossmodal_ros.core.kalman_filter import filter_window, forecast
-from crossmodal_ros.core.kalman_noise import CvNoiseByClass, noise_table
+from crossmodal_ros.core.kalman_noise import CvNoiseByClass, class_rows, noise_table
 
 
 class ConstantVelocityModel:
@@ -78,10 +78,9 @@ def kalman_cv_prior(past_xy: np.ndarray, past_valid: np.ndarray, class_ids: np.n
                     meas_std_by_class: np.ndarray, accel_psd_by_class: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The Kalman CV forecast as a learned model's prior: ``(positions (A, steps, 2), velocity
     (A, 2) per second at the window's last step)``, both 0 for agents without a valid step.
-    Noise per class as arrays indexed by ``AGENT_CLASSES`` (a checkpoint carries them); other
-    ids get the last entry (``unknown``)."""
-    ids = np.asarray(class_ids, dtype=np.int64)
-    ids = np.where((ids >= 0) & (ids < len(meas_std_by_class)), ids, len(meas_std_by_class) - 1)
+    Noise per class as arrays in ``AGENT_CLASSES`` order (a checkpoint carries them); other ids get
+    ``unknown``'s."""
+    ids = class_rows(class_ids)
     state, _, last = filter_window(MODEL, past_xy, past_valid, dt_s, meas_std_by_class[ids],
                                    accel_psd_by_class[ids, None])
     future = forecast(MODEL, state, last, np.asarray(past_xy).shape[1], dt_s, steps)[:, 0]

@@ -74,17 +74,23 @@ class KalmanNoiseConfig:
     fit: dict = field(default_factory=dict)
 
 
+def class_rows(class_ids: np.ndarray) -> np.ndarray:
+    """Class ids -> rows of a per-class table in ``AGENT_CLASSES`` order (out-of-range ids get
+    ``unknown``)."""
+    ids = np.asarray(class_ids, dtype=np.int64)
+    return np.where((ids >= 0) & (ids < len(AGENT_CLASSES)), ids, AGENT_CLASSES.index("unknown"))
+
+
 def noise_table(by_class, class_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per-agent ``(measurement std (A,), process-noise parameters (A, p))`` of a ``*NoiseByClass``
     for class ids indexing ``AGENT_CLASSES`` (out-of-range ids get ``unknown``)."""
-    ids = np.asarray(class_ids, dtype=np.int64)
     rows_meas, rows_proc = [], []
     for name in AGENT_CLASSES:
         cell = getattr(by_class, name)
         rows_meas.append(cell.meas_std_m)
         rows_proc.append([getattr(cell, f.name) for f in fields(cell) if f.name != "meas_std_m"])
     meas, proc = np.asarray(rows_meas), np.asarray(rows_proc)
-    ids = np.where((ids >= 0) & (ids < len(AGENT_CLASSES)), ids, AGENT_CLASSES.index("unknown"))
+    ids = class_rows(class_ids)
     return meas[ids], proc[ids]
 
 
