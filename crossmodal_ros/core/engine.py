@@ -149,7 +149,7 @@ class PredictionEngine:
         h = config.health
         self.health = HealthMonitor(self._timeouts(config), startup_grace_s=h.startup_grace_s,
                                     stats_window_s=h.stats_window_s,
-                                    degraded_timeouts_s={LIDAR: h.lidar_degraded_timeout_s})
+                                    degraded_timeouts_s=self._degraded_timeouts(config))
         self.selector = self._new_selector()
         self.problems: dict[str, Problem] = {}
         self.read_tracks = TRACK_READERS[config.inputs.tracked_objects_type]
@@ -180,6 +180,11 @@ class PredictionEngine:
             timeouts[SEMANTIC] = h.semantic_timeout_s
         return timeouts
 
+    @staticmethod
+    def _degraded_timeouts(config: NodeConfig) -> dict[str, float]:
+        """Inputs whose STALE timeout is longer while they lose messages (``HealthMonitor``)."""
+        return {LIDAR: config.health.lidar_degraded_timeout_s}
+
     def _new_selector(self, initial: str = BRANCH_MOTION_ONLY) -> BranchSelector:
         return BranchSelector(self.config.branch.hysteresis_s, initial=initial, min_dwell_s=self.config.branch.min_dwell_s)
 
@@ -188,7 +193,7 @@ class PredictionEngine:
         start-up grace, hysteresis, dwell, markers, diagnostics period) from ``config``."""
         self.config = config
         self.health.set_timeouts(self._timeouts(config), config.health.startup_grace_s,
-                                 {LIDAR: config.health.lidar_degraded_timeout_s})
+                                 self._degraded_timeouts(config))
         self.selector.hysteresis_ns = int(config.branch.hysteresis_s * NS)
         self.selector.min_dwell_ns = int(config.branch.min_dwell_s * NS)
 
