@@ -240,10 +240,11 @@ class InputPipeline:
             valid[rows, k] = True
         _fill_gaps(xy, yaw, valid)
 
-        ego_in_window = np.zeros((T_obs, 3))
-        if have_odometry:
-            ego_in_window[:, :2] = transform_points_2d(T_window_from_odom, ego_arr[:, :2])
-            ego_in_window[:, 2] = wrap_angle(ego_arr[:, 2] - ego_arr[0, 2])
+        def in_window(poses_in_odom: np.ndarray) -> np.ndarray:  # (n, 3) odom poses -> window frame
+            return np.column_stack([transform_points_2d(T_window_from_odom, poses_in_odom[:, :2]),
+                                    wrap_angle(poses_in_odom[:, 2] - ego_arr[0, 2])])
+
+        ego_in_window = in_window(ego_arr) if have_odometry else np.zeros((T_obs, 3))
 
         # the tracker's velocity at the last step, rotated into the window frame (tracks in the
         # ego frame: first by the ego's yaw then; ego motion is not added)
@@ -271,8 +272,7 @@ class InputPipeline:
             for k, cloud in enumerate(clouds):
                 pose = self.ego_pose_at(cloud.stamp_ns) if cloud is not None and cloud.stamp_ns != steps[k] else None
                 if pose is not None:
-                    cloud_ego[k, :2] = transform_points_2d(T_window_from_odom, pose[None, :2])[0]
-                    cloud_ego[k, 2] = wrap_angle(pose[2] - ego_arr[0, 2])
+                    cloud_ego[k] = in_window(pose[None])[0]
         self.counters.windows += 1
         return Window(
             stamp_ns=int(stamp_ns), step_stamps_ns=steps, dt_s=cfg.dt_s, odom_frame_id=odom_frame,
