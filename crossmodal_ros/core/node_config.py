@@ -103,6 +103,7 @@ class ModelSelectionConfig:
     num_samples: int = 20
     num_modes: int = 6
     mode_temperature: float = 0.66
+    latent_scale: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -186,6 +187,9 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
     "model.num_samples": "Trajectory samples per agent (1 = z=0 mode; 20 as the paper).",
     "model.num_modes": "Published modes per agent (>= 1): z = 0 plus scored cluster centres with the model's "
                        "mode-probability head, else clusters of the samples with probability = their share.",
+    "model.latent_scale": "Scale of the latent draws behind the samples and the modes: z ~ N(0, s^2 I) (> 0); "
+                          "below 1 keeps them nearer the z = 0 prediction (smoother, less spread); 1 = the "
+                          "model's prior (docs/model.md).",
     "model.mode_temperature": "Calibration temperature on the mode probabilities: p ~ p_model^(1/T) (> 0); "
                               "0.66 was fitted on validation (brier-minFDE) for the shipped default model "
                               "(crossmodal_kalman), 1 = uncalibrated "
@@ -263,6 +267,8 @@ def validate(config: NodeConfig) -> NodeConfig:
     need(config.model.num_modes >= 1, "model.num_modes", "must be >= 1")
     need(isinstance(config.model.mode_temperature, (int, float)) and math.isfinite(config.model.mode_temperature)
          and config.model.mode_temperature > 0, "model.mode_temperature", "must be a positive number")
+    need(isinstance(config.model.latent_scale, (int, float)) and math.isfinite(config.model.latent_scale)
+         and config.model.latent_scale > 0, "model.latent_scale", "must be a positive number")
     need(config.inputs.tracked_objects_type in TRACK_TYPES, "inputs.tracked_objects_type", f"must be one of {TRACK_TYPES}")
     for name in ("inputs.semantic", "outputs.overlay", "outputs.predicted_objects", "overlay.compressed", "markers.text"):
         need(isinstance(flat[name], bool), name, "must be true or false")

@@ -37,9 +37,9 @@ class LearnedPredictor:
 
     def __init__(self, model, inputs: InputsConfig, name: str, num_samples: int, seed: int = 0,
                  num_modes: int = DEFAULT_NUM_MODES, mode_temperature: float = 1.0,
-                 motion_only: Predictor | None = None):
+                 motion_only: Predictor | None = None, latent_scale: float = 1.0):
         self.model, self.inputs, self.name, self.num_samples = model, inputs, name, num_samples
-        self.num_modes, self.mode_temperature = num_modes, mode_temperature
+        self.num_modes, self.mode_temperature, self.latent_scale = num_modes, mode_temperature, latent_scale
         self.generator = torch.Generator().manual_seed(seed)
         self.tracks_only = bool(getattr(getattr(model, "spec", None), "trajectory_only", False))
         self.motion_only = motion_only
@@ -82,9 +82,9 @@ class LearnedPredictor:
             t0 = time.perf_counter()
             if self.model.has_mode_scorer(modality):
                 out, mode_out, mode_probs = self.model.predict_window_modes(
-                    inputs, modality, self.num_samples, self.num_modes, self.generator)
+                    inputs, modality, self.num_samples, self.num_modes, self.generator, self.latent_scale)
             else:
-                out = self.model.predict_window(inputs, modality, self.num_samples, self.generator)
+                out = self.model.predict_window(inputs, modality, self.num_samples, self.generator, self.latent_scale)
                 mode_out = mode_probs = None
             stage["network"] = (time.perf_counter() - t0) * 1e3
             if modality == "bev":
@@ -151,7 +151,8 @@ def warm_up_window(inputs: InputsConfig) -> Window:
 
 
 def load_learned_predictor(path: Path, num_samples: int, num_modes: int = DEFAULT_NUM_MODES,
-                           mode_temperature: float = 1.0) -> tuple[LearnedPredictor, str, InputsConfig]:
+                           mode_temperature: float = 1.0, latent_scale: float = 1.0
+                           ) -> tuple[LearnedPredictor, str, InputsConfig]:
     """Load a checkpoint; raises ``PredictorLoadError`` with one line on any problem."""
     from crossmodal_ros.inference.predictor_loading import PredictorLoadError
     from crossmodal_ros.inference.checkpoint import inputs_config_of, load_checkpoint, model_from_checkpoint
@@ -165,7 +166,7 @@ def load_learned_predictor(path: Path, num_samples: int, num_modes: int = DEFAUL
         raise PredictorLoadError(f"cannot load model.checkpoint '{path}': {type(err).__name__}: {first_line}") from None
     name = str(ckpt.get("name") or ckpt.get("variant") or Path(path).stem)
     predictor = LearnedPredictor(model, inputs, name, num_samples, num_modes=num_modes,
-                                 mode_temperature=mode_temperature)
+                                 mode_temperature=mode_temperature, latent_scale=latent_scale)
     window = warm_up_window(inputs)
     for branch in (BRANCH_LIDAR, BRANCH_RGB):  # first passes are several times slower than the rest
         predictor.step(window, branch)

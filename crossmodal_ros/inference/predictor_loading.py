@@ -93,7 +93,8 @@ def _load_inner(model: ModelSelectionConfig) -> tuple[Predictor, str, InputsConf
     from crossmodal_ros.inference.learned_predictor import load_learned_predictor
 
     predictor, name, inputs = load_learned_predictor(path, num_samples=model.num_samples, num_modes=model.num_modes,
-                                                     mode_temperature=model.mode_temperature)
+                                                     mode_temperature=model.mode_temperature,
+                                                     latent_scale=model.latent_scale)
     if not predictor.tracks_only:
         predictor.motion_only = load_motion_only(model, inputs)
     return predictor, name, inputs
@@ -118,7 +119,8 @@ def load_motion_only(model: ModelSelectionConfig, window_inputs: InputsConfig) -
     from crossmodal_ros.inference.learned_predictor import load_learned_predictor
 
     predictor, _, inputs = load_learned_predictor(path, num_samples=model.num_samples, num_modes=model.num_modes,
-                                                  mode_temperature=model.mode_temperature)
+                                                  mode_temperature=model.mode_temperature,
+                                                  latent_scale=model.latent_scale)
     if not predictor.tracks_only:
         raise PredictorLoadError(f"model.motion_only '{spec}' is not a tracks-only (trajectory_only) model")
     differ = [f"{k}: {getattr(inputs, k)} vs {getattr(window_inputs, k)}" for k in TRACKS_WINDOW_KEYS

@@ -33,7 +33,7 @@ import torch
 from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
 from crossmodal_ros.core.frontal import frontal_target_in_range
 from crossmodal_ros.core.model_inputs import InputsConfig
-from crossmodal_ros.core.modes import select_modes
+from crossmodal_ros.core.modes import probabilities_from_mass, select_modes
 from crossmodal_ros.core.types import AGENT_CLASSES
 from crossmodal_ros.metrics.displacement import best_of_n, displacement_errors
 from crossmodal_ros.metrics.forecasting import K_MODES, forecasting_errors
@@ -229,14 +229,18 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
              samples: tuple[int, ...], dt_s: float, method: str, seed: int = 0,
              with_constant_velocity: bool = True, inputs_cfg: InputsConfig | None = None,
              baselines: dict[str, Method] | None = None, recording_of: Callable[[int], str] | None = None,
-             k_modes: int = K_MODES, bev_only_baselines: tuple[str, ...] = ()) -> EvaluationRecords:
+             k_modes: int = K_MODES, bev_only_baselines: tuple[str, ...] = (), latent_scale: float = 1.0,
+             mode_temperature: float = 1.0) -> EvaluationRecords:
     """Evaluate ``model`` (``method`` names it; None: baselines only) and the ``baselines``
     (default: constant velocity when ``with_constant_velocity``) on the same agents.
 
     ``recording_of(sample_index)`` names the recording of a batch row (batches carry
     ``sample_index`` (B,) when built by ``IndexedDataset``); without it every row is "unknown".
     Baselines named in ``bev_only_baselines`` are not run in the frontal view (their noise is in
-    metres)."""
+    metres).
+
+    ``latent_scale`` multiplies the model's latent draws and ``mode_temperature`` calibrates its
+    mode probabilities, as the node's ``model.latent_scale`` / ``model.mode_temperature`` do."""
     generator = torch.Generator().manual_seed(seed)
     if baselines is None:
         baselines = {CONSTANT_VELOCITY: constant_velocity_method(dt_s)} if with_constant_velocity else {}
@@ -266,7 +270,7 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
             if model is not None:
                 largest = None
                 for n in sorted(samples):
-                    pos, _ = model.predict(batch, view, n, generator=generator)
+                    pos, _ = model.predict(batch, view, n, generator=generator, latent_scale=latent_scale)
                     pred = pos[mask].numpy()
                     ade, fde = displacement_errors(pred, gt, dt_s)
                     a, f, _ = best_of_n(ade, fde)
@@ -279,10 +283,12 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
                     # the node's modes: the model's own (z = 0 + scored clusters) when it has a
                     # mode-probability head, else the clustered samples
                     if getattr(model, "has_mode_scorer", lambda _: False)(view):
-                        _, mode_traj, mode_probs = model.predict_modes(batch, view, max(samples), k_modes, generator)
-                        mode_traj, mode_probs = mode_traj[mask.numpy()], mode_probs[mask.numpy()]
+                        _, mode_traj, mode_probs = model.predict_modes(batch, view, max(samples), k_modes, generator,
+                                                                       latent_scale)
+                        mode_traj = mode_traj[mask.numpy()]
+                        mode_probs = probabilities_from_mass(mode_probs[mask.numpy()], mode_temperature)
                     else:
-                        modes = select_modes(largest, k_modes)
+                        modes = select_modes(largest, k_modes, mode_temperature)
                         mode_traj, mode_probs = modes.trajectories, modes.probabilities
                     score_modes(table, method, mode_traj.astype(np.float64), mode_probs, gt, dt_s, k_modes)
             for name, run in baselines.items():

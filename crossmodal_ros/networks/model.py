@@ -409,9 +409,10 @@ class SharedCrossModalModel(nn.Module):
     # -- inference --------------------------------------------------------------------------
     @torch.no_grad()
     def predict(self, inputs: dict[str, torch.Tensor], modality: str, num_samples: int = 1,
-                generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+                generator: torch.Generator | None = None, latent_scale: float = 1.0
+                ) -> tuple[torch.Tensor, torch.Tensor]:
         """Test time, one modality: ``c_m`` from that modality's inputs only (fusion: both), z = 0
-        for ``num_samples == 1``, z ~ N(0, I) otherwise, decoder ``p_m``.
+        for ``num_samples == 1``, z ~ N(0, latent_scale^2 I) otherwise, decoder ``p_m``.
 
         ``inputs``: batched dict (see module docstring). Returns ``(positions, agent_mask)``:
         positions (B, K, N, T_pred, 2) absolute, in metres in the window frame for "bev" and
@@ -428,15 +429,15 @@ class SharedCrossModalModel(nn.Module):
         if num_samples == 1:
             z = c.new_zeros(b, k, 1, self.latent_dim)
         else:
-            z = torch.randn(b, k, num_samples, self.latent_dim, generator=generator, device=c.device)
+            z = latent_scale * torch.randn(b, k, num_samples, self.latent_dim, generator=generator, device=c.device)
         branch = self.branches[modality]
         return branch.positions(branch.decoder(z, c), last, frame), mask
 
     def predict_window(self, inputs: ModelInputs, modality: str, num_samples: int = 1,
-                       generator: torch.Generator | None = None) -> np.ndarray:
+                       generator: torch.Generator | None = None, latent_scale: float = 1.0) -> np.ndarray:
         """One unbatched window -> (K, N, T_pred, 2) float32 numpy, units as :meth:`predict`."""
         batch = {k: torch.from_numpy(np.ascontiguousarray(v)).unsqueeze(0) for k, v in inputs.as_dict().items()}
-        positions, _ = self.predict(batch, modality, num_samples, generator)
+        positions, _ = self.predict(batch, modality, num_samples, generator, latent_scale)
         return positions[0].numpy().astype(np.float32)
 
     def has_mode_scorer(self, modality: str) -> bool:
@@ -445,12 +446,13 @@ class SharedCrossModalModel(nn.Module):
 
     @torch.no_grad()
     def predict_modes(self, inputs: dict[str, torch.Tensor], modality: str, num_samples: int, num_modes: int,
-                      generator: torch.Generator | None = None
+                      generator: torch.Generator | None = None, latent_scale: float = 1.0
                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """Batched: (samples (B, K, N, T_pred, 2), modes (B, K, M, T_pred, 2), mode probabilities
         (B, K, M) or ``None``) as float32 numpy, units as :meth:`predict`.
 
-        Sample 0 is z = 0 (the N = 1 prediction); the others are prior draws. With a mode
+        Sample 0 is z = 0 (the N = 1 prediction); the others are prior draws (times
+        ``latent_scale``: below 1 draws closer to the prior's mode, "truncation"). With a mode
         scorer, the modes are z = 0 and ``num_modes - 1`` k-means centres of the other samples
         (``core.modes.select_modes``), ordered by the scorer's softmax, most probable first;
         without one, modes are the first samples and the probabilities ``None`` (the caller
@@ -464,7 +466,7 @@ class SharedCrossModalModel(nn.Module):
             return (np.zeros((b, 0, num_samples, steps, 2), np.float32), np.zeros((b, 0, m_out, steps, 2), np.float32),
                     np.zeros((b, 0, m_out), np.float32) if has_scorer else None)
         c, last, mask, frame = self.conditions(inputs, (modality,))[modality]
-        z = torch.randn(b, k, num_samples, self.latent_dim, generator=generator, device=c.device)
+        z = latent_scale * torch.randn(b, k, num_samples, self.latent_dim, generator=generator, device=c.device)
         z[..., 0, :] = 0
         samples = branch.positions(branch.decoder(z, c), last, frame).cpu().numpy().astype(np.float32)
         if not has_scorer:
@@ -478,11 +480,11 @@ class SharedCrossModalModel(nn.Module):
         return samples, modes, np.take_along_axis(probs, order, axis=-1).astype(np.float32)
 
     def predict_window_modes(self, inputs: ModelInputs, modality: str, num_samples: int, num_modes: int,
-                             generator: torch.Generator | None = None
+                             generator: torch.Generator | None = None, latent_scale: float = 1.0
                              ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """One unbatched window: :meth:`predict_modes` without the batch dimension."""
         batch = {k: torch.from_numpy(np.ascontiguousarray(v)).unsqueeze(0) for k, v in inputs.as_dict().items()}
-        samples, modes, probs = self.predict_modes(batch, modality, num_samples, num_modes, generator)
+        samples, modes, probs = self.predict_modes(batch, modality, num_samples, num_modes, generator, latent_scale)
         return samples[0], modes[0], None if probs is None else probs[0]
 
 

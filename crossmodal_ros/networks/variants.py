@@ -11,7 +11,14 @@ else (sizes) comes from :class:`crossmodal_ros.networks.config.ModelConfig`.
 | ``no_env``        | -   | +   | as ``full``                        | one modality     |
 | ``no_soc``        | +   | -   | as ``full``                        | one modality     |
 | ``no_reg``        | +   | +   | as ``full`` without the regulariser| one modality     |
+| ``no_env_single_modal`` | - | + | as ``single_modal``              | one modality     |
+| ``no_soc_single_modal`` | + | - | as ``single_modal``              | one modality     |
 | ``trajectory_only``| -  | +   | bev positions only, no rasters     | past tracks only |
+
+The two ``*_single_modal`` rows are the paper's Table 1 Env- / Soc- rows as printed: those rows
+have no multi-modal learning, so they are compared with ``single_modal`` as well as with ``full``.
+"The regulariser off with best-of-N kept" (the paper's literal "w/o reg") is ``full`` with
+``train.diversity_weight=0``; ``no_reg`` is the plain CVAE (one posterior sample, no diversity).
 """
 
 from __future__ import annotations
@@ -38,6 +45,8 @@ VARIANTS: dict[str, VariantSpec] = {
     "no_env": VariantSpec(use_env=False),
     "no_soc": VariantSpec(use_soc=False),
     "no_reg": VariantSpec(diversity=False),
+    "no_env_single_modal": VariantSpec(use_env=False, cross_terms=False),
+    "no_soc_single_modal": VariantSpec(use_soc=False, cross_terms=False),
     "trajectory_only": VariantSpec(use_env=False, cross_terms=False, trajectory_only=True),
 }
 

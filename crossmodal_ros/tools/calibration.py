@@ -32,9 +32,10 @@ LOG = logging.getLogger("crossmodal_ros.tools.calibration")
 
 
 def collect(model, data_dir: str, num_samples: int, num_modes: int, batch_size: int, max_batches: int,
-            seed: int, every: int = 1) -> tuple[ModeSet, float]:
+            seed: int, every: int = 1, latent_scale: float = 1.0) -> tuple[ModeSet, float]:
     """The model's modes, their probabilities and the true futures of every evaluated agent of a
-    dataset (of every ``every``-th window: a spread-out subset, all recordings kept)."""
+    dataset (of every ``every``-th window: a spread-out subset, all recordings kept); latent draws
+    times ``latent_scale`` (the node's ``model.latent_scale``)."""
     import torch
     from torch.utils.data import DataLoader
     from tqdm import tqdm
@@ -66,12 +67,12 @@ def collect(model, data_dir: str, num_samples: int, num_modes: int, batch_size: 
             if not bool(mask.any()):
                 continue
             if getattr(model, "has_mode_scorer", lambda _: False)("bev"):  # the node publishes the head's modes
-                _, modes, probs = model.predict_modes(batch, "bev", num_samples, num_modes, generator)
+                _, modes, probs = model.predict_modes(batch, "bev", num_samples, num_modes, generator, latent_scale)
                 sel = mask.numpy()
                 parts["modes"].append(modes[sel].astype(np.float64))
                 parts["mass"].append(probs[sel].astype(np.float64))
             else:  # clustered samples, probability = cluster mass
-                pos, _ = model.predict(batch, "bev", num_samples, generator=generator)
+                pos, _ = model.predict(batch, "bev", num_samples, generator=generator, latent_scale=latent_scale)
                 m = select_modes(pos[mask].numpy(), num_modes)
                 parts["modes"].append(m.trajectories.astype(np.float64))
                 parts["mass"].append(m.mass.astype(np.float64))
@@ -86,21 +87,24 @@ def collect(model, data_dir: str, num_samples: int, num_modes: int, batch_size: 
 
 
 def cached_collect(cache_dir: Path | None, checkpoint: str, model, data_dir: str, num_samples: int, num_modes: int,
-                   batch_size: int, max_batches: int, seed: int, every: int = 1) -> tuple[ModeSet, float]:
+                   batch_size: int, max_batches: int, seed: int, every: int = 1, latent_scale: float = 1.0
+                   ) -> tuple[ModeSet, float]:
     """``collect`` through an .npz cache keyed by the checkpoint's bytes, the dataset and the settings
     (collecting a split's modes is the slow part; a refit or a second report reuses them)."""
     import hashlib
 
     if cache_dir is None:
-        return collect(model, data_dir, num_samples, num_modes, batch_size, max_batches, seed, every)
+        return collect(model, data_dir, num_samples, num_modes, batch_size, max_batches, seed, every, latent_scale)
     h = hashlib.sha256(Path(checkpoint).read_bytes())
     h.update(f"{Path(data_dir).resolve()}|{num_samples}|{num_modes}|{max_batches}|{seed}|{every}".encode())
+    if latent_scale != 1.0:  # keeps the keys of caches written before the option existed
+        h.update(f"|latent_scale={latent_scale!r}".encode())
     path = Path(cache_dir) / f"modes_{Path(data_dir).name}_{h.hexdigest()[:16]}.npz"
     if path.is_file():
         z = np.load(path, allow_pickle=True)
         LOG.info("reusing the collected modes in %s", path)
         return ModeSet(z["modes"], z["mass"], z["gt"], z["recording"], z["class_ids"]), float(z["dt_s"])
-    ms, dt_s = collect(model, data_dir, num_samples, num_modes, batch_size, max_batches, seed, every)
+    ms, dt_s = collect(model, data_dir, num_samples, num_modes, batch_size, max_batches, seed, every, latent_scale)
     path.parent.mkdir(parents=True, exist_ok=True)
     np.savez(path, modes=ms.modes, mass=ms.mass, gt=ms.gt, recording=ms.recording, class_ids=ms.class_ids, dt_s=dt_s)
     return ms, dt_s
@@ -144,6 +148,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--max-batches", type=int, default=0)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--every", type=int, default=1, help="use every EVERY-th window (a spread-out subset)")
+    p.add_argument("--latent-scale", type=float, default=1.0, help="scale of the latent draws (model.latent_scale)")
     p.add_argument("--cache", type=Path, default=None, help="folder for the collected modes (.npz), reused when "
                    "the checkpoint, dataset and settings match")
     args = p.parse_args(argv)
@@ -157,7 +162,8 @@ def main(argv: list[str] | None = None) -> int:
     temperature, scores, t_nll, nll_scores = 1.0, {}, 1.0, {}
     if args.fit_data:
         fit, dt_s = cached_collect(args.cache, args.checkpoint, model, args.fit_data, args.num_samples,
-                                   args.num_modes, args.batch_size, args.max_batches, args.seed, args.every)
+                                   args.num_modes, args.batch_size, args.max_batches, args.seed, args.every,
+                                   args.latent_scale)
         temperature, scores = fit_temperature(fit, dt_s)
         t_nll, nll_scores = fit_temperature(fit, dt_s, objective="nll")
         LOG.info("fitted temperature %.4g (brier-minFDE), %.4g (NLL) on %s (%d agents)", temperature, t_nll,
@@ -168,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
         ms = fit
     else:
         ms, dt_s = cached_collect(args.cache, args.checkpoint, model, args.data, args.num_samples, args.num_modes,
-                                  args.batch_size, args.max_batches, args.seed + 1, args.every)
+                                  args.batch_size, args.max_batches, args.seed + 1, args.every, args.latent_scale)
     base = "head softmax (T = 1)" if getattr(model, "has_mode_scorer", lambda _: False)("bev") else "cluster mass (T = 1)"
     reports = {base: calibration_report(ms, dt_s, 1.0)}
     if args.fit_data:
@@ -177,7 +183,8 @@ def main(argv: list[str] | None = None) -> int:
     head = getattr(model, "has_mode_scorer", lambda _: False)("bev")
     result = {"data": args.data, "fit_data": args.fit_data, "checkpoint": args.checkpoint, "every": args.every,
               "probabilities_from": "the mode-probability head" if head else "cluster mass",
-              "num_samples": args.num_samples, "num_modes": args.num_modes, "fitted_temperature": temperature,
+              "num_samples": args.num_samples, "num_modes": args.num_modes, "latent_scale": args.latent_scale,
+              "fitted_temperature": temperature,
               "fitted_temperature_nll": t_nll, "temperature_in_sample": bool(same),
               "temperature_scores_on_fit_data": scores, "temperature_nll_on_fit_data": nll_scores, "reports": reports}
     args.out.parent.mkdir(parents=True, exist_ok=True)

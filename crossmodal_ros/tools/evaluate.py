@@ -27,6 +27,7 @@ from crossmodal_ros.core.kalman_cv import kalman_cv_state
 from crossmodal_ros.core.kalman_noise import load_kalman_noise
 from crossmodal_ros.core.lane_following import LANE_FOLLOWING, lane_following_paths
 from crossmodal_ros.core.lane_graph import LaneGraph
+from crossmodal_ros.core.node_config import ModelSelectionConfig
 from crossmodal_ros.core.predictor import BASELINE_PREDICTORS, baseline_forecasts
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.metrics.evaluation import (
@@ -177,6 +178,11 @@ def main(argv: list[str] | None = None) -> int:
                              "beside the new ones, so a checkpoint or a baseline can be added without rerunning the rest")
     parser.add_argument("--no-semantic", action="store_true",
                         help="zero the BEV semantic-label channels, as the node builds them without a semantic topic")
+    parser.add_argument("--mode-temperature", type=float, default=ModelSelectionConfig.mode_temperature,
+                        help="temperature on the mode probabilities (K block), as the node's model.mode_temperature "
+                             "(default: the node's default, so the probabilities scored are the ones it publishes)")
+    parser.add_argument("--latent-scale", type=float, default=ModelSelectionConfig.latent_scale,
+                        help="scale of the latent draws (N > 1 samples and the modes), as the node's model.latent_scale")
     parser.add_argument("--batch-size", type=int, default=8)
     parser.add_argument("--max-batches", type=int, default=0)
     parser.add_argument("--seed", type=int, default=0)
@@ -233,7 +239,8 @@ def main(argv: list[str] | None = None) -> int:
         LOG.info("evaluating %s (%s) on %s, views %s, N %s, baselines %s", method, path, args.data, views,
                  args.samples, list(baselines) if i == 0 else "(already scored)")
         rec = evaluate(model, batches(method), views, tuple(args.samples), dt_s, method, seed=args.seed,
-                       baselines=baselines if i == 0 else {}, recording_of=recording_of, bev_only_baselines=bev_only)
+                       baselines=baselines if i == 0 else {}, recording_of=recording_of, bev_only_baselines=bev_only,
+                       latent_scale=args.latent_scale, mode_temperature=args.mode_temperature)
         if i == 0:
             records = rec
         else:
@@ -250,7 +257,8 @@ def main(argv: list[str] | None = None) -> int:
         baselines = {**{b: None for b in prev_meta.get("baselines", [])}, **baselines}
     results = results_from_errors(records)
     meta = {"data": str(args.data), "checkpoints": methods_meta, "baselines": list(baselines),
-            "samples": args.samples, "seed": args.seed,
+            "samples": args.samples, "seed": args.seed, "mode_temperature": args.mode_temperature,
+            "latent_scale": args.latent_scale,
             "note": "every method on the same agents; K=6: AV2 metrics on the published modes (kinematic baselines: "
                     "one mode, probability 1); docs/evaluation.md"}
     json_path = Path(args.json)

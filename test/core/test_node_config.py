@@ -29,6 +29,8 @@ def test_shipped_params_file_matches_the_defaults():
     ("health.lidar_timeout_s", -1.0, "must be a positive number"),
     ("cycle.trigger", "sometimes", "must be 'tracks' or 'timer'"),
     ("health.max_nonfinite_fraction", 1.5, "must be in [0, 1]"),
+    ("model.latent_scale", 0.0, "must be a positive number"),
+    ("model.mode_temperature", -0.5, "must be a positive number"),
     ("inputs.tracked_objects_type", "foo_msgs/msg/Bar", "must be one of"),
     ("extrinsics.lidar_xyz_m", (1.0, 2.0), "three finite numbers"),
     ("inputs.semantic", "", "must be true or false"),

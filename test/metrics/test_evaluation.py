@@ -97,3 +97,22 @@ def test_npz_round_trip_and_adding_a_method_to_an_earlier_evaluation():
     results = results_from_errors(back.merge(more))
     assert set(results) == {"constant_velocity", "kalman_cv"}
     np.testing.assert_allclose(results["constant_velocity"]["N=1"]["bev"]["minFDE"]["4s"], 0.25, atol=1e-5)
+
+
+def test_latent_scale_zero_scores_every_sample_as_the_z0_prediction():
+    from crossmodal_ros.core.model_inputs import InputsConfig
+    from crossmodal_ros.networks.config import ModelConfig
+    from crossmodal_ros.networks.registry import build_model
+    from crossmodal_ros.training.synthetic_batch import synthetic_batch
+
+    torch.manual_seed(0)
+    inputs = InputsConfig()
+    tiny = dict(cnn_channels=(4, 4, 8, 16), node_dim=16, gnn_dim=16, cond_dim=16, latent_dim=4,
+                encoder_hidden=(16,), decoder_hidden=(16,))
+    model = build_model(ModelConfig(variant="full", mode_scorer=True, **tiny), inputs).eval()
+    b = synthetic_batch(inputs, batch_size=1, num_agents=3)
+    table = evaluate(model, [b], ("bev",), (1, 5), DT, "m", with_constant_velocity=False,
+                     latent_scale=0.0).tables["bev"]
+    assert len(table.column(("m", "N=1", "minFDE"))) > 0
+    np.testing.assert_allclose(table.column(("m", "N=5", "minFDE")), table.column(("m", "N=1", "minFDE")), atol=1e-5)
+    np.testing.assert_allclose(table.column(("m", "top", "minFDE")), table.column(("m", "N=1", "minFDE")), atol=1e-5)

@@ -144,3 +144,16 @@ def test_published_modes_start_with_z0_and_probabilities_sum_to_one():
     np.testing.assert_allclose(samples[:, 0], z0, atol=1e-5)
     # z = 0 is one of the modes
     assert np.all(np.isclose(modes, z0[:, None], atol=1e-5).all(axis=(2, 3)).any(axis=1))
+
+
+def test_latent_scale_zero_makes_every_sample_the_z0_prediction_and_one_is_the_prior():
+    torch.manual_seed(0)
+    model = build_model(smooth_cfg(), INPUTS).eval()
+    batch = synthetic_batch(INPUTS, batch_size=2, num_agents=3, with_targets=False)
+    with torch.no_grad():
+        z0, _ = model.predict(batch, "bev", 1)
+        collapsed, _ = model.predict(batch, "bev", 5, latent_scale=0.0)
+        prior, _ = model.predict(batch, "bev", 5, generator=torch.Generator().manual_seed(3))
+        scale_one, _ = model.predict(batch, "bev", 5, generator=torch.Generator().manual_seed(3), latent_scale=1.0)
+    assert torch.allclose(collapsed, z0.expand_as(collapsed), atol=1e-6)
+    assert torch.equal(prior, scale_one)
