@@ -35,6 +35,7 @@ setup(
             "crossmodal-train = crossmodal_ros.tools.train:main",
             "crossmodal-eval = crossmodal_ros.tools.evaluate:main",
             "crossmodal-compare = crossmodal_ros.tools.compare:main",
+            "crossmodal-ablations = crossmodal_ros.tools.ablations:main",
             "crossmodal-bench = crossmodal_ros.tools.bench:main",
             "crossmodal-import = crossmodal_ros.tools.import_data:main",
             "crossmodal-soak = crossmodal_ros.ros.soak:main",
