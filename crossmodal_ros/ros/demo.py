@@ -18,20 +18,19 @@ import numpy as np
 import rclpy
 import yaml
 from rclpy.node import Node
-from rosbags.highlevel import AnyReader
 
 from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
-from crossmodal_ros.core.geometry import se2_matrix, transform_points, transform_points_2d, se3_from_xyz_rpy
-from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS, LIDAR, ODOMETRY, TRACKS
+from crossmodal_ros.core.geometry import se3_from_xyz_rpy
 from crossmodal_ros.core.markers import MIN_ALPHA
 from crossmodal_ros.core.muting import MuteWindow
-from crossmodal_ros.core.readers import read_odometry, read_pointcloud2, read_tracks_marker_array, stamp_to_ns
+from crossmodal_ros.core.readers import stamp_to_ns
 from crossmodal_ros.core.run_summary import CycleRecord, summarize_run
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.data.truth_lookup import TruthLookup
 from crossmodal_ros.metrics.run_scoring import score_runs
 from crossmodal_ros.core.node_config import node_config_from_params_file
 from crossmodal_ros.offline.bag_run import run_bag
+from crossmodal_ros.offline.birdseye_panels import LIDAR_TOPIC, birdseye_panel, read_inputs
 from crossmodal_ros.ros.node_process import spin_in_background, start_predictor, stop_predictor
 from crossmodal_ros.ros.probe import PredictorProbe
 from crossmodal_ros.ros.replay import replay
@@ -41,7 +40,6 @@ from crossmodal_ros.viz.timeline import plot_timeline
 
 logger = logging.getLogger("crossmodal-demo")
 REPO = Path(__file__).resolve().parents[2]
-LIDAR_TOPIC, TRACKS_TOPIC, ODOM_TOPIC = DEFAULT_TOPICS[LIDAR], DEFAULT_TOPICS[TRACKS], DEFAULT_TOPICS[ODOMETRY]
 MARKERS_TOPIC = "/crossmodal_predictor/markers"
 OVERLAY_TOPIC = "/crossmodal_predictor/overlay"  # ~/overlay of the node (outputs.overlay)
 BRANCH_TOPIC = "/crossmodal_predictor/active_branch"
@@ -146,65 +144,6 @@ def model_name_from_log(node_log: Path) -> str:
         if "predicting with " in line:
             return line.split("predicting with ", 1)[1].split(";", 1)[0]
     return "?"
-
-
-def read_inputs(bag: Path, mute: MuteWindow):
-    """Delivered tracks stamps, LiDAR stamps, ego poses and tracks from the bag (muting applied)."""
-    tracks_stamps, lidar_stamps, tracks, ego = [], [], {}, {}
-    with AnyReader([bag]) as reader:
-        start = reader.start_time
-        conns = [c for c in reader.connections if c.topic in (LIDAR_TOPIC, TRACKS_TOPIC, ODOM_TOPIC)]
-        for conn, t_ns, raw in reader.messages(connections=conns):
-            if conn.topic == LIDAR_TOPIC:
-                if not mute.covers(LIDAR_TOPIC, (t_ns - start) / NS_PER_S):
-                    lidar_stamps.append(t_ns)
-                continue
-            msg = reader.deserialize(raw, conn.msgtype)
-            if conn.topic == TRACKS_TOPIC:
-                tr, _ = read_tracks_marker_array(msg)
-                if tr.num_objects:
-                    tracks_stamps.append(tr.stamp_ns)
-                    tracks[tr.stamp_ns] = tr
-            else:
-                pose = read_odometry(msg)
-                ego[pose.stamp_ns] = pose
-    return start, tracks_stamps, lidar_stamps, tracks, ego
-
-
-def cloud_in_odom(bag: Path, stamp_ns: int, ego_pose, T_ego_from_lidar: np.ndarray) -> np.ndarray:
-    with AnyReader([bag]) as reader:
-        conns = [c for c in reader.connections if c.topic == LIDAR_TOPIC]
-        for conn, t_ns, raw in reader.messages(connections=conns, start=stamp_ns - NS_PER_S // 20, stop=stamp_ns + NS_PER_S // 20):
-            cloud = read_pointcloud2(reader.deserialize(raw, conn.msgtype))
-            pts = transform_points(T_ego_from_lidar, cloud.points_in_lidar.astype(np.float64))
-            pts = pts[np.isfinite(pts).all(axis=1) & (pts[:, 2] > 0.3)]
-            return transform_points_2d(se2_matrix(*ego_pose.xy_m, ego_pose.yaw_rad), pts[:, :2])
-    return np.zeros((0, 2))
-
-
-def birdseye_panel(title, cycle, tracks, ego, truth, bag, T_ego_from_lidar):
-    stamps = np.array(sorted(tracks))
-    ego_stamps = np.array(sorted(ego))
-    pose = ego[int(ego_stamps[np.argmin(np.abs(ego_stamps - cycle.stamp_ns))])]
-    past_stamps = stamps[(stamps <= cycle.stamp_ns) & (stamps > cycle.stamp_ns - 2 * NS_PER_S)]
-    past, predicted, true, probabilities = {}, {}, {}, {}
-    for k, tid in enumerate(cycle.track_ids):
-        pts = []
-        for t in past_stamps:
-            tr = tracks[int(t)]
-            hit = np.flatnonzero(tr.track_ids == tid)
-            if hit.size:
-                pts.append(tr.xy_m[hit[0]])
-        if pts:
-            past[int(tid)] = np.array(pts)
-        predicted[int(tid)] = cycle.trajectories[k]
-        if cycle.probabilities is not None:
-            probabilities[int(tid)] = cycle.probabilities[k]
-        gt = truth(int(tid), cycle.stamp_ns) if truth else None
-        if gt is not None:
-            true[int(tid)] = gt
-    return {"title": title, "ego_xy": pose.xy_m, "points_xy": cloud_in_odom(bag, cycle.stamp_ns, pose, T_ego_from_lidar),
-            "past": past, "predicted": predicted, "truth": true, "probabilities": probabilities}
 
 
 def print_summary(summary: dict, paths: dict) -> None:
