@@ -237,6 +237,7 @@ def report(plan: AblationPlan, resamples: int = 9999) -> dict:
             seeds = sorted(set(ra["per_seed"]) & set(rb["per_seed"]))
             diff["per_seed_difference"] = {str(s): float(np.nanmean(ra["per_seed"][s][ia] - rb["per_seed"][s][ib]))
                                            for s in seeds}
+            diff["out_of_noise"] = out_of_noise(diff)
             row["metrics"][f"{block}/{metric}"] = diff
         comparisons.append(row)
     result = {"plan": {"base_config": plan.base_config, "steps": plan.steps, "seeds": list(plan.seeds),
@@ -250,6 +251,15 @@ def report(plan: AblationPlan, resamples: int = 9999) -> dict:
     (out / "ablations.md").write_text(report_markdown(result) + "\n")
     plot_report(result, out / "ablations.png")
     return result
+
+
+def out_of_noise(diff: dict) -> bool:
+    """Whether a comparison's difference stands out of both noises: its recording-level interval
+    excludes 0 and every seed's own difference has the same sign as the interval."""
+    low, high, per = diff.get("ci_low"), diff.get("ci_high"), list(diff.get("per_seed_difference", {}).values())
+    if low is None or high is None or not per or low <= 0 <= high:
+        return False
+    return all(v > 0 for v in per) if low > 0 else all(v < 0 for v in per)
 
 
 def report_markdown(result: dict) -> str:
@@ -277,15 +287,17 @@ def report_markdown(result: dict) -> str:
     for name, m in result["baselines"].items():
         lines.append(f"| {name} (baseline) | - | {m['N=1/minFDE']:.3f} | - | {m['N=1/minADE']:.3f} | - |")
     lines += ["", "A - B over the seed-averaged per-agent errors (negative: A is better); 95 % interval: BCa "
-              "bootstrap over recordings; seed range: the smallest and largest per-seed difference.", "",
-              "| A | B | metric | A - B | 95 % interval | seed range | inside the noise |", "|---|---|---|---|---|---|---|"]
+              "bootstrap over recordings; seed range: the smallest and largest per-seed difference. A difference "
+              "is called out of the noise only when the interval excludes 0 and every seed's difference has its "
+              "sign (the interval covers the recordings, not the seeds).", "",
+              "| A | B | metric | A - B | 95 % interval | seed range | out of the noise |", "|---|---|---|---|---|---|---|"]
     for row in result["comparisons"]:
         for key, d in row["metrics"].items():
             ci = f"[{f(d['ci_low'])}, {f(d['ci_high'])}]" if d["ci_low"] is not None else "-"
             per = list(d["per_seed_difference"].values())
             rng = f"[{min(per):.3f}, {max(per):.3f}]" if per else "-"
-            noise = "-" if d["ci_low"] is None else ("yes" if d["ci_low"] <= 0 <= d["ci_high"] else "no")
-            lines.append(f"| {row['a']} | {row['b']} | {key} | {f(d['difference'])} | {ci} | {rng} | {noise} |")
+            lines.append(f"| {row['a']} | {row['b']} | {key} | {f(d['difference'])} | {ci} | {rng} | "
+                         f"{'yes' if out_of_noise(d) else 'no'} |")
     return "\n".join(lines)
 
 

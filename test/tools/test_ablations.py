@@ -88,3 +88,13 @@ def test_an_arm_without_scored_seeds_is_reported_empty_not_invented(tmp_path):
     result = report(plan, resamples=99)
     assert result["arms"]["cvae"]["metrics"] == {} and result["comparisons"][0]["metrics"] == {}
     assert result["arms"]["emb"]["seeds"] == [0]
+
+
+def test_a_difference_is_out_of_the_noise_only_if_the_interval_and_every_seed_agree():
+    from crossmodal_ros.tools.ablations import out_of_noise
+
+    agree = {"ci_low": 0.1, "ci_high": 0.3, "per_seed_difference": {"0": 0.2, "1": 0.05}}
+    one_seed_flips = {"ci_low": 0.1, "ci_high": 0.3, "per_seed_difference": {"0": 0.2, "1": -0.05}}
+    interval_spans_zero = {"ci_low": -0.1, "ci_high": 0.3, "per_seed_difference": {"0": 0.2, "1": 0.1}}
+    assert out_of_noise(agree) and not out_of_noise(one_seed_flips) and not out_of_noise(interval_spans_zero)
+    assert out_of_noise({"ci_low": -0.3, "ci_high": -0.1, "per_seed_difference": {"0": -0.2}})
