@@ -1,9 +1,15 @@
 # Shipped checkpoints. The node loads `default` when model.checkpoint is empty and serves the
 # motion_only branch with `motion_only` (a registry model or a baseline name) when
 # model.motion_only is empty.
-default: crossmodal_kalman
+default: crossmodal_kalman_l0
 motion_only: crossmodal_kalman_tracks
 models:
+  crossmodal_kalman_l0:
+    file: crossmodal_kalman_l0.pt
+    card: crossmodal_kalman_l0.md
+    variant: full
+    config: config/train/kalman_l0.yaml
+    sha256: 93e96ca72ae74b461256dbbac5c065d5b0cf24e31f65bad796d85cda66ec9be4
   crossmodal_kalman:
     file: crossmodal_kalman.pt
     card: crossmodal_kalman.md

@@ -103,7 +103,7 @@ class ModelSelectionConfig:
     num_samples: int = 20
     num_modes: int = 6
     mode_temperature: float = 0.66
-    latent_scale: float = 0.75
+    latent_scale: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -189,11 +189,11 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
                        "mode-probability head, else clusters of the samples with probability = their share.",
     "model.latent_scale": "Scale of the latent draws behind the samples and the modes: z ~ N(0, s^2 I) (> 0); "
                           "below 1 keeps them nearer the z = 0 prediction (smoother, less spread); 1 = the "
-                          "model's prior; 0.75 was chosen on validation (best-of-20 and K = 6 minFDE) for "
-                          "the shipped models (docs/results.md).",
+                          "model's prior, chosen on validation for the shipped default crossmodal_kalman_l0; "
+                          "0.75 suits crossmodal_kalman and the tracks-only models (docs/results.md).",
     "model.mode_temperature": "Calibration temperature on the mode probabilities: p ~ p_model^(1/T) (> 0); "
-                              "0.66 was fitted on validation (brier-minFDE) for the shipped default model "
-                              "(crossmodal_kalman), 1 = uncalibrated "
+                              "0.66 was fitted on validation (brier-minFDE) for crossmodal_kalman (not refitted "
+                              "for the session-5 default crossmodal_kalman_l0), 1 = uncalibrated "
                               "(docs/results.md).",
 }
 
