@@ -237,7 +237,7 @@ def validate(config: NodeConfig) -> NodeConfig:
 
     positive = ["cycle.timer_period_s", "health.lidar_timeout_s", "health.camera_timeout_s",
                 "health.semantic_timeout_s", "health.tracks_timeout_s", "health.odometry_timeout_s",
-                "markers.line_width_m"]
+                "markers.line_width_m", "model.mode_temperature", "model.latent_scale"]
     flat = flatten_dotted(config)
     for name in positive:
         v = flat[name]
@@ -266,10 +266,6 @@ def validate(config: NodeConfig) -> NodeConfig:
          "must be constant_velocity, kalman_cv or kalman_ctrv")
     need(config.model.num_samples >= 1, "model.num_samples", "must be >= 1")
     need(config.model.num_modes >= 1, "model.num_modes", "must be >= 1")
-    need(isinstance(config.model.mode_temperature, (int, float)) and math.isfinite(config.model.mode_temperature)
-         and config.model.mode_temperature > 0, "model.mode_temperature", "must be a positive number")
-    need(isinstance(config.model.latent_scale, (int, float)) and math.isfinite(config.model.latent_scale)
-         and config.model.latent_scale > 0, "model.latent_scale", "must be a positive number")
     need(config.inputs.tracked_objects_type in TRACK_TYPES, "inputs.tracked_objects_type", f"must be one of {TRACK_TYPES}")
     for name in ("inputs.semantic", "outputs.overlay", "outputs.predicted_objects", "overlay.compressed", "markers.text"):
         need(isinstance(flat[name], bool), name, "must be true or false")
