@@ -26,6 +26,7 @@ import logging
 import os
 import subprocess
 import sys
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,13 +35,14 @@ import numpy as np
 import yaml
 
 from crossmodal_ros.core.config_loading import config_from_dict
+from crossmodal_ros.metrics.displacement import HORIZONS_S, horizon_label
 from crossmodal_ros.tools.compare import load_rows, paired_difference
 
 LOG = logging.getLogger("crossmodal_ros.tools.ablations")
 
 # (block, metric) pairs reported at 4 s; the first is the headline.
 REPORTED = (("N=1", "minFDE"), ("N=20", "minFDE"), ("N=1", "minADE"), ("N=20", "minADE"))
-HORIZON_INDEX = 3  # 4 s in metrics.displacement.HORIZONS_S (1, 2, 3, 4 s)
+HORIZON_INDEX = [horizon_label(t) for t in HORIZONS_S].index("4s")  # the column of 4 s in the per-agent rows
 
 
 @dataclass(frozen=True)
@@ -116,55 +118,58 @@ def _jobs(plan: AblationPlan, arms: list[str]) -> list[tuple[str, int]]:
     return [(arm, seed) for seed in plan.seeds for arm in arms]
 
 
-def train_all(plan: AblationPlan, arms: list[str], workers: int) -> list[str]:
-    """Train every unfinished run; returns the names of runs that failed."""
+@dataclass(frozen=True)
+class _Job:
+    name: str
+    cmd: list[str]
+    log: Path
+    on_success: Callable[[], None] | None = None  # e.g. write the run's done.json
+
+
+def _run_jobs(jobs: list[_Job], workers: int, desc: str) -> list[str]:
+    """Run ``jobs`` ``workers`` at a time with a progress bar; returns the names of those that failed."""
     from tqdm import tqdm
 
-    todo = [(a, s) for a, s in _jobs(plan, arms) if not (run_dir(plan, a, s) / "done.json").is_file()]
     failed: list[str] = []
 
-    def one(job):
-        arm, seed = job
-        run = run_dir(plan, arm, seed)
-        rc = _run_logged(train_command(plan, arm, seed), run / "train.log")
+    def one(job: _Job) -> _Job:
+        rc = _run_logged(job.cmd, job.log)
         if rc == 0:
-            (run / "done.json").write_text(json.dumps({"arm": arm, "seed": seed, "steps": plan.steps}))
+            if job.on_success is not None:
+                job.on_success()
         else:
-            failed.append(method_name(arm, seed))
-            LOG.error("training %s failed (exit %d): see %s", method_name(arm, seed), rc, run / "train.log")
+            failed.append(job.name)
+            LOG.error("%s %s failed (exit %d): see %s", desc, job.name, rc, job.log)
         return job
 
-    with ThreadPoolExecutor(max_workers=workers) as pool, tqdm(total=len(todo), desc="train", unit="run") as bar:
-        for arm, seed in pool.map(one, todo):
-            bar.set_postfix_str(method_name(arm, seed))
+    with ThreadPoolExecutor(max_workers=workers) as pool, tqdm(total=len(jobs), desc=desc, unit="run") as bar:
+        for job in pool.map(one, jobs):
+            bar.set_postfix_str(job.name)
             bar.update()
     return failed
+
+
+def train_all(plan: AblationPlan, arms: list[str], workers: int) -> list[str]:
+    """Train every unfinished run; returns the names of runs that failed."""
+    def done_marker(arm: str, seed: int) -> Callable[[], None]:
+        path = run_dir(plan, arm, seed) / "done.json"
+        return lambda: path.write_text(json.dumps({"arm": arm, "seed": seed, "steps": plan.steps}))
+
+    jobs = [_Job(method_name(a, s), train_command(plan, a, s), run_dir(plan, a, s) / "train.log", done_marker(a, s))
+            for a, s in _jobs(plan, arms) if not (run_dir(plan, a, s) / "done.json").is_file()]
+    return _run_jobs(jobs, workers, "train")
 
 
 def eval_all(plan: AblationPlan, arms: list[str], workers: int) -> list[str]:
     """Score every finished, unscored run (and the baselines once); returns the failures."""
-    from tqdm import tqdm
-
-    jobs: list[tuple[list[str], Path, Path]] = []
-    base_json = Path(plan.out_dir) / "baselines.json"
-    if plan.baselines and not base_json.is_file():
-        jobs.append((baselines_command(plan), base_json, Path(plan.out_dir) / "baselines.log"))
+    jobs: list[_Job] = []
+    if plan.baselines and not (Path(plan.out_dir) / "baselines.json").is_file():
+        jobs.append(_Job("baselines", baselines_command(plan), Path(plan.out_dir) / "baselines.log"))
     for arm, seed in _jobs(plan, arms):
         run = run_dir(plan, arm, seed)
         if (run / "done.json").is_file() and not (run / "test.json").is_file():
-            jobs.append((eval_command(plan, arm, seed), run / "test.json", run / "eval.log"))
-    failed: list[str] = []
-
-    def one(job):
-        cmd, out, log = job
-        if _run_logged(cmd, log) != 0:
-            failed.append(str(out))
-            LOG.error("evaluation for %s failed: see %s", out, log)
-
-    with ThreadPoolExecutor(max_workers=workers) as pool, tqdm(total=len(jobs), desc="eval", unit="run") as bar:
-        for _ in pool.map(one, jobs):
-            bar.update()
-    return failed
+            jobs.append(_Job(method_name(arm, seed), eval_command(plan, arm, seed), run / "eval.log"))
+    return _run_jobs(jobs, workers, "eval")
 
 
 def seed_averaged(plan: AblationPlan, arm: str, block: str, metric: str) -> dict | None:
