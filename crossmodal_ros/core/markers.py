@@ -52,15 +52,18 @@ MIN_ALPHA = 0.15
 MIN_WIDTH_SCALE = 0.5
 
 
-def probability_alpha(probability: float) -> float:
-    """Alpha of a mode of ``probability``: 0.15 + 0.85 sqrt(p) (1 at p = 1, 0.62 at 0.3, 0.34 at 0.05;
-    the square root keeps the many small modes of a spread-out agent visible)."""
-    return float(MIN_ALPHA + (1.0 - MIN_ALPHA) * np.sqrt(np.clip(probability, 0.0, 1.0)))
+def probability_alpha(probability):
+    """Alpha of a mode of ``probability`` (a float, or an array of them): 0.15 + 0.85 sqrt(p) (1 at
+    p = 1, 0.62 at 0.3, 0.34 at 0.05; the square root keeps the many small modes of a spread-out
+    agent visible)."""
+    out = MIN_ALPHA + (1.0 - MIN_ALPHA) * np.sqrt(np.clip(probability, 0.0, 1.0))
+    return float(out) if np.ndim(out) == 0 else out
 
 
-def probability_width_scale(probability: float) -> float:
-    """Line width share of a mode of ``probability``: 0.5 + 0.5 sqrt(p)."""
-    return float(MIN_WIDTH_SCALE + (1.0 - MIN_WIDTH_SCALE) * np.sqrt(np.clip(probability, 0.0, 1.0)))
+def probability_width_scale(probability):
+    """Line width share of a mode of ``probability`` (a float, or an array of them): 0.5 + 0.5 sqrt(p)."""
+    out = MIN_WIDTH_SCALE + (1.0 - MIN_WIDTH_SCALE) * np.sqrt(np.clip(probability, 0.0, 1.0))
+    return float(out) if np.ndim(out) == 0 else out
 
 
 def marker_id(track_id: int) -> int:
@@ -107,6 +110,11 @@ def line_strips(predictions: Predictions, max_modes: int, height_m: float) -> li
     pts[..., :2] = xy
     pts[..., 2] = height_m
     names = [f"{predictions.branch}/mode_{rank}" for rank in range(shown)]
+    shown_probs = probs[:, :shown]
+    # per-strip numpy scalar calls cost ~10 us each on a slow core: one array op for all strips
+    drawn = (shown_probs > 0.0).tolist()
+    alphas = probability_alpha(shown_probs).tolist()
+    widths = probability_width_scale(shown_probs).tolist()
     strips = []
     for k in range(A):
         c = int(predictions.class_ids[k])
@@ -114,11 +122,9 @@ def line_strips(predictions: Predictions, max_modes: int, height_m: float) -> li
         mid = marker_id(predictions.track_ids[k])
         pk = pts[k]
         for rank in range(shown):
-            p = float(probs[k, rank])
-            if p <= 0.0:
-                continue
-            strips.append(LineStrip(ns=names[rank], marker_id=mid, points_xyz_m=pk[rank],
-                                    rgba=(r, g, b, probability_alpha(p)), width_scale=probability_width_scale(p)))
+            if drawn[k][rank]:
+                strips.append(LineStrip(ns=names[rank], marker_id=mid, points_xyz_m=pk[rank],
+                                        rgba=(r, g, b, alphas[k][rank]), width_scale=widths[k][rank]))
     return strips
 
 

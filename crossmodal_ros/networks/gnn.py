@@ -18,7 +18,8 @@ Interpretations (docs/model.md):
   returns ``node_dim`` so that ``h^k`` keeps the size of ``f``.
 
 The first linear layer acts on a concatenation, so it is split into three projections
-computed per node and broadcast over pairs (the same function, M^2 times cheaper).
+computed per node and broadcast over pairs (the same function, M^2 times cheaper); its last
+layer, affine, is applied after the mean over pairs (the same value, once per target).
 """
 
 from __future__ import annotations
@@ -63,7 +64,10 @@ class GraphTargetGNN(nn.Module):
             p_i = torch.cat([self.proj_i(a_k), pi_n], dim=2)  # (B, K, 1+M, g)
             p_j = torch.cat([self.proj_j(a_k), pj_n], dim=2)
             pre = p_i.unsqueeze(3) + p_j.unsqueeze(2) + self.proj_k(h).reshape(b, k, 1, 1, -1)
-            msg = self.rest(pre) if len(self.rest) else pre  # (B, K, 1+M, 1+M, d)
-            m = (msg * pair_mask.unsqueeze(-1)).sum(dim=(2, 3)) / pair_count
+            hidden = self.rest[:-1](pre) if len(self.rest) else pre  # (B, K, 1+M, 1+M, g)
+            pooled = torch.einsum("bkij,bkijd->bkd", pair_mask, hidden) / pair_count
+            # the MLP's last layer is affine and the pair weights sum to 1 (the target's own pair is
+            # always valid), so it commutes with the mean: applied once per target, not per pair
+            m = self.rest[-1](pooled) if len(self.rest) else pooled
             h = torch.relu(m)
         return self.readout(h)

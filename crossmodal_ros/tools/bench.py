@@ -71,6 +71,26 @@ def machine_state() -> dict:
     return {"load_avg": [round(x, 2) for x in la], "cpus": os.cpu_count(), "time_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
 
 
+def machine_speed() -> dict:
+    """Two fixed workloads that date a figure's machine: ``python_loop_ms`` (one million integer
+    additions in the interpreter, best of 3) and ``matmul_gflops`` (256 x 256 float32 products on
+    one torch thread, best of 3). The VM's speed drifts by 2-3x between hours (docs/performance.md,
+    sessions 4-6); cycle figures are comparable only at a similar speed."""
+    import timeit
+
+    import torch
+
+    loop_s = min(timeit.repeat("s = 0\nfor i in range(1_000_000): s += i", number=1, repeat=3))
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        a = torch.randn(256, 256)
+        mm_s = min(timeit.repeat(lambda: a @ a, number=50, repeat=3)) / 50
+    finally:
+        torch.set_num_threads(threads)
+    return {"python_loop_ms": round(loop_s * 1e3, 1), "matmul_gflops": round(2 * 256**3 / mm_s / 1e9, 1)}
+
+
 def percentiles(values) -> dict:
     """The project's latency summary (``core.percentiles``)."""
     return latency_summary_ms(values)
@@ -443,6 +463,11 @@ def markdown(report: dict) -> str:
              f"Machine: {report['machine']['cpus']} CPUs, {report['machine']['platform']}; torch threads "
              f"{report['settings']['threads']}; load average at start {report['machine']['load_avg']}, at end "
              f"{report['machine_end']['load_avg']}.", ""]
+    speeds = [report[m].get("speed") for m in ("machine", "machine_end") if report[m].get("speed")]
+    if speeds:
+        lines += ["Machine speed at start / end (`tools.bench.machine_speed`): "
+                  + " / ".join(f"{sp['python_loop_ms']} ms per million Python additions, {sp['matmul_gflops']} "
+                               "GFLOP/s matmul" for sp in speeds) + ".", ""]
     cyc = report.get("cycle", {})
     if cyc:
         lines += ["## Cycle latency (ms): decode + engine cycle + markers", "",
@@ -579,7 +604,10 @@ def main(argv: list[str] | None = None) -> int:
         args.bag = cached_recording(REPO / ".cache", BENCH_SEED, CACHED_DURATION_S)[1]
 
     args.json.parent.mkdir(parents=True, exist_ok=True)
-    report: dict = {"machine": {**machine_state(), "platform": platform.platform()},
+    speed = machine_speed()
+    log(f"machine speed: {speed['python_loop_ms']} ms per million Python additions, "
+        f"{speed['matmul_gflops']} GFLOP/s float32 matmul on one thread")
+    report: dict = {"machine": {**machine_state(), "platform": platform.platform(), "speed": speed},
                     "settings": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items() if k != "json"}}
     with tempfile.TemporaryDirectory(prefix="crossmodal_bench_") as tmp:
         tmp = Path(tmp)
@@ -612,7 +640,7 @@ def main(argv: list[str] | None = None) -> int:
             report["failover"] = failover_benchmark(args, checkpoints.get("lidar"), tmp, log)
         if "train" not in args.skip:
             report["train"] = train_benchmark(args, log)
-    report["machine_end"] = machine_state()
+    report["machine_end"] = {**machine_state(), "speed": machine_speed()}
     args.json.write_text(json.dumps(report, indent=1))
     args.json.with_suffix(".md").write_text(markdown(report))
     try:

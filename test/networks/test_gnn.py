@@ -50,3 +50,21 @@ def test_a_second_round_updates_only_the_target_state():
 
 def test_a_negative_message_is_cut_by_the_relu():
     assert run(unit_gnn(1), (-4.0, 1.0), [(0.0, 0.0)], [True]) == 0.0
+
+
+def test_a_deep_message_mlp_equals_the_per_pair_definition():
+    # the last (affine) layer is applied after the mean over pairs: same value as MLP per pair, then mean
+    torch.manual_seed(0)
+    gnn = GraphTargetGNN(node_dim=4, gnn_dim=5, mlp_layers=3, rounds=2, cond_dim=3).double()
+    h_k, f_k = torch.randn(1, 1, 4, dtype=torch.float64), torch.randn(1, 1, 4, dtype=torch.float64)
+    h_j, f_j = torch.randn(1, 1, 3, 4, dtype=torch.float64), torch.randn(1, 1, 3, 4, dtype=torch.float64)
+    mask = torch.tensor([[[True, False, True]]])
+    with torch.no_grad():
+        got = gnn(h_k, f_k, h_j, f_j, mask)[0, 0]
+        h = h_k[0, 0]
+        for _ in range(2):
+            nodes = [h + f_k[0, 0]] + [h_j[0, 0, j] + f_j[0, 0, j] for j in range(3) if mask[0, 0, j]]
+            msgs = [gnn.rest(gnn.proj_i(a_i) + gnn.proj_j(a_j) + gnn.proj_k(h)) for a_i in nodes for a_j in nodes]
+            h = torch.relu(torch.stack(msgs).mean(0))
+        want = gnn.readout(h)
+    torch.testing.assert_close(got, want)

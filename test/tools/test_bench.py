@@ -37,6 +37,8 @@ def test_bench_quick_writes_layout(tiny_bag, tmp_path):
     fusion = r["cycle"]["fusion"]["4"]["N=2"]["stages"]
     assert "bev_static" in fusion and "frontal_flow" in fusion  # fusion needs both views
     assert r["machine"]["cpus"] >= 1 and len(r["machine"]["load_avg"]) == 3
+    for when in ("machine", "machine_end"):  # the speed reference that dates the figures
+        assert r[when]["speed"]["python_loop_ms"] > 0 and r[when]["speed"]["matmul_gflops"] > 0
     assert out.with_suffix(".md").read_text().startswith("# crossmodal-bench")
     assert out.with_suffix(".png").stat().st_size > 0
 
