@@ -9,19 +9,19 @@ models:
     card: crossmodal_kalman_l0.md
     variant: full
     config: config/train/kalman_l0.yaml
-    sha256: 93e96ca72ae74b461256dbbac5c065d5b0cf24e31f65bad796d85cda66ec9be4
+    sha256: 69a626a648787b4da9a6ecc10809e4c210665f7e53243ec8c247e31f62ab52c0
   crossmodal_kalman:
     file: crossmodal_kalman.pt
     card: crossmodal_kalman.md
     variant: full
     config: config/train/kalman_cw.yaml
-    sha256: 36c6682af1a3eba39286ffbb779ae35e87a7eabe76b6d45862c39b1ea2b39b4a
+    sha256: 2039106743f4d4dcfb4c7c95b1b4cb9e55d447886818a3a95c0603dd10236ca1
   crossmodal_kalman_tracks:
     file: crossmodal_kalman_tracks.pt
     card: crossmodal_kalman_tracks.md
     variant: trajectory_only
     config: config/train/kalman_tracks_cw.yaml
-    sha256: 16e507b35884db48c3ffaa015fb712a1c7d84c328dd2418bb55e131f8f5ab42b
+    sha256: c9074d98f7a941096baa88a9d7786c8c0370fac3d2763d2f4b7881097eee807b
   crossmodal_smooth:
     file: crossmodal_smooth.pt
     card: crossmodal_smooth.md

@@ -102,8 +102,8 @@ class ModelSelectionConfig:
     motion_only: str = ""
     num_samples: int = 20
     num_modes: int = 6
-    mode_temperature: float = 0.66
-    latent_scale: float = 1.0
+    mode_temperature: float = 0.0
+    latent_scale: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -187,14 +187,13 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
     "model.num_samples": "Trajectory samples per agent (1 = z=0 mode; 20 as the paper).",
     "model.num_modes": "Published modes per agent (>= 1): z = 0 plus scored cluster centres with the model's "
                        "mode-probability head, else clusters of the samples with probability = their share.",
-    "model.latent_scale": "Scale of the latent draws behind the samples and the modes: z ~ N(0, s^2 I) (> 0); "
-                          "below 1 keeps them nearer the z = 0 prediction (smoother, less spread); 1 = the "
-                          "model's prior, chosen on validation for the shipped default crossmodal_kalman_l0; "
-                          "0.75 suits crossmodal_kalman and the tracks-only models (docs/results.md).",
-    "model.mode_temperature": "Calibration temperature on the mode probabilities: p ~ p_model^(1/T) (> 0); "
-                              "0.66 was fitted on validation (brier-minFDE) for crossmodal_kalman (not refitted "
-                              "for the session-5 default crossmodal_kalman_l0), 1 = uncalibrated "
-                              "(docs/results.md).",
+    "model.latent_scale": "Scale of the latent draws behind the samples and the modes: z ~ N(0, s^2 I) (>= 0); "
+                          "below 1 keeps them nearer the z = 0 prediction (smoother, less spread); 0 = the value "
+                          "fitted on validation and stored in each checkpoint (1 for one that has none), so the "
+                          "LiDAR model and the motion_only model each keep their own (docs/results.md).",
+    "model.mode_temperature": "Calibration temperature on the mode probabilities: p ~ p_model^(1/T) (>= 0); 0 = "
+                              "the value fitted on validation (negative log-likelihood of the best mode) and "
+                              "stored in each checkpoint (1 = uncalibrated, for one that has none).",
 }
 
 TRACK_TYPES = (
@@ -237,11 +236,15 @@ def validate(config: NodeConfig) -> NodeConfig:
 
     positive = ["cycle.timer_period_s", "health.lidar_timeout_s", "health.camera_timeout_s",
                 "health.semantic_timeout_s", "health.tracks_timeout_s", "health.odometry_timeout_s",
-                "markers.line_width_m", "model.mode_temperature", "model.latent_scale"]
+                "markers.line_width_m"]
     flat = flatten_dotted(config)
     for name in positive:
         v = flat[name]
         need(isinstance(v, (int, float)) and math.isfinite(v) and v > 0, name, "must be a positive number")
+    for name in ("model.mode_temperature", "model.latent_scale"):  # 0 = the checkpoint's value
+        v = flat[name]
+        need(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0, name,
+             "must be a number >= 0 (0 = the checkpoint's fitted value)")
     need(config.cycle.trigger in ("tracks", "timer"), "cycle.trigger", "must be 'tracks' or 'timer'")
     need(config.cycle.torch_threads >= 1, "cycle.torch_threads", "must be >= 1")
     need(config.cycle.diagnostics_period_s >= 0, "cycle.diagnostics_period_s", "must be >= 0")

@@ -8,6 +8,10 @@ Keys:
   model was trained with; ``flow_method`` repeats its optical-flow method
 - ``metrics`` (dict of floats), ``train_config`` (dict), ``step``/``epoch`` (ints)
 - optional ``optimizer`` (state dict) and ``torch_rng_state`` (uint8 tensor) for resuming
+- optional ``inference``: sampling settings fitted for this model on validation data
+  (``latent_scale``, ``mode_temperature``, floats, and where they come from in ``fitted_on``,
+  a string), written by ``crossmodal-calibration --store``; the node uses them where its
+  ``model.latent_scale`` / ``model.mode_temperature`` are 0 (:func:`resolve_inference`)
 
 :func:`check_preprocessing` compares a checkpoint's inputs configuration with the node's
 and raises :class:`PreprocessingMismatchError` naming every differing key.
@@ -30,6 +34,29 @@ LOG = logging.getLogger(__name__)
 CHECKPOINT_VERSION = 1
 #: InputsConfig keys that do not change what one agent's inputs look like (runtime caps).
 PREPROCESSING_IGNORED_KEYS: frozenset[str] = frozenset({"max_agents"})
+
+
+#: The sampling settings a checkpoint may carry, and their value for one that carries none (the
+#: model's own prior, uncalibrated probabilities).
+INFERENCE_DEFAULTS: dict[str, float] = {"latent_scale": 1.0, "mode_temperature": 1.0}
+
+
+def inference_settings_of(ckpt: dict[str, Any]) -> dict[str, float]:
+    """``{"latent_scale": s, "mode_temperature": T}`` stored in ``ckpt`` (``INFERENCE_DEFAULTS``
+    for each one it lacks)."""
+    stored = ckpt.get("inference") or {}
+    return {k: float(stored.get(k, v)) for k, v in INFERENCE_DEFAULTS.items()}
+
+
+def resolve_inference(ckpt: dict[str, Any], latent_scale: float, mode_temperature: float
+                      ) -> tuple[dict[str, float], dict[str, str]]:
+    """The settings to run ``ckpt`` with: a value > 0 is the caller's (a node parameter, a
+    command-line option); 0 takes the checkpoint's (:func:`inference_settings_of`). Returns the
+    values and, per setting, where it came from (``"parameter"`` or ``"checkpoint"``)."""
+    stored = inference_settings_of(ckpt)
+    given = {"latent_scale": float(latent_scale), "mode_temperature": float(mode_temperature)}
+    values = {k: (v if v > 0 else stored[k]) for k, v in given.items()}
+    return values, {k: ("parameter" if v > 0 else "checkpoint") for k, v in given.items()}
 
 
 class PreprocessingMismatchError(ValueError):

@@ -13,6 +13,7 @@ probabilities are the cluster masses (``core.modes.select_modes``).
 
 from __future__ import annotations
 
+import logging
 import time
 from pathlib import Path
 
@@ -28,6 +29,7 @@ from crossmodal_ros.core.predictor import CONSTANT_VELOCITY, Predictor, current_
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import BRANCH_LIDAR, BRANCH_MOTION_ONLY, BRANCH_RGB, Predictions, Window
 
+LOG = logging.getLogger(__name__)
 MODALITY_OF_BRANCH = {BRANCH_LIDAR: "bev", BRANCH_RGB: "frontal"}
 
 
@@ -151,11 +153,14 @@ def warm_up_window(inputs: InputsConfig) -> Window:
 
 
 def load_learned_predictor(path: Path, num_samples: int, num_modes: int = DEFAULT_NUM_MODES,
-                           mode_temperature: float = 1.0, latent_scale: float = 1.0
+                           mode_temperature: float = 0.0, latent_scale: float = 0.0
                            ) -> tuple[LearnedPredictor, str, InputsConfig]:
-    """Load a checkpoint; raises ``PredictorLoadError`` with one line on any problem."""
+    """Load a checkpoint; raises ``PredictorLoadError`` with one line on any problem.
+    ``mode_temperature`` / ``latent_scale``: > 0 overrides, 0 = the checkpoint's fitted value
+    (``checkpoint.resolve_inference``)."""
     from crossmodal_ros.inference.predictor_loading import PredictorLoadError
-    from crossmodal_ros.inference.checkpoint import inputs_config_of, load_checkpoint, model_from_checkpoint
+    from crossmodal_ros.inference.checkpoint import (inputs_config_of, load_checkpoint, model_from_checkpoint,
+                                                     resolve_inference)
 
     try:
         ckpt = load_checkpoint(path)
@@ -165,8 +170,11 @@ def load_learned_predictor(path: Path, num_samples: int, num_modes: int = DEFAUL
         first_line = (str(err).strip().splitlines() or [""])[0]
         raise PredictorLoadError(f"cannot load model.checkpoint '{path}': {type(err).__name__}: {first_line}") from None
     name = str(ckpt.get("name") or ckpt.get("variant") or Path(path).stem)
+    settings, source = resolve_inference(ckpt, latent_scale, mode_temperature)
+    LOG.info("%s: latent_scale %g (%s), mode_temperature %g (%s)", Path(path).name, settings["latent_scale"],
+             source["latent_scale"], settings["mode_temperature"], source["mode_temperature"])
     predictor = LearnedPredictor(model, inputs, name, num_samples, num_modes=num_modes,
-                                 mode_temperature=mode_temperature, latent_scale=latent_scale)
+                                 mode_temperature=settings["mode_temperature"], latent_scale=settings["latent_scale"])
     window = warm_up_window(inputs)
     for branch in (BRANCH_LIDAR, BRANCH_RGB):  # first passes are several times slower than the rest
         predictor.step(window, branch)

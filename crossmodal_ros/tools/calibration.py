@@ -9,6 +9,12 @@ mode-probability head, z = 0 and scored cluster centres with the head's softmax
 fitted temperature are reported on ``--data``: top-1 = best rate, brier-minFDE_K against the same
 modes with uniform probabilities (recording-level bootstrap interval), reliability table and
 diagram. Writes ``OUT.json``, ``OUT.md`` and ``OUT.png`` (metrics/calibration.py).
+
+``--store OUT.pt`` writes a copy of the checkpoint carrying the latent scale and the NLL-fitted
+temperature as its ``inference`` settings, which the node and ``crossmodal-eval`` use unless
+``model.latent_scale`` / ``model.mode_temperature`` are set (``checkpoint.resolve_inference``).
+The NLL fit (a proper score for "which mode is best") is stored rather than the brier-minFDE fit,
+which sharpens the probabilities past their observed frequencies (see the reliability table).
 """
 
 from __future__ import annotations
@@ -148,17 +154,28 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--max-batches", type=int, default=0)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--every", type=int, default=1, help="use every EVERY-th window (a spread-out subset)")
-    p.add_argument("--latent-scale", type=float, default=1.0, help="scale of the latent draws (model.latent_scale)")
+    p.add_argument("--latent-scale", type=float, default=0.0,
+                   help="scale of the latent draws (model.latent_scale; default 0 = the checkpoint's)")
+    p.add_argument("--store", type=Path, default=None, metavar="OUT.pt",
+                   help="write a copy of the checkpoint that carries the --latent-scale and the temperature fitted "
+                        "on --fit-data by NLL as its inference settings (what the node uses by default)")
     p.add_argument("--cache", type=Path, default=None, help="folder for the collected modes (.npz), reused when "
                    "the checkpoint, dataset and settings match")
     args = p.parse_args(argv)
+    if args.store is not None and (args.fit_data is None
+                                   or Path(args.fit_data).resolve() == Path(args.data).resolve()):
+        p.error("--store needs --fit-data other than --data (settings are fitted on validation, reported on test)")
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     from crossmodal_ros.inference.checkpoint import (
         load_checkpoint,
         model_from_checkpoint,
+        resolve_inference,
+        save_checkpoint,
     )
 
-    model = model_from_checkpoint(load_checkpoint(args.checkpoint))
+    ckpt = load_checkpoint(args.checkpoint)
+    model = model_from_checkpoint(ckpt)
+    args.latent_scale = resolve_inference(ckpt, args.latent_scale, 0.0)[0]["latent_scale"]
     temperature, scores, t_nll, nll_scores = 1.0, {}, 1.0, {}
     if args.fit_data:
         fit, dt_s = cached_collect(args.cache, args.checkpoint, model, args.fit_data, args.num_samples,
@@ -194,6 +211,12 @@ def main(argv: list[str] | None = None) -> int:
     plot_reliability(f"{args.out}.png", reports, f"mode calibration on {Path(args.data).name} "
                      f"(N={args.num_samples}, K={args.num_modes})")
     print(md)
+    if args.store is not None:
+        ckpt["inference"] = {"latent_scale": float(args.latent_scale), "mode_temperature": float(t_nll),
+                             "fitted_on": f"{args.fit_data}: temperature by NLL of the best of {args.num_modes} modes "
+                                          f"(every {args.every}. window, N = {args.num_samples})"}
+        save_checkpoint(args.store, ckpt)
+        LOG.info("wrote %s with inference settings %s", args.store, ckpt["inference"])
     return 0
 
 

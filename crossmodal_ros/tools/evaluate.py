@@ -180,9 +180,10 @@ def main(argv: list[str] | None = None) -> int:
                         help="zero the BEV semantic-label channels, as the node builds them without a semantic topic")
     parser.add_argument("--mode-temperature", type=float, default=ModelSelectionConfig.mode_temperature,
                         help="temperature on the mode probabilities (K block), as the node's model.mode_temperature "
-                             "(default: the node's default, so the probabilities scored are the ones it publishes)")
+                             "(default 0 = each checkpoint's fitted value, as the node publishes them)")
     parser.add_argument("--latent-scale", type=float, default=ModelSelectionConfig.latent_scale,
-                        help="scale of the latent draws (N > 1 samples and the modes), as the node's model.latent_scale")
+                        help="scale of the latent draws (N > 1 samples and the modes), as the node's "
+                             "model.latent_scale (default 0 = each checkpoint's fitted value)")
     parser.add_argument("--batch-size", type=int, default=8)
     parser.add_argument("--max-batches", type=int, default=0)
     parser.add_argument("--seed", type=int, default=0)
@@ -204,6 +205,7 @@ def main(argv: list[str] | None = None) -> int:
         inputs_config_of,
         load_checkpoint,
         model_from_checkpoint,
+        resolve_inference,
     )
 
     data = TrajectoryDataset(args.data)
@@ -225,7 +227,7 @@ def main(argv: list[str] | None = None) -> int:
         return data.samples[i]["bag"]
 
     records = EvaluationRecords()
-    methods_meta = {}
+    methods_meta, settings_meta = {}, {}
     if not args.checkpoint:
         views = tuple(args.views or ("bev",))
         records = evaluate(None, batches("baselines"), views, tuple(args.samples), dt_s, "none", seed=args.seed,
@@ -236,11 +238,15 @@ def main(argv: list[str] | None = None) -> int:
         model = model_from_checkpoint(ckpt)
         method = names[i] if i < len(names) else ckpt["variant"]
         views = tuple(v for v in (args.views or model.modalities) if v in model.modalities)
-        LOG.info("evaluating %s (%s) on %s, views %s, N %s, baselines %s", method, path, args.data, views,
-                 args.samples, list(baselines) if i == 0 else "(already scored)")
+        settings, source = resolve_inference(ckpt, args.latent_scale, args.mode_temperature)
+        LOG.info("evaluating %s (%s) on %s, views %s, N %s, baselines %s, latent_scale %g (%s), mode_temperature %g "
+                 "(%s)", method, path, args.data, views, args.samples, list(baselines) if i == 0 else "(already scored)",
+                 settings["latent_scale"], source["latent_scale"], settings["mode_temperature"],
+                 source["mode_temperature"])
         rec = evaluate(model, batches(method), views, tuple(args.samples), dt_s, method, seed=args.seed,
                        baselines=baselines if i == 0 else {}, recording_of=recording_of, bev_only_baselines=bev_only,
-                       latent_scale=args.latent_scale, mode_temperature=args.mode_temperature)
+                       latent_scale=settings["latent_scale"], mode_temperature=settings["mode_temperature"])
+        settings_meta[method] = settings
         if i == 0:
             records = rec
         else:
@@ -257,8 +263,7 @@ def main(argv: list[str] | None = None) -> int:
         baselines = {**{b: None for b in prev_meta.get("baselines", [])}, **baselines}
     results = results_from_errors(records)
     meta = {"data": str(args.data), "checkpoints": methods_meta, "baselines": list(baselines),
-            "samples": args.samples, "seed": args.seed, "mode_temperature": args.mode_temperature,
-            "latent_scale": args.latent_scale,
+            "samples": args.samples, "seed": args.seed, "inference_settings": settings_meta,
             "note": "every method on the same agents; K=6: AV2 metrics on the published modes (kinematic baselines: "
                     "one mode, probability 1); docs/evaluation.md"}
     json_path = Path(args.json)

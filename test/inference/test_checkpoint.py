@@ -46,3 +46,15 @@ def test_preprocessing_mismatch_is_a_clear_error(tmp_path):
     path = save_checkpoint(tmp_path / "m.pt", make_checkpoint(model, resolve_model_config(TINY, INPUTS), INPUTS))
     with pytest.raises(PreprocessingMismatchError):
         model_from_checkpoint(path, node_inputs_cfg=node)
+
+
+def test_inference_settings_come_from_the_checkpoint_unless_given():
+    from crossmodal_ros.inference.checkpoint import inference_settings_of, resolve_inference
+
+    assert inference_settings_of({}) == {"latent_scale": 1.0, "mode_temperature": 1.0}
+    ckpt = {"inference": {"latent_scale": 0.75, "mode_temperature": 1.3, "fitted_on": "val"}}
+    values, source = resolve_inference(ckpt, 0.0, 0.0)
+    assert values == {"latent_scale": 0.75, "mode_temperature": 1.3}
+    assert source == {"latent_scale": "checkpoint", "mode_temperature": "checkpoint"}
+    values, source = resolve_inference(ckpt, 0.5, 0.0)
+    assert values == {"latent_scale": 0.5, "mode_temperature": 1.3} and source["latent_scale"] == "parameter"

@@ -66,3 +66,19 @@ def test_a_tracks_model_of_other_windows_is_refused(checkpoints):
     with pytest.raises(PredictorLoadError, match="observed_steps: 5 vs 8"):
         load_motion_only(ModelSelectionConfig(motion_only=str(checkpoints["tracks"])),
                          dataclasses.replace(InputsConfig(), observed_steps=8))
+
+
+def test_each_model_runs_with_its_own_stored_settings(tmp_path):
+    # the LiDAR model and the motion_only model keep the settings fitted for each (parameter 0)
+    full = _checkpoint(tmp_path / "full.pt", "full", "tiny-full")
+    tracks = _checkpoint(tmp_path / "tracks.pt", "trajectory_only", "tiny-tracks")
+    for path, scale, temperature in ((full, 1.0, 1.2), (tracks, 0.75, 0.9)):
+        ckpt = torch.load(path, weights_only=True)
+        ckpt["inference"] = {"latent_scale": scale, "mode_temperature": temperature}
+        save_checkpoint(path, ckpt)
+    predictor, _, _ = load_predictor(ModelSelectionConfig(checkpoint=str(full), motion_only=str(tracks)))
+    inner = predictor.inner
+    assert (inner.latent_scale, inner.mode_temperature) == (1.0, 1.2)
+    assert (inner.motion_only.latent_scale, inner.motion_only.mode_temperature) == (0.75, 0.9)
+    given, _, _ = load_predictor(ModelSelectionConfig(checkpoint=str(full), motion_only=str(tracks), latent_scale=0.5))
+    assert given.inner.latent_scale == 0.5 and given.inner.motion_only.latent_scale == 0.5
