@@ -260,6 +260,7 @@ def main(argv: list[str] | None = None) -> int:
         prev_meta = json.loads(Path(args.add_to).read_text()).get("_meta", {})
         records = earlier.merge(records)  # the earlier methods are kept, the new ones added (same agents)
         methods_meta = {**prev_meta.get("checkpoints", {}), **methods_meta}
+        settings_meta = {**prev_meta.get("inference_settings", {}), **settings_meta}
         baselines = {**{b: None for b in prev_meta.get("baselines", [])}, **baselines}
     results = results_from_errors(records)
     meta = {"data": str(args.data), "checkpoints": methods_meta, "baselines": list(baselines),
