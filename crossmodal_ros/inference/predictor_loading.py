@@ -100,6 +100,17 @@ def _load_inner(model: ModelSelectionConfig) -> tuple[Predictor, str, InputsConf
     return predictor, name, inputs
 
 
+def sampling_settings_text(predictor: Predictor) -> str:
+    """``"latent_scale 1, mode_temperature 1.23; motion_only: latent_scale 0.75, ..."`` for the
+    learned models behind ``predictor`` (as ``load_predictor`` returns it); empty for baselines."""
+    parts = []
+    inner = getattr(predictor, "inner", predictor)
+    for label, p in (("", inner), ("motion_only: ", getattr(inner, "motion_only", None))):
+        if p is not None and hasattr(p, "latent_scale"):
+            parts.append(f"{label}latent_scale {p.latent_scale:g}, mode_temperature {p.mode_temperature:g}")
+    return "; ".join(parts)
+
+
 #: InputsConfig keys that shape a tracks-only model's window: they must match the node's windows.
 TRACKS_WINDOW_KEYS: tuple[str, ...] = ("dt_s", "observed_steps", "predicted_steps", "num_neighbors")
 

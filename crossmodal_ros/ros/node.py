@@ -44,7 +44,7 @@ from crossmodal_ros.core.markers import line_strips, text_labels
 from crossmodal_ros.core.overlay import draw_cycle_overlay, encode_jpeg, overlay_inputs
 from crossmodal_ros.core.predicted_objects import build_predicted_objects, cycle_tracks, predicted_objects_cdr
 from crossmodal_ros.core.stamps import NS_PER_S
-from crossmodal_ros.inference.predictor_loading import PredictorLoadError, load_predictor
+from crossmodal_ros.inference.predictor_loading import PredictorLoadError, load_predictor, sampling_settings_text
 from crossmodal_ros.ros.conversions import compressed_image_msg, diagnostic_array, image_msg, marker_array_cdr
 from crossmodal_ros.ros.params import declare_node_parameters, on_set_parameters
 
@@ -122,6 +122,9 @@ class PredictorNode(Node):
             f"({self.config.inputs.tracked_objects_type}), LiDAR {subs[LIDAR].topic_name}, camera "
             f"{subs[CAMERA].topic_name}, odometry {subs[ODOMETRY].topic_name}; markers on "
             f"{self.markers_pub.topic_name}; cycle trigger: {self.config.cycle.trigger}")
+        sampling = sampling_settings_text(predictor)
+        if sampling:  # the values in effect (a parameter > 0, else the checkpoint's; docs/model.md 33)
+            self.get_logger().info(f"sampling: {sampling}")
 
     def _locked(self, handler):
         def locked(msg) -> None:

@@ -8,7 +8,8 @@ from crossmodal_ros.core.node_config import ModelSelectionConfig
 from crossmodal_ros.core.types import BRANCH_LIDAR, BRANCH_MOTION_ONLY
 from crossmodal_ros.inference.checkpoint import make_checkpoint, save_checkpoint
 from crossmodal_ros.inference.learned_predictor import warm_up_window
-from crossmodal_ros.inference.predictor_loading import PredictorLoadError, load_motion_only, load_predictor
+from crossmodal_ros.inference.predictor_loading import (PredictorLoadError, load_motion_only, load_predictor,
+                                                        sampling_settings_text)
 from crossmodal_ros.networks.config import ModelConfig
 from crossmodal_ros.networks.registry import build_model
 
@@ -80,5 +81,7 @@ def test_each_model_runs_with_its_own_stored_settings(tmp_path):
     inner = predictor.inner
     assert (inner.latent_scale, inner.mode_temperature) == (1.0, 1.2)
     assert (inner.motion_only.latent_scale, inner.motion_only.mode_temperature) == (0.75, 0.9)
+    assert sampling_settings_text(predictor) == ("latent_scale 1, mode_temperature 1.2; "
+                                                 "motion_only: latent_scale 0.75, mode_temperature 0.9")
     given, _, _ = load_predictor(ModelSelectionConfig(checkpoint=str(full), motion_only=str(tracks), latent_scale=0.5))
     assert given.inner.latent_scale == 0.5 and given.inner.motion_only.latent_scale == 0.5
