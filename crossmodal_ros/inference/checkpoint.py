@@ -6,7 +6,8 @@ Keys:
 - ``model_config`` (resolved :class:`ModelConfig` as a plain dict)
 - ``inputs_config`` (:class:`InputsConfig` via ``config_to_dict``): the preprocessing the
   model was trained with; ``flow_method`` repeats its optical-flow method
-- ``metrics`` (dict of floats), ``train_config`` (dict), ``step``/``epoch`` (ints)
+- ``metrics`` (dict of floats), ``train_config`` (dict), ``step``/``epoch`` (ints), ``train_minutes``
+  (float: training wall-clock minutes over all resumed sessions; 0 in older checkpoints)
 - optional ``optimizer`` (state dict) and ``torch_rng_state`` (uint8 tensor) for resuming
 - optional ``inference``: sampling settings fitted for this model on validation data
   (``latent_scale``, ``mode_temperature``, floats, and where they come from in ``fitted_on``,
@@ -66,9 +67,10 @@ class PreprocessingMismatchError(ValueError):
 def make_checkpoint(model: torch.nn.Module, model_cfg: ModelConfig, inputs_cfg: InputsConfig,
                     metrics: dict[str, float] | None = None, train_cfg: Any | None = None, step: int = 0,
                     epoch: int = 0, optimizer: torch.optim.Optimizer | None = None,
-                    flow_method: str | None = None) -> dict[str, Any]:
+                    flow_method: str | None = None, train_minutes: float = 0.0) -> dict[str, Any]:
     """The checkpoint dict (see module docstring). ``flow_method``: the label the dataset
-    recorded (e.g. ``"dis:ultrafast"``); default the inputs config's ``flow_method``."""
+    recorded (e.g. ``"dis:ultrafast"``); default the inputs config's ``flow_method``.
+    ``train_minutes``: wall-clock training minutes so far, all resumed sessions together."""
     ckpt: dict[str, Any] = {
         "version": CHECKPOINT_VERSION,
         "variant": model_cfg.variant,
@@ -80,6 +82,7 @@ def make_checkpoint(model: torch.nn.Module, model_cfg: ModelConfig, inputs_cfg: 
         "train_config": config_to_dict(train_cfg) if train_cfg is not None else {},
         "step": int(step),
         "epoch": int(epoch),
+        "train_minutes": float(train_minutes),
     }
     if optimizer is not None:
         ckpt["optimizer"] = optimizer.state_dict()

@@ -41,7 +41,11 @@ class TrainConfig:
     # its optimiser or step count; ignored when resuming.
     init_from: str = ""
     log_every_steps: int = 50
-    max_minutes: float = 0.0  # 0 = no wall-clock limit
+    max_minutes: float = 0.0  # training minutes, counted across resumes; 0 = no wall-clock limit
+    # Learning-rate schedule over the budget (``training.lr_schedule``): "constant" or "cosine"
+    # (to lr * lr_final_fraction at the end of max_steps / max_minutes, whichever comes first).
+    lr_schedule: str = "constant"
+    lr_final_fraction: float = 0.05
     # Loss.
     train_samples: int = 10  # N posterior samples per target (best-of-N + diversity; 1 for no_reg)
     kl_weight: float = 1.0

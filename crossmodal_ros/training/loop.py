@@ -30,6 +30,7 @@ from crossmodal_ros.inference.checkpoint import load_checkpoint, make_checkpoint
 from crossmodal_ros.training.augment import drop_semantic_channels
 from crossmodal_ros.training.config import ExperimentConfig
 from crossmodal_ros.training.losses import LossWeights, total_loss
+from crossmodal_ros.training.lr_schedule import LR_SCHEDULES, budget_progress, lr_factor
 
 LOG = logging.getLogger(__name__)
 
@@ -137,7 +138,12 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
     model_cfg = resolve_model_config(cfg.model, inputs_cfg)
     model = build_model(model_cfg, inputs_cfg).to(device)
     opt = torch.optim.Adam(model.parameters(), lr=tc.lr, weight_decay=tc.weight_decay, foreach=True)
+    if tc.lr_schedule not in LR_SCHEDULES:
+        raise ValueError(f"train.lr_schedule must be one of {LR_SCHEDULES}, got {tc.lr_schedule!r}")
+    if tc.lr_schedule != "constant" and not (tc.max_steps > 0 or tc.max_minutes > 0):
+        raise ValueError(f"train.lr_schedule {tc.lr_schedule!r} needs a budget: train.max_steps or train.max_minutes")
     step, epoch, best_score, best_metrics = 0, 0, float("inf"), {}
+    minutes_before = 0.0  # training minutes of the earlier sessions of a resumed run
     last_path = out_dir / "last.pt"
     if tc.resume and last_path.is_file():
         ckpt = load_checkpoint(last_path)
@@ -147,6 +153,7 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
         if "torch_rng_state" in ckpt:
             torch.set_rng_state(ckpt["torch_rng_state"])
         step, epoch = int(ckpt["step"]), int(ckpt["epoch"])
+        minutes_before = float(ckpt.get("train_minutes", 0.0))
         best_score = float(ckpt["metrics"].get("best_score", float("inf")))
         best_metrics = dict(ckpt["metrics"])
         if rank == 0:
@@ -174,7 +181,7 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
     def checkpoint(path: Path, metrics: dict[str, float], with_optimizer: bool) -> None:
         save_checkpoint(path, make_checkpoint(model, model_cfg, inputs_cfg, metrics=metrics, train_cfg=train_cfg_for_ckpt,
                                               step=step, epoch=epoch, optimizer=opt if with_optimizer else None,
-                                              flow_method=flow_method))
+                                              flow_method=flow_method, train_minutes=train_minutes()))
 
     def validate() -> None:
         nonlocal best_score, best_metrics
@@ -191,8 +198,17 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
             best_score, best_metrics = score, {**metrics, "best_score": score, "best_step": float(step)}
             checkpoint(out_dir / "best.pt", best_metrics, with_optimizer=False)
 
+    def train_minutes() -> float:
+        return minutes_before + (time.monotonic() - started) / 60
+
     def out_of_budget() -> bool:
-        return (tc.max_steps and step >= tc.max_steps) or (tc.max_minutes and (time.monotonic() - started) / 60 >= tc.max_minutes)
+        return (tc.max_steps and step >= tc.max_steps) or (tc.max_minutes and train_minutes() >= tc.max_minutes)
+
+    def set_scheduled_lr() -> None:
+        factor = lr_factor(tc.lr_schedule, budget_progress(step, train_minutes(), tc.max_steps, tc.max_minutes),
+                           tc.lr_final_fraction)
+        for group in opt.param_groups:
+            group["lr"] = tc.lr * factor
 
     model.train()
     done = bool(out_of_budget())
@@ -215,12 +231,15 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
             batch = drop_semantic_channels(batch, tc.semantic_dropout, augment_g)
             if device.type != "cpu":
                 batch = {k: v.to(device, non_blocking=True) for k, v in batch.items()}
+            if tc.lr_schedule != "constant":
+                set_scheduled_lr()
             parts = training_step(net, model.modalities, batch, opt, weights, tc.grad_clip, autocast_dtype)
             step += 1
             if rank == 0:
                 bar.set_postfix(loss=f"{parts['total']:.3f}")
                 if tc.log_every_steps and step % tc.log_every_steps == 0:
-                    LOG.info("step %d %s", step, {k: round(v, 4) for k, v in parts.items()})
+                    LOG.info("step %d lr %.2e %s", step, opt.param_groups[0]["lr"],
+                             {k: round(v, 4) for k, v in parts.items()})
                 if tc.val_every_steps and step % tc.val_every_steps == 0:
                     validate()
                     checkpoint(last_path, {**best_metrics, "best_score": best_score}, with_optimizer=True)
