@@ -15,6 +15,7 @@ Nothing here runs inside a cycle: the node draws from the last cycle's result in
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
@@ -30,6 +31,7 @@ MAX_ABS_PX = 30_000
 # hue 90 (OpenCV's half-degrees: cyan, 180 deg) at p = 0 down to 0 (red) at p = 1; S = V = 255
 _RAMP = cv2.cvtColor(np.stack([np.round(np.linspace(90, 0, 256)).astype(np.uint8), np.full(256, 255, np.uint8),
                                np.full(256, 255, np.uint8)], axis=1)[None], cv2.COLOR_HSV2RGB)[0]
+_RAMP_RGB = [tuple(int(c) for c in rgb) for rgb in _RAMP]
 
 
 @dataclass(frozen=True)
@@ -43,15 +45,8 @@ class Stroke:
 
 def probability_rgb(probability: float) -> tuple[int, int, int]:
     """RGB colour of a probability in [0, 1]: cyan at 0, green, yellow, red at 1."""
-    p = round(float(np.clip(probability, 0.0, 1.0)), 6)  # float32 0.3 and float 0.3 give one colour
-    i = int(np.floor(p * 255 + 0.5))
-    return tuple(int(c) for c in _RAMP[i])
-
-
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """(start, stop) of the runs of True in a 1-D bool array."""
-    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
-    return list(zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]))
+    p = round(min(max(float(probability), 0.0), 1.0), 6)  # float32 0.3 and float 0.3 give one colour
+    return _RAMP_RGB[math.floor(p * 255 + 0.5)]
 
 
 def project_ground_paths(paths_xy: np.ndarray, camera: PinholeCamera, T_ego_from_output: np.ndarray
@@ -95,22 +90,24 @@ def overlay_strokes(predictions: Predictions, camera: PinholeCamera, T_ego_from_
             uv[served] = px[served]
         front[served] = True
     order = np.argsort(-probs[:, :K], axis=1, kind="stable")[:, :max_modes]
-    items = []
-    for a in range(A):
-        for k in order[a]:
-            p = float(probs[a, k])
-            if p > 0.0:
-                items.append((p, a, int(k)))
-    items.sort(key=lambda t: t[0])
-    strokes = []
-    for p, a, k in items:
-        rgb = probability_rgb(p)
-        thick = max(1, int(round(line_width_px * probability_width_scale(p))))
-        for s, e in _runs(front[a, k]):
-            if e - s >= 2:
-                strokes.append(Stroke(points_px=np.clip(uv[a, k, s:e], -MAX_ABS_PX, MAX_ABS_PX), rgb=rgb,
-                                      thickness_px=thick))
-    return strokes
+    agent = np.repeat(np.arange(A), order.shape[1])
+    mode = order.reshape(-1)
+    p = probs[agent, mode]
+    keep = p > 0.0
+    # least probable first; ties keep agent-then-rank order (the likely ones are drawn on top)
+    drawn = np.argsort(p[keep], kind="stable")
+    agent, mode, p = agent[keep][drawn], mode[keep][drawn], p[keep][drawn]
+    colours = [probability_rgb(q) for q in p.tolist()]
+    thickness = [max(1, int(round(line_width_px * w))) for w in np.atleast_1d(probability_width_scale(p)).tolist()]
+    # the runs of in-front points of every drawn mode at once: row-major nonzero keeps each row's
+    # starts and stops in order, so they pair up
+    visible = front[agent, mode].astype(np.int8)
+    edges = np.diff(np.pad(visible, ((0, 0), (1, 1))), axis=1)
+    row, start = np.nonzero(edges == 1)
+    _, stop = np.nonzero(edges == -1)
+    uv_clipped = np.clip(uv, -MAX_ABS_PX, MAX_ABS_PX)
+    return [Stroke(points_px=uv_clipped[agent[r], mode[r], s:e], rgb=colours[r], thickness_px=thickness[r])
+            for r, s, e in zip(row.tolist(), start.tolist(), stop.tolist()) if e - s >= 2]
 
 
 def draw_strokes(pixels_rgb: np.ndarray, strokes: list[Stroke]) -> np.ndarray:

@@ -81,3 +81,17 @@ def test_compressed_overlay_decodes_to_the_image():
     img = render_overlay(BLACK, predictions([straight_ahead(11.0, 30.0)], [1.0]), CAMERA, np.eye(3))
     back = cv2.imdecode(np.frombuffer(encode_jpeg(img, 95), np.uint8), cv2.IMREAD_COLOR)[:, :, ::-1]
     assert back.shape == img.shape and np.abs(back.astype(int) - img).mean() < 3.0
+
+
+def test_strokes_go_least_probable_first_and_a_mode_is_cut_where_it_passes_behind():
+    from crossmodal_ros.core.overlay import overlay_strokes
+
+    ahead = straight_ahead(11.0, 30.0)
+    crossing = np.stack([np.array([8.0, 6.0, -1.0, -2.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]), np.zeros(10)], axis=1)
+    pred = predictions([ahead, crossing, ahead], [0.5, 0.3, 0.0])
+    strokes = overlay_strokes(pred, CAMERA, np.eye(3), line_width_px=4)
+    # the 0.3 mode first, in two pieces (current point + 8, 6 m; then 4..9 m), then the 0.5 mode; p = 0 not drawn
+    assert [s.rgb for s in strokes] == [probability_rgb(0.3)] * 2 + [probability_rgb(0.5)]
+    assert [len(s.points_px) for s in strokes] == [3, 6, 11]
+    assert [s.thickness_px for s in strokes] == [round(4 * (0.5 + 0.5 * np.sqrt(0.3)))] * 2 + \
+        [round(4 * (0.5 + 0.5 * np.sqrt(0.5)))]
