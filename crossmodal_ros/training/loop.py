@@ -204,8 +204,8 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
     def out_of_budget() -> bool:
         return (tc.max_steps and step >= tc.max_steps) or (tc.max_minutes and train_minutes() >= tc.max_minutes)
 
-    def set_scheduled_lr() -> None:
-        factor = lr_factor(tc.lr_schedule, budget_progress(step, train_minutes(), tc.max_steps, tc.max_minutes),
+    def set_scheduled_lr(minutes: float) -> None:
+        factor = lr_factor(tc.lr_schedule, budget_progress(step, minutes, tc.max_steps, tc.max_minutes),
                            tc.lr_final_fraction)
         for group in opt.param_groups:
             group["lr"] = tc.lr * factor
@@ -219,10 +219,12 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
         for batch in bar:
             batch = {k: v for k, v in batch.items() if isinstance(v, torch.Tensor)}
             empty = batch["past_valid"].shape[1] == 0 or not bool(batch["future_valid"].any())
+            minutes = train_minutes()
             if world > 1:  # every rank must take the same decisions (DDP all-reduces gradients)
-                flags = torch.tensor([float(empty), float(bool(out_of_budget()))])
+                # ... and use one clock: the learning rate follows it and must be equal on all ranks
+                flags = torch.tensor([float(empty), float(bool(out_of_budget())), minutes], dtype=torch.float64)
                 torch.distributed.all_reduce(flags, op=torch.distributed.ReduceOp.MAX)
-                empty, stop = bool(flags[0]), bool(flags[1])
+                empty, stop, minutes = bool(flags[0]), bool(flags[1]), float(flags[2])
                 if stop:
                     done = True
                     break
@@ -232,7 +234,7 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
             if device.type != "cpu":
                 batch = {k: v.to(device, non_blocking=True) for k, v in batch.items()}
             if tc.lr_schedule != "constant":
-                set_scheduled_lr()
+                set_scheduled_lr(minutes)
             parts = training_step(net, model.modalities, batch, opt, weights, tc.grad_clip, autocast_dtype)
             step += 1
             if rank == 0:
