@@ -30,7 +30,7 @@ from crossmodal_ros.inference.checkpoint import load_checkpoint, make_checkpoint
 from crossmodal_ros.training.augment import drop_semantic_channels
 from crossmodal_ros.training.config import ExperimentConfig
 from crossmodal_ros.training.losses import LossWeights, total_loss
-from crossmodal_ros.training.lr_schedule import LR_SCHEDULES, budget_progress, lr_factor
+from crossmodal_ros.training.lr_schedule import budget_progress, check_schedule, lr_factor
 
 LOG = logging.getLogger(__name__)
 
@@ -138,10 +138,7 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
     model_cfg = resolve_model_config(cfg.model, inputs_cfg)
     model = build_model(model_cfg, inputs_cfg).to(device)
     opt = torch.optim.Adam(model.parameters(), lr=tc.lr, weight_decay=tc.weight_decay, foreach=True)
-    if tc.lr_schedule not in LR_SCHEDULES:
-        raise ValueError(f"train.lr_schedule must be one of {LR_SCHEDULES}, got {tc.lr_schedule!r}")
-    if tc.lr_schedule != "constant" and not (tc.max_steps > 0 or tc.max_minutes > 0):
-        raise ValueError(f"train.lr_schedule {tc.lr_schedule!r} needs a budget: train.max_steps or train.max_minutes")
+    check_schedule(tc.lr_schedule, tc.max_steps, tc.max_minutes)
     step, epoch, best_score, best_metrics = 0, 0, float("inf"), {}
     minutes_before = 0.0  # training minutes of the earlier sessions of a resumed run
     last_path = out_dir / "last.pt"
