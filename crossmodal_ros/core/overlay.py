@@ -98,7 +98,7 @@ def overlay_strokes(predictions: Predictions, camera: PinholeCamera, T_ego_from_
     drawn = np.argsort(p[keep], kind="stable")
     agent, mode, p = agent[keep][drawn], mode[keep][drawn], p[keep][drawn]
     colours = [probability_rgb(q) for q in p.tolist()]
-    thickness = [max(1, int(round(line_width_px * w))) for w in np.atleast_1d(probability_width_scale(p)).tolist()]
+    thickness = [max(1, int(round(line_width_px * w))) for w in probability_width_scale(p).tolist()]
     # the runs of in-front points of every drawn mode at once: row-major nonzero keeps each row's
     # starts and stops in order, so they pair up
     visible = front[agent, mode].astype(np.int8)
