@@ -48,26 +48,46 @@ class ReceiveStats:
 
 
 def receive_stats(stamps_ns, now_ns: int, window_s: float) -> ReceiveStats:
-    """``ReceiveStats`` of the sorted stamps (ns) in (now - window, now]."""
+    """``ReceiveStats`` of the sorted stamps (ns) in (now - window, now]; ``stamps_ns`` is any sized
+    iterable (the monitor passes its deque)."""
     lo = now_ns - int(window_s * NS)
-    t = np.asarray([s for s in stamps_ns if lo < s <= now_ns], dtype=np.int64)
-    if len(t) == 0:
+    t = np.fromiter(stamps_ns, dtype=np.int64, count=len(stamps_ns))
+    t = t[(t > lo) & (t <= now_ns)]
+    n = len(t)
+    if n == 0:
         return ReceiveStats()
-    gaps = np.diff(np.concatenate([t, [now_ns]])) / NS
-    largest = float(gaps.max())
-    if len(t) < 3:
-        return ReceiveStats(len(t), len(t) / window_s, largest)
-    diffs = np.diff(t) / NS
-    diffs = diffs[diffs > 0]
+    steps = np.diff(t)
+    largest = max(int(steps.max()) if n > 1 else 0, now_ns - int(t[-1])) / NS
+    if n < 3:
+        return ReceiveStats(n, n / window_s, largest)
+    diffs = np.sort(steps[steps > 0] / NS)
     period = 0.0
-    if len(diffs):  # the median of the one-period intervals: robust to loss (p10) and to jitter (median)
-        p10 = float(np.percentile(diffs, 10))
-        period = float(np.median(diffs[diffs < 1.5 * p10])) if (diffs < 1.5 * p10).any() else p10
-    span = (t[-1] - t[0]) / NS
+    if len(diffs):
+        # the median of the one-period intervals: robust to loss (p10) and to jitter (median). On
+        # the sorted differences both are index look-ups (np.percentile and np.median cost ten
+        # times the rest of this function, and it runs for every input every cycle).
+        p10 = sorted_percentile(diffs, 10.0)
+        m = int(np.searchsorted(diffs, 1.5 * p10, side="left"))  # diffs < 1.5 p10: a prefix
+        period = sorted_median(diffs[:m]) if m else p10
+    span = (int(t[-1]) - int(t[0])) / NS
     # messages missing inside each interval, rounded: stamp jitter within half a period is no loss
     missed = float(np.maximum(np.rint(diffs / period) - 1.0, 0.0).sum()) if period > 0 else 0.0
-    return ReceiveStats(len(t), (len(t) - 1) / span if span > 0 else 0.0, largest, period,
-                        missed / (len(t) + missed))
+    return ReceiveStats(n, (n - 1) / span if span > 0 else 0.0, largest, period, missed / (n + missed))
+
+
+def sorted_percentile(values: np.ndarray, q: float) -> float:
+    """``np.percentile(values, q)`` (linear interpolation) of an ascending, non-empty array."""
+    pos = (len(values) - 1) * q / 100.0
+    i = int(pos)
+    j = min(i + 1, len(values) - 1)
+    a, b = float(values[i]), float(values[j])
+    return a + (b - a) * (pos - i)
+
+
+def sorted_median(values: np.ndarray) -> float:
+    """``np.median(values)`` of an ascending, non-empty array."""
+    m = len(values)
+    return float(values[m // 2]) if m % 2 else (float(values[m // 2 - 1]) + float(values[m // 2])) / 2.0
 
 
 @dataclass

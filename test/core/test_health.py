@@ -81,6 +81,26 @@ def test_stamp_jitter_is_not_loss_but_a_missing_message_is():
     assert receive_stats(stamps, now_ns=stamps[-1], window_s=5.0).loss == pytest.approx(1 / 31)
 
 
+@pytest.mark.parametrize("values", [[0.3], [0.1, 0.4], [0.1, 0.2, 0.7], [0.1, 0.1, 0.2, 0.25, 0.9, 1.3]])
+def test_sorted_percentile_and_median_are_numpys(values):
+    from crossmodal_ros.core.health import sorted_median, sorted_percentile
+
+    v = np.asarray(values)
+    assert sorted_percentile(v, 10.0) == pytest.approx(float(np.percentile(v, 10)), rel=1e-15)
+    assert sorted_median(v) == float(np.median(v))
+
+
+def test_receive_stats_reads_a_deque_and_skips_stamps_after_now():
+    from collections import deque
+
+    from crossmodal_ros.core.health import receive_stats
+
+    stamps = deque([-6 * NS, 0, NS // 10, 2 * NS // 10, 3 * NS // 10, 5 * NS], maxlen=8)  # one old, one future
+    s = receive_stats(stamps, now_ns=4 * NS // 10, window_s=5.0)
+    assert (s.received, s.period_s, s.loss) == (4, pytest.approx(0.1), 0.0)
+    assert s.largest_gap_s == pytest.approx(0.1)
+
+
 def test_lossy_but_recent_input_is_degraded_and_still_usable():
     from crossmodal_ros.core.health import DEGRADED
 
