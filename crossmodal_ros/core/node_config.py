@@ -104,6 +104,7 @@ class ModelSelectionConfig:
     num_modes: int = 6
     mode_temperature: float = 0.0
     latent_scale: float = 0.0
+    mode_samples: int = 0
 
 
 @dataclass(frozen=True)
@@ -194,6 +195,10 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
     "model.mode_temperature": "Calibration temperature on the mode probabilities: p ~ p_model^(1/T) (>= 0); 0 = "
                               "the value fitted on validation (negative log-likelihood of the best mode) and "
                               "stored in each checkpoint (1 = uncalibrated, for one that has none).",
+    "model.mode_samples": "Latent draws the published modes are clustered from (z = 0 plus M - 1 draws; >= 0); "
+                          "the first model.num_samples of them are the samples. More draws place the modes "
+                          "better and cost decoder time; 0 = the value chosen on validation and stored in each "
+                          "checkpoint (model.num_samples for one that has none).",
 }
 
 TRACK_TYPES = (
@@ -245,6 +250,7 @@ def validate(config: NodeConfig) -> NodeConfig:
         v = flat[name]
         need(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0, name,
              "must be a number >= 0 (0 = the checkpoint's fitted value)")
+    need(config.model.mode_samples >= 0, "model.mode_samples", "must be >= 0 (0 = the checkpoint's choice)")
     need(config.cycle.trigger in ("tracks", "timer"), "cycle.trigger", "must be 'tracks' or 'timer'")
     need(config.cycle.torch_threads >= 1, "cycle.torch_threads", "must be >= 1")
     need(config.cycle.diagnostics_period_s >= 0, "cycle.diagnostics_period_s", "must be >= 0")

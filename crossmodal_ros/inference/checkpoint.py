@@ -10,9 +10,10 @@ Keys:
   (float: training wall-clock minutes over all resumed sessions; 0 in older checkpoints)
 - optional ``optimizer`` (state dict) and ``torch_rng_state`` (uint8 tensor) for resuming
 - optional ``inference``: sampling settings fitted for this model on validation data
-  (``latent_scale``, ``mode_temperature``, floats, and where they come from in ``fitted_on``,
-  a string), written by ``crossmodal-calibration --store``; the node uses them where its
-  ``model.latent_scale`` / ``model.mode_temperature`` are 0 (:func:`resolve_inference`)
+  (``latent_scale``, ``mode_temperature``, ``mode_samples``, numbers, and where they come from in
+  ``fitted_on``, a string), written by ``crossmodal-calibration --store``; the node uses them where
+  its ``model.latent_scale`` / ``model.mode_temperature`` / ``model.mode_samples`` are 0
+  (:func:`resolve_inference`)
 
 :func:`check_preprocessing` compares a checkpoint's inputs configuration with the node's
 and raises :class:`PreprocessingMismatchError` naming every differing key.
@@ -38,24 +39,26 @@ PREPROCESSING_IGNORED_KEYS: frozenset[str] = frozenset({"max_agents"})
 
 
 #: The sampling settings a checkpoint may carry, and their value for one that carries none (the
-#: model's own prior, uncalibrated probabilities).
-INFERENCE_DEFAULTS: dict[str, float] = {"latent_scale": 1.0, "mode_temperature": 1.0}
+#: model's own prior, uncalibrated probabilities, modes from the published samples).
+#: ``mode_samples``: latent draws the modes are clustered from (0 = the node's ``num_samples``).
+INFERENCE_DEFAULTS: dict[str, float] = {"latent_scale": 1.0, "mode_temperature": 1.0, "mode_samples": 0.0}
 
 
 def inference_settings_of(ckpt: dict[str, Any]) -> dict[str, float]:
-    """``{"latent_scale": s, "mode_temperature": T}`` stored in ``ckpt`` (``INFERENCE_DEFAULTS``
-    for each one it lacks)."""
+    """``{"latent_scale": s, "mode_temperature": T, "mode_samples": M}`` stored in ``ckpt``
+    (``INFERENCE_DEFAULTS`` for each one it lacks)."""
     stored = ckpt.get("inference") or {}
     return {k: float(stored.get(k, v)) for k, v in INFERENCE_DEFAULTS.items()}
 
 
-def resolve_inference(ckpt: dict[str, Any], latent_scale: float, mode_temperature: float
+def resolve_inference(ckpt: dict[str, Any], latent_scale: float, mode_temperature: float, mode_samples: float = 0.0
                       ) -> tuple[dict[str, float], dict[str, str]]:
     """The settings to run ``ckpt`` with: a value > 0 is the caller's (a node parameter, a
     command-line option); 0 takes the checkpoint's (:func:`inference_settings_of`). Returns the
     values and, per setting, where it came from (``"parameter"`` or ``"checkpoint"``)."""
     stored = inference_settings_of(ckpt)
-    given = {"latent_scale": float(latent_scale), "mode_temperature": float(mode_temperature)}
+    given = {"latent_scale": float(latent_scale), "mode_temperature": float(mode_temperature),
+             "mode_samples": float(mode_samples)}
     values = {k: (v if v > 0 else stored[k]) for k, v in given.items()}
     return values, {k: ("parameter" if v > 0 else "checkpoint") for k, v in given.items()}
 

@@ -35,13 +35,15 @@ MODALITY_OF_BRANCH = {BRANCH_LIDAR: "bev", BRANCH_RGB: "frontal"}
 
 class LearnedPredictor:
     """``model`` is a ``SharedCrossModalModel`` in eval mode; ``name`` is reported in diagnostics;
-    ``motion_only`` serves the ``motion_only`` branch (default: constant velocity)."""
+    ``motion_only`` serves the ``motion_only`` branch (default: constant velocity);
+    ``mode_samples``: latent draws the modes are built from (0 = the ``num_samples`` samples)."""
 
     def __init__(self, model, inputs: InputsConfig, name: str, num_samples: int, seed: int = 0,
                  num_modes: int = DEFAULT_NUM_MODES, mode_temperature: float = 1.0,
-                 motion_only: Predictor | None = None, latent_scale: float = 1.0):
+                 motion_only: Predictor | None = None, latent_scale: float = 1.0, mode_samples: int = 0):
         self.model, self.inputs, self.name, self.num_samples = model, inputs, name, num_samples
         self.num_modes, self.mode_temperature, self.latent_scale = num_modes, mode_temperature, latent_scale
+        self.mode_samples = int(mode_samples)
         self.generator = torch.Generator().manual_seed(seed)
         self.tracks_only = bool(getattr(getattr(model, "spec", None), "trajectory_only", False))
         self.motion_only = motion_only
@@ -84,7 +86,8 @@ class LearnedPredictor:
             t0 = time.perf_counter()
             if self.model.has_mode_scorer(modality):
                 out, mode_out, mode_probs = self.model.predict_window_modes(
-                    inputs, modality, self.num_samples, self.num_modes, self.generator, self.latent_scale)
+                    inputs, modality, self.num_samples, self.num_modes, self.generator, self.latent_scale,
+                    self.mode_samples)
             else:
                 out = self.model.predict_window(inputs, modality, self.num_samples, self.generator, self.latent_scale)
                 mode_out = mode_probs = None
@@ -153,11 +156,11 @@ def warm_up_window(inputs: InputsConfig) -> Window:
 
 
 def load_learned_predictor(path: Path, num_samples: int, num_modes: int = DEFAULT_NUM_MODES,
-                           mode_temperature: float = 0.0, latent_scale: float = 0.0
+                           mode_temperature: float = 0.0, latent_scale: float = 0.0, mode_samples: int = 0
                            ) -> tuple[LearnedPredictor, str, InputsConfig]:
     """Load a checkpoint; raises ``PredictorLoadError`` with one line on any problem.
-    ``mode_temperature`` / ``latent_scale``: > 0 overrides, 0 = the checkpoint's fitted value
-    (``checkpoint.resolve_inference``)."""
+    ``mode_temperature`` / ``latent_scale`` / ``mode_samples``: > 0 overrides, 0 = the checkpoint's
+    fitted value (``checkpoint.resolve_inference``)."""
     from crossmodal_ros.inference.predictor_loading import PredictorLoadError
     from crossmodal_ros.inference.checkpoint import (inputs_config_of, load_checkpoint, model_from_checkpoint,
                                                      resolve_inference)
@@ -170,11 +173,13 @@ def load_learned_predictor(path: Path, num_samples: int, num_modes: int = DEFAUL
         first_line = (str(err).strip().splitlines() or [""])[0]
         raise PredictorLoadError(f"cannot load model.checkpoint '{path}': {type(err).__name__}: {first_line}") from None
     name = str(ckpt.get("name") or ckpt.get("variant") or Path(path).stem)
-    settings, source = resolve_inference(ckpt, latent_scale, mode_temperature)
-    LOG.info("%s: latent_scale %g (%s), mode_temperature %g (%s)", Path(path).name, settings["latent_scale"],
-             source["latent_scale"], settings["mode_temperature"], source["mode_temperature"])
+    settings, source = resolve_inference(ckpt, latent_scale, mode_temperature, mode_samples)
+    LOG.info("%s: latent_scale %g (%s), mode_temperature %g (%s), mode_samples %d (%s)", Path(path).name,
+             settings["latent_scale"], source["latent_scale"], settings["mode_temperature"], source["mode_temperature"],
+             int(settings["mode_samples"]) or num_samples, source["mode_samples"])
     predictor = LearnedPredictor(model, inputs, name, num_samples, num_modes=num_modes,
-                                 mode_temperature=settings["mode_temperature"], latent_scale=settings["latent_scale"])
+                                 mode_temperature=settings["mode_temperature"], latent_scale=settings["latent_scale"],
+                                 mode_samples=int(settings["mode_samples"]))
     window = warm_up_window(inputs)
     for branch in (BRANCH_LIDAR, BRANCH_RGB):  # first passes are several times slower than the rest
         predictor.step(window, branch)

@@ -230,7 +230,7 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
              with_constant_velocity: bool = True, inputs_cfg: InputsConfig | None = None,
              baselines: dict[str, Method] | None = None, recording_of: Callable[[int], str] | None = None,
              k_modes: int = K_MODES, bev_only_baselines: tuple[str, ...] = (), latent_scale: float = 1.0,
-             mode_temperature: float = 1.0) -> EvaluationRecords:
+             mode_temperature: float = 1.0, mode_samples: int = 0) -> EvaluationRecords:
     """Evaluate ``model`` (``method`` names it; None: baselines only) and the ``baselines``
     (default: constant velocity when ``with_constant_velocity``) on the same agents.
 
@@ -239,8 +239,9 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
     Baselines named in ``bev_only_baselines`` are not run in the frontal view (their noise is in
     metres).
 
-    ``latent_scale`` multiplies the model's latent draws and ``mode_temperature`` calibrates its
-    mode probabilities, as the node's ``model.latent_scale`` / ``model.mode_temperature`` do."""
+    ``latent_scale`` multiplies the model's latent draws, ``mode_temperature`` calibrates its
+    mode probabilities and ``mode_samples`` (0 = the largest N) sets the draws its modes come
+    from, as the node's ``model.latent_scale`` / ``model.mode_temperature`` / ``model.mode_samples`` do."""
     generator = torch.Generator().manual_seed(seed)
     if baselines is None:
         baselines = {CONSTANT_VELOCITY: constant_velocity_method(dt_s)} if with_constant_velocity else {}
@@ -284,7 +285,7 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
                     # mode-probability head, else the clustered samples
                     if getattr(model, "has_mode_scorer", lambda _: False)(view):
                         _, mode_traj, mode_probs = model.predict_modes(batch, view, max(samples), k_modes, generator,
-                                                                       latent_scale)
+                                                                       latent_scale, mode_samples)
                         mode_traj = mode_traj[mask.numpy()]
                         mode_probs = probabilities_from_mass(mode_probs[mask.numpy()], mode_temperature)
                     else:

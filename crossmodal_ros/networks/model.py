@@ -446,7 +446,7 @@ class SharedCrossModalModel(nn.Module):
 
     @torch.no_grad()
     def predict_modes(self, inputs: dict[str, torch.Tensor], modality: str, num_samples: int, num_modes: int,
-                      generator: torch.Generator | None = None, latent_scale: float = 1.0
+                      generator: torch.Generator | None = None, latent_scale: float = 1.0, mode_samples: int = 0
                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """Batched: (samples (B, K, N, T_pred, 2), modes (B, K, M, T_pred, 2), mode probabilities
         (B, K, M) or ``None``) as float32 numpy, units as :meth:`predict`.
@@ -456,23 +456,28 @@ class SharedCrossModalModel(nn.Module):
         scorer, the modes are z = 0 and ``num_modes - 1`` k-means centres of the other samples
         (``core.modes.select_modes``), ordered by the scorer's softmax, most probable first;
         without one, modes are the first samples and the probabilities ``None`` (the caller
-        clusters the samples itself)."""
+        clusters the samples itself). ``mode_samples`` > 0: the modes come from that many draws
+        (z = 0 first), of which the first ``num_samples`` are the returned samples; 0 = from the
+        ``num_samples`` samples."""
         steps = self.inputs_cfg.predicted_steps
         b, k = inputs["past_valid"].shape[:2]
         branch = self.branches[modality]
-        has_scorer = branch.scorer is not None and num_samples >= 2 and num_modes >= 2
+        mode_samples = int(mode_samples) or num_samples
+        has_scorer = branch.scorer is not None and mode_samples >= 2 and num_modes >= 2
         m_out = num_modes if has_scorer else 1
         if k == 0:
             return (np.zeros((b, 0, num_samples, steps, 2), np.float32), np.zeros((b, 0, m_out, steps, 2), np.float32),
                     np.zeros((b, 0, m_out), np.float32) if has_scorer else None)
         c, last, mask, frame = self.conditions(inputs, (modality,))[modality]
-        z = latent_scale * torch.randn(b, k, num_samples, self.latent_dim, generator=generator, device=c.device)
+        draws = max(num_samples, mode_samples)
+        z = latent_scale * torch.randn(b, k, draws, self.latent_dim, generator=generator, device=c.device)
         z[..., 0, :] = 0
-        samples = branch.positions(branch.decoder(z, c), last, frame).cpu().numpy().astype(np.float32)
+        drawn = branch.positions(branch.decoder(z, c), last, frame).cpu().numpy().astype(np.float32)
+        samples = drawn[:, :, :num_samples]
         if not has_scorer:
             return samples, samples[:, :, :1], None
-        clusters = select_modes(samples[:, :, 1:].reshape(b * k, num_samples - 1, steps, 2), num_modes - 1)
-        modes = np.concatenate([samples[:, :, :1], clusters.trajectories.reshape(b, k, -1, steps, 2)], axis=2)
+        clusters = select_modes(drawn[:, :, 1:mode_samples].reshape(b * k, mode_samples - 1, steps, 2), num_modes - 1)
+        modes = np.concatenate([drawn[:, :, :1], clusters.trajectories.reshape(b, k, -1, steps, 2)], axis=2)
         logits = branch.scorer(branch.decoded(torch.from_numpy(modes).to(c.device), last, frame), c)
         probs = torch.softmax(logits, dim=-1).cpu().numpy()
         order = np.argsort(-probs, axis=-1, kind="stable")
@@ -480,11 +485,12 @@ class SharedCrossModalModel(nn.Module):
         return samples, modes, np.take_along_axis(probs, order, axis=-1).astype(np.float32)
 
     def predict_window_modes(self, inputs: ModelInputs, modality: str, num_samples: int, num_modes: int,
-                             generator: torch.Generator | None = None, latent_scale: float = 1.0
-                             ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+                             generator: torch.Generator | None = None, latent_scale: float = 1.0,
+                             mode_samples: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """One unbatched window: :meth:`predict_modes` without the batch dimension."""
         batch = {k: torch.from_numpy(np.ascontiguousarray(v)).unsqueeze(0) for k, v in inputs.as_dict().items()}
-        samples, modes, probs = self.predict_modes(batch, modality, num_samples, num_modes, generator, latent_scale)
+        samples, modes, probs = self.predict_modes(batch, modality, num_samples, num_modes, generator, latent_scale,
+                                                   mode_samples)
         return samples[0], modes[0], None if probs is None else probs[0]
 
 

@@ -38,10 +38,11 @@ LOG = logging.getLogger("crossmodal_ros.tools.calibration")
 
 
 def collect(model, data_dir: str, num_samples: int, num_modes: int, batch_size: int, max_batches: int,
-            seed: int, every: int = 1, latent_scale: float = 1.0) -> tuple[ModeSet, float]:
+            seed: int, every: int = 1, latent_scale: float = 1.0, mode_samples: int = 0) -> tuple[ModeSet, float]:
     """The model's modes, their probabilities and the true futures of every evaluated agent of a
     dataset (of every ``every``-th window: a spread-out subset, all recordings kept); latent draws
-    times ``latent_scale`` (the node's ``model.latent_scale``)."""
+    times ``latent_scale`` (the node's ``model.latent_scale``), modes from ``mode_samples`` draws
+    (the node's ``model.mode_samples``; 0 = ``num_samples``)."""
     import torch
     from torch.utils.data import DataLoader
     from tqdm import tqdm
@@ -73,7 +74,8 @@ def collect(model, data_dir: str, num_samples: int, num_modes: int, batch_size: 
             if not bool(mask.any()):
                 continue
             if getattr(model, "has_mode_scorer", lambda _: False)("bev"):  # the node publishes the head's modes
-                _, modes, probs = model.predict_modes(batch, "bev", num_samples, num_modes, generator, latent_scale)
+                _, modes, probs = model.predict_modes(batch, "bev", num_samples, num_modes, generator, latent_scale,
+                                                      mode_samples)
                 sel = mask.numpy()
                 parts["modes"].append(modes[sel].astype(np.float64))
                 parts["mass"].append(probs[sel].astype(np.float64))
@@ -93,24 +95,28 @@ def collect(model, data_dir: str, num_samples: int, num_modes: int, batch_size: 
 
 
 def cached_collect(cache_dir: Path | None, checkpoint: str, model, data_dir: str, num_samples: int, num_modes: int,
-                   batch_size: int, max_batches: int, seed: int, every: int = 1, latent_scale: float = 1.0
-                   ) -> tuple[ModeSet, float]:
+                   batch_size: int, max_batches: int, seed: int, every: int = 1, latent_scale: float = 1.0,
+                   mode_samples: int = 0) -> tuple[ModeSet, float]:
     """``collect`` through an .npz cache keyed by the checkpoint's bytes, the dataset and the settings
     (collecting a split's modes is the slow part; a refit or a second report reuses them)."""
     import hashlib
 
     if cache_dir is None:
-        return collect(model, data_dir, num_samples, num_modes, batch_size, max_batches, seed, every, latent_scale)
+        return collect(model, data_dir, num_samples, num_modes, batch_size, max_batches, seed, every, latent_scale,
+                       mode_samples)
     h = hashlib.sha256(Path(checkpoint).read_bytes())
     h.update(f"{Path(data_dir).resolve()}|{num_samples}|{num_modes}|{max_batches}|{seed}|{every}".encode())
     if latent_scale != 1.0:  # keeps the keys of caches written before the option existed
         h.update(f"|latent_scale={latent_scale!r}".encode())
+    if mode_samples and mode_samples != num_samples:
+        h.update(f"|mode_samples={mode_samples}".encode())
     path = Path(cache_dir) / f"modes_{Path(data_dir).name}_{h.hexdigest()[:16]}.npz"
     if path.is_file():
         z = np.load(path, allow_pickle=True)
         LOG.info("reusing the collected modes in %s", path)
         return ModeSet(z["modes"], z["mass"], z["gt"], z["recording"], z["class_ids"]), float(z["dt_s"])
-    ms, dt_s = collect(model, data_dir, num_samples, num_modes, batch_size, max_batches, seed, every, latent_scale)
+    ms, dt_s = collect(model, data_dir, num_samples, num_modes, batch_size, max_batches, seed, every, latent_scale,
+                       mode_samples)
     path.parent.mkdir(parents=True, exist_ok=True)
     np.savez(path, modes=ms.modes, mass=ms.mass, gt=ms.gt, recording=ms.recording, class_ids=ms.class_ids, dt_s=dt_s)
     return ms, dt_s
@@ -156,6 +162,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--every", type=int, default=1, help="use every EVERY-th window (a spread-out subset)")
     p.add_argument("--latent-scale", type=float, default=0.0,
                    help="scale of the latent draws (model.latent_scale; default 0 = the checkpoint's)")
+    p.add_argument("--mode-samples", type=int, default=0,
+                   help="latent draws the modes are clustered from (model.mode_samples; default 0 = the checkpoint's, "
+                        "--num-samples for one without); --store keeps it")
     p.add_argument("--store", type=Path, default=None, metavar="OUT.pt",
                    help="write a copy of the checkpoint that carries the --latent-scale and the temperature fitted "
                         "on --fit-data by NLL as its inference settings (what the node uses by default)")
@@ -175,12 +184,13 @@ def main(argv: list[str] | None = None) -> int:
 
     ckpt = load_checkpoint(args.checkpoint)
     model = model_from_checkpoint(ckpt)
-    args.latent_scale = resolve_inference(ckpt, args.latent_scale, 0.0)[0]["latent_scale"]
+    resolved = resolve_inference(ckpt, args.latent_scale, 0.0, args.mode_samples)[0]
+    args.latent_scale, args.mode_samples = resolved["latent_scale"], int(resolved["mode_samples"])
     temperature, scores, t_nll, nll_scores = 1.0, {}, 1.0, {}
     if args.fit_data:
         fit, dt_s = cached_collect(args.cache, args.checkpoint, model, args.fit_data, args.num_samples,
                                    args.num_modes, args.batch_size, args.max_batches, args.seed, args.every,
-                                   args.latent_scale)
+                                   args.latent_scale, args.mode_samples)
         temperature, scores = fit_temperature(fit, dt_s)
         t_nll, nll_scores = fit_temperature(fit, dt_s, objective="nll")
         LOG.info("fitted temperature %.4g (brier-minFDE), %.4g (NLL) on %s (%d agents)", temperature, t_nll,
@@ -191,7 +201,8 @@ def main(argv: list[str] | None = None) -> int:
         ms = fit
     else:
         ms, dt_s = cached_collect(args.cache, args.checkpoint, model, args.data, args.num_samples, args.num_modes,
-                                  args.batch_size, args.max_batches, args.seed + 1, args.every, args.latent_scale)
+                                  args.batch_size, args.max_batches, args.seed + 1, args.every, args.latent_scale,
+                                  args.mode_samples)
     base = "head softmax (T = 1)" if getattr(model, "has_mode_scorer", lambda _: False)("bev") else "cluster mass (T = 1)"
     reports = {base: calibration_report(ms, dt_s, 1.0)}
     if args.fit_data:
@@ -201,6 +212,7 @@ def main(argv: list[str] | None = None) -> int:
     result = {"data": args.data, "fit_data": args.fit_data, "checkpoint": args.checkpoint, "every": args.every,
               "probabilities_from": "the mode-probability head" if head else "cluster mass",
               "num_samples": args.num_samples, "num_modes": args.num_modes, "latent_scale": args.latent_scale,
+              "mode_samples": args.mode_samples or args.num_samples,
               "fitted_temperature": temperature,
               "fitted_temperature_nll": t_nll, "temperature_in_sample": bool(same),
               "temperature_scores_on_fit_data": scores, "temperature_nll_on_fit_data": nll_scores, "reports": reports}
@@ -213,8 +225,10 @@ def main(argv: list[str] | None = None) -> int:
     print(md)
     if args.store is not None:
         ckpt["inference"] = {"latent_scale": float(args.latent_scale), "mode_temperature": float(t_nll),
+                             "mode_samples": int(args.mode_samples),
                              "fitted_on": f"{args.fit_data}: temperature by NLL of the best of {args.num_modes} modes "
-                                          f"(every {args.every}. window, N = {args.num_samples})"}
+                                          f"(every {args.every}. window, N = {args.num_samples}, modes from "
+                                          f"{args.mode_samples or args.num_samples} draws)"}
         save_checkpoint(args.store, ckpt)
         LOG.info("wrote %s with inference settings %s", args.store, ckpt["inference"])
     return 0

@@ -184,6 +184,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--latent-scale", type=float, default=ModelSelectionConfig.latent_scale,
                         help="scale of the latent draws (N > 1 samples and the modes), as the node's "
                              "model.latent_scale (default 0 = each checkpoint's fitted value)")
+    parser.add_argument("--mode-samples", type=int, default=ModelSelectionConfig.mode_samples,
+                        help="latent draws the K modes are clustered from, as the node's model.mode_samples (default "
+                             "0 = each checkpoint's choice; the largest --samples for one without)")
     parser.add_argument("--batch-size", type=int, default=8)
     parser.add_argument("--max-batches", type=int, default=0)
     parser.add_argument("--seed", type=int, default=0)
@@ -238,14 +241,16 @@ def main(argv: list[str] | None = None) -> int:
         model = model_from_checkpoint(ckpt)
         method = names[i] if i < len(names) else ckpt["variant"]
         views = tuple(v for v in (args.views or model.modalities) if v in model.modalities)
-        settings, source = resolve_inference(ckpt, args.latent_scale, args.mode_temperature)
+        settings, source = resolve_inference(ckpt, args.latent_scale, args.mode_temperature, args.mode_samples)
         LOG.info("evaluating %s (%s) on %s, views %s, N %s, baselines %s, latent_scale %g (%s), mode_temperature %g "
-                 "(%s)", method, path, args.data, views, args.samples, list(baselines) if i == 0 else "(already scored)",
-                 settings["latent_scale"], source["latent_scale"], settings["mode_temperature"],
-                 source["mode_temperature"])
+                 "(%s), mode_samples %d (%s)", method, path, args.data, views, args.samples,
+                 list(baselines) if i == 0 else "(already scored)", settings["latent_scale"], source["latent_scale"],
+                 settings["mode_temperature"], source["mode_temperature"], settings["mode_samples"],
+                 source["mode_samples"])
         rec = evaluate(model, batches(method), views, tuple(args.samples), dt_s, method, seed=args.seed,
                        baselines=baselines if i == 0 else {}, recording_of=recording_of, bev_only_baselines=bev_only,
-                       latent_scale=settings["latent_scale"], mode_temperature=settings["mode_temperature"])
+                       latent_scale=settings["latent_scale"], mode_temperature=settings["mode_temperature"],
+                       mode_samples=int(settings["mode_samples"]))
         settings_meta[method] = settings
         if i == 0:
             records = rec

@@ -31,6 +31,7 @@ def test_shipped_params_file_matches_the_defaults():
     ("health.max_nonfinite_fraction", 1.5, "must be in [0, 1]"),
     ("model.latent_scale", -1.0, "must be a number >= 0"),
     ("model.mode_temperature", -0.5, "must be a number >= 0"),
+    ("model.mode_samples", -3, "must be >= 0"),
     ("inputs.tracked_objects_type", "foo_msgs/msg/Bar", "must be one of"),
     ("extrinsics.lidar_xyz_m", (1.0, 2.0), "three finite numbers"),
     ("inputs.semantic", "", "must be true or false"),

@@ -51,10 +51,14 @@ def test_preprocessing_mismatch_is_a_clear_error(tmp_path):
 def test_inference_settings_come_from_the_checkpoint_unless_given():
     from crossmodal_ros.inference.checkpoint import inference_settings_of, resolve_inference
 
-    assert inference_settings_of({}) == {"latent_scale": 1.0, "mode_temperature": 1.0}
+    assert inference_settings_of({}) == {"latent_scale": 1.0, "mode_temperature": 1.0, "mode_samples": 0.0}
     ckpt = {"inference": {"latent_scale": 0.75, "mode_temperature": 1.3, "fitted_on": "val"}}
     values, source = resolve_inference(ckpt, 0.0, 0.0)
-    assert values == {"latent_scale": 0.75, "mode_temperature": 1.3}
-    assert source == {"latent_scale": "checkpoint", "mode_temperature": "checkpoint"}
+    assert values == {"latent_scale": 0.75, "mode_temperature": 1.3, "mode_samples": 0.0}
+    assert source == {"latent_scale": "checkpoint", "mode_temperature": "checkpoint", "mode_samples": "checkpoint"}
     values, source = resolve_inference(ckpt, 0.5, 0.0)
-    assert values == {"latent_scale": 0.5, "mode_temperature": 1.3} and source["latent_scale"] == "parameter"
+    assert values == {"latent_scale": 0.5, "mode_temperature": 1.3, "mode_samples": 0.0}
+    assert source["latent_scale"] == "parameter"
+    ckpt["inference"]["mode_samples"] = 40
+    assert resolve_inference(ckpt, 0.0, 0.0)[0]["mode_samples"] == 40.0
+    assert resolve_inference(ckpt, 0.0, 0.0, 60)[0]["mode_samples"] == 60.0

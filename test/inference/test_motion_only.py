@@ -75,13 +75,15 @@ def test_each_model_runs_with_its_own_stored_settings(tmp_path):
     tracks = _checkpoint(tmp_path / "tracks.pt", "trajectory_only", "tiny-tracks")
     for path, scale, temperature in ((full, 1.0, 1.2), (tracks, 0.75, 0.9)):
         ckpt = torch.load(path, weights_only=True)
-        ckpt["inference"] = {"latent_scale": scale, "mode_temperature": temperature}
+        ckpt["inference"] = {"latent_scale": scale, "mode_temperature": temperature,
+                             "mode_samples": 40 if path == full else 0}
         save_checkpoint(path, ckpt)
     predictor, _, _ = load_predictor(ModelSelectionConfig(checkpoint=str(full), motion_only=str(tracks)))
     inner = predictor.inner
     assert (inner.latent_scale, inner.mode_temperature) == (1.0, 1.2)
     assert (inner.motion_only.latent_scale, inner.motion_only.mode_temperature) == (0.75, 0.9)
-    assert sampling_settings_text(predictor) == ("latent_scale 1, mode_temperature 1.2; "
-                                                 "motion_only: latent_scale 0.75, mode_temperature 0.9")
+    assert sampling_settings_text(predictor) == ("latent_scale 1, mode_temperature 1.2, modes from 40 draws; "
+                                                 "motion_only: latent_scale 0.75, mode_temperature 0.9, "
+                                                 "modes from 20 draws")
     given, _, _ = load_predictor(ModelSelectionConfig(checkpoint=str(full), motion_only=str(tracks), latent_scale=0.5))
     assert given.inner.latent_scale == 0.5 and given.inner.motion_only.latent_scale == 0.5

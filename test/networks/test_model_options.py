@@ -146,6 +146,23 @@ def test_published_modes_start_with_z0_and_probabilities_sum_to_one():
     assert np.all(np.isclose(modes, z0[:, None], atol=1e-5).all(axis=(2, 3)).any(axis=1))
 
 
+def test_mode_samples_build_the_modes_from_more_draws_and_keep_the_first_samples():
+    torch.manual_seed(0)
+    model = build_model(smooth_cfg(), INPUTS).eval()
+    batch = synthetic_batch(INPUTS, batch_size=1, num_agents=3, with_targets=False)
+    samples, modes, probs = model.predict_modes(batch, "bev", 5, 4, torch.Generator().manual_seed(2), 1.0, 30)
+    assert samples.shape == (1, 3, 5, 10, 2) and modes.shape == (1, 3, 4, 10, 2) and probs.shape == (1, 3, 4)
+    same, _, _ = model.predict_modes(batch, "bev", 30, 4, torch.Generator().manual_seed(2), 1.0)
+    np.testing.assert_allclose(samples, same[:, :, :5], atol=1e-6)  # the same draws, the first five published
+    # with mode_samples = num_samples (or 0) the modes are those of the samples themselves
+    _, m0, p0 = model.predict_modes(batch, "bev", 30, 4, torch.Generator().manual_seed(2), 1.0, 0)
+    _, m30, p30 = model.predict_modes(batch, "bev", 30, 4, torch.Generator().manual_seed(2), 1.0, 30)
+    np.testing.assert_array_equal(m0, m30)
+    np.testing.assert_array_equal(p0, p30)
+    _, m_from_30, _ = model.predict_modes(batch, "bev", 5, 4, torch.Generator().manual_seed(2), 1.0, 30)
+    np.testing.assert_allclose(m_from_30, m30, atol=1e-6)  # modes from all 30 draws, not from the 5 samples
+
+
 def test_latent_scale_zero_makes_every_sample_the_z0_prediction_and_one_is_the_prior():
     torch.manual_seed(0)
     model = build_model(smooth_cfg(), INPUTS).eval()

@@ -35,11 +35,12 @@ def test_store_writes_the_scale_and_the_nll_temperature(splits):
     out = root / "stored.pt"
     rc = calibration.main(["--data", str(root / "test"), "--fit-data", str(root / "val"), "--checkpoint", str(path),
                            "--out", str(root / "report"), "--num-samples", "6", "--latent-scale", "0.75",
-                           "--store", str(out)])
+                           "--mode-samples", "9", "--store", str(out)])
     assert rc == 0
     report = json.loads((root / "report.json").read_text())
     stored = load_checkpoint(out)
     assert stored["inference"]["latent_scale"] == 0.75
+    assert stored["inference"]["mode_samples"] == 9 and report["mode_samples"] == 9
     assert stored["inference"]["mode_temperature"] == pytest.approx(report["fitted_temperature_nll"])
     assert resolve_inference(stored, 0.0, 0.0)[0]["latent_scale"] == 0.75
     assert torch.equal(stored["state_dict"]["branches.bev.decoder.net.out.weight"],
