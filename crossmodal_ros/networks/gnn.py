@@ -61,10 +61,12 @@ class GraphTargetGNN(nn.Module):
         h = h_k
         for _ in range(self.rounds):
             a_k = (h + f_k).unsqueeze(2)
-            p_i = torch.cat([self.proj_i(a_k), pi_n], dim=2)  # (B, K, 1+M, g)
+            # the target's term joins p_i before the broadcast: one add over the pairs, not two
+            p_i = torch.cat([self.proj_i(a_k), pi_n], dim=2) + self.proj_k(h).unsqueeze(2)  # (B, K, 1+M, g)
             p_j = torch.cat([self.proj_j(a_k), pj_n], dim=2)
-            pre = p_i.unsqueeze(3) + p_j.unsqueeze(2) + self.proj_k(h).reshape(b, k, 1, 1, -1)
-            hidden = self.rest[:-1](pre) if len(self.rest) else pre  # (B, K, 1+M, 1+M, g)
+            hidden = p_i.unsqueeze(3) + p_j.unsqueeze(2)  # (B, K, 1+M, 1+M, g)
+            for layer in self.rest[:-1]:  # in place on the pair tensors: no new (1+M)^2 buffers per layer
+                hidden = torch.relu_(hidden) if isinstance(layer, nn.ReLU) else layer(hidden)
             pooled = torch.einsum("bkij,bkijd->bkd", pair_mask, hidden) / pair_count
             # the MLP's last layer is affine and the pair weights sum to 1 (the target's own pair is
             # always valid), so it commutes with the mean: applied once per target, not per pair
