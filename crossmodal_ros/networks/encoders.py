@@ -126,6 +126,17 @@ class StaticCNN2D(nn.Module):
         return x, omega
 
 
+def mean_pool(x: torch.Tensor, p: int) -> torch.Tensor:
+    """``avg_pool2d(x, p, ceil_mode=True)`` of (B, C, H, W): the mean of each p x p block (of the
+    part inside the raster at a ragged edge). Where p divides H and W it is a depthwise strided
+    convolution with weights 1 / p^2, the same means (exact for p = 2) at a third of
+    ``avg_pool2d``'s time on this CPU (docs/performance.md, session 8)."""
+    if x.shape[-2] % p or x.shape[-1] % p:
+        return nn.functional.avg_pool2d(x, p, ceil_mode=True)
+    c = x.shape[1]
+    return nn.functional.conv2d(x, x.new_full((c, 1, p, p), 1.0 / (p * p)), stride=p, groups=c)
+
+
 class ExternalEncoder(nn.Module):
     """``f_E = CNN_3D(O) + CNN_2D(S)`` and per-agent look-ups of ``F`` and ``Omega``."""
 
@@ -144,9 +155,9 @@ class ExternalEncoder(nn.Module):
         raster_hw = (static.shape[-2], static.shape[-1])
         if self.input_pool > 1:
             p = self.input_pool
-            static = nn.functional.avg_pool2d(static, p, ceil_mode=True)
+            static = mean_pool(static, p)
             b, t, c, h, w = flow_px.shape
-            flow_px = nn.functional.avg_pool2d(flow_px.reshape(b, t * c, h, w), p, ceil_mode=True) / p
+            flow_px = mean_pool(flow_px.reshape(b, t * c, h, w), p) / p
             flow_px = flow_px.reshape(b, t, c, *flow_px.shape[-2:])
         f_s, omega_map = self.cnn2d(static)
         f_t = self.cnn3d(flow_px)
