@@ -38,6 +38,9 @@ from crossmodal_ros.core.types import CLASS_ID, Predictions, TrackedObjects
 
 #: Autoware ObjectClassification label of each project class (BICYCLE for cyclists).
 AUTOWARE_LABEL_OF_CLASS = {"car": 1, "truck": 2, "bus": 3, "pedestrian": 7, "cyclist": 6, "unknown": 0}
+#: The classification of an object from a source without one: its class's label, probability 1.
+_CLASSIFICATION_OF_CLASS_ID = {k: ((AUTOWARE_LABEL_OF_CLASS.get(n, 0), 1.0),) for n, k in reversed(CLASS_ID.items())}
+_UNKNOWN_CLASSIFICATION = ((AUTOWARE_LABEL_OF_CLASS["unknown"], 1.0),)
 #: autoware_perception_msgs/Shape types.
 SHAPE_BOUNDING_BOX, SHAPE_CYLINDER, SHAPE_POLYGON = 0, 1, 2
 #: PredictedObjectKinematics.predicted_paths is bounded to 10; PredictedPath.path to 100.
@@ -190,11 +193,24 @@ def build_predicted_objects(predictions: Predictions | None, tracks: TrackedObje
         twists[ok, 1] = (-s_ * v[:, 0] + c * v[:, 1])[ok]
     track_ids = [int(t) for t in tracks.track_ids]
     class_ids = [int(c) for c in tracks.class_ids]
+    z_m, yaw_list = np.asarray(tracks.z_m, dtype=np.float64).tolist(), yaw_out.tolist()
+    dimensions = np.asarray(tracks.extent_m, dtype=np.float64).reshape(n_obj, 3)
+    if all_poses is not None:
+        # the paths' order, kept modes and confidences for every predicted agent at once (the
+        # loop below only slices): most probable first, probability > 0 and finite, at most
+        # MAX_PATHS, confidences renormalised over the kept ones
+        order_all = np.argsort(-probs, axis=1, kind="stable")
+        p_sorted = np.take_along_axis(probs, order_all, axis=1)
+        keep_all = (p_sorted > 0) & np.take_along_axis(finite, order_all, axis=1)
+        keep_all &= np.cumsum(keep_all, axis=1) <= MAX_PATHS
+        kept_sum = np.where(keep_all, p_sorted, 0.0).sum(axis=1, keepdims=True)
+        conf_all = p_sorted / np.maximum(kept_sum, 1e-300)
+        all_poses[:, :, 0] = poses0[o][:, None]  # every path starts at the object's current pose
     objects, filled, stationary = [], 0, 0
     for i in range(n_obj):
         tid, cid = track_ids[i], class_ids[i]
-        z = float(tracks.z_m[i])
-        yaw0 = float(yaw_out[i])
+        z = z_m[i]
+        yaw0 = yaw_list[i]
         pose0, twist = poses0[i], twists[i]
         row = row_of.get(tid)
         paths = []
@@ -209,14 +225,10 @@ def build_predicted_objects(predictions: Predictions | None, tracks: TrackedObje
             filled += row is None and cid not in stationary_classes
             modes = [(future, 1.0)]
         else:
-            pr = probs[row]
-            order = np.argsort(-pr, kind="stable")
-            order = order[(pr[order] > 0) & finite[row, order]][:MAX_PATHS]
-            conf = pr[order] / max(float(pr[order].sum()), 1e-300)
-            sel = all_poses[row, order]  # (k, P, 7) a copy
-            sel[:, 0] = pose0
-            paths = [PredictedPath(poses=sel[j], time_step_s=time_step, confidence=float(conf[j]))
-                     for j in range(len(order))]
+            keep = keep_all[row]
+            sel = all_poses[row, order_all[row][keep]]  # (k, P, 7) a copy
+            paths = [PredictedPath(poses=poses, time_step_s=time_step, confidence=c)
+                     for poses, c in zip(sel, conf_all[row][keep].tolist())]
             modes = []
         for future, p in modes:
             future = np.asarray(future, dtype=np.float64)[: MAX_PATH_POSES - 1]
@@ -234,13 +246,12 @@ def build_predicted_objects(predictions: Predictions | None, tracks: TrackedObje
         else:
             uuid = uuid_of_track_id(tid)
             existence = 1.0
-            name = next((n for n, k in CLASS_ID.items() if k == cid), "unknown")
-            classification = ((AUTOWARE_LABEL_OF_CLASS.get(name, 0), 1.0),)
+            classification = _CLASSIFICATION_OF_CLASS_ID.get(cid, _UNKNOWN_CLASSIFICATION)
             shape_type, footprint = SHAPE_BOUNDING_BOX, np.zeros((0, 3), np.float32)
         objects.append(PredictedObject(
             uuid=uuid, existence_probability=existence, classification=classification, initial_pose=pose0,
             initial_twist=twist, paths=tuple(paths), shape_type=shape_type, footprint=footprint,
-            dimensions=np.asarray(tracks.extent_m[i], dtype=np.float64), track_id=tid))
+            dimensions=dimensions[i], track_id=tid))
     return PredictedObjectsData(stamp_ns=int(tracks.stamp_ns if predictions is None else predictions.stamp_ns),
                                 frame_id=frame, objects=tuple(objects), filled=int(filled), stationary=int(stationary))
 
