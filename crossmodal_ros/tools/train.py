@@ -59,15 +59,17 @@ def main(argv: list[str] | None = None) -> int:
     if val_set is not None:
         check_preprocessing(train_set.inputs_config, val_set.inputs_config)
     out_dir = Path(cfg.train.out_dir)
-    if int(os.environ.get("RANK", "0")) == 0:
+    rank0 = int(os.environ.get("RANK", "0")) == 0  # under torchrun only rank 0 validates, saves and reports
+    if rank0:
         out_dir.mkdir(parents=True, exist_ok=True)
         with open(out_dir / "config.yaml", "w") as fh:
             yaml.safe_dump({**config_to_dict(cfg), "overrides": list(args.overrides), "source": str(args.config)}, fh)
     LOG.info("training %s on %d windows (val %s) -> %s", cfg.model.variant, len(train_set),
              len(val_set) if val_set is not None else "none", out_dir)
     result = train(cfg, train_set.inputs_config, train_set, val_set, collate_samples, flow_method=train_set.flow_method)
-    LOG.info("best score %.4f after %d steps in %.1f min; checkpoints in %s", result.best_score, result.steps,
-             result.seconds / 60, out_dir)
+    if rank0:
+        LOG.info("best score %.4f after %d steps in %.1f min; checkpoints in %s", result.best_score, result.steps,
+                 result.seconds / 60, out_dir)
     return 0
 
 
