@@ -1,6 +1,8 @@
 # The shipped recipe from scratch on both cores (session 8): kalman_l0_scratch.yaml's architecture,
 # Kalman-CV prior, class weights and lambda = 0 as two data-parallel processes (gloo), 110 training
 # minutes, the rate decayed by a cosine over that budget. Each rank takes batches of 8 (16 per step).
+# Measured (docs/results.md, session 8): the 20 epochs end first, at 12 780 steps and 92.7 min, with
+# the rate at 84 % of its cosine.
 #   torchrun --nproc_per_node 2 -m crossmodal_ros.tools.train --config config/train/kalman_l0_2core.yaml
 # Resumable: run the same command again after an interruption; the minutes already spent count
 # against the budget (train.max_minutes).
