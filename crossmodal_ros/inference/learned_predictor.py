@@ -48,6 +48,11 @@ class LearnedPredictor:
         self.tracks_only = bool(getattr(getattr(model, "spec", None), "trajectory_only", False))
         self.motion_only = motion_only
 
+    @property
+    def mode_draws(self) -> int:
+        """Latent draws the modes are built from (``mode_samples``, or the samples when it is 0)."""
+        return self.mode_samples or self.num_samples
+
     def modality(self, branch: str) -> str | None:
         """The model view that serves ``branch`` (None: the motion-only predictor serves it)."""
         if self.tracks_only:
@@ -174,12 +179,12 @@ def load_learned_predictor(path: Path, num_samples: int, num_modes: int = DEFAUL
         raise PredictorLoadError(f"cannot load model.checkpoint '{path}': {type(err).__name__}: {first_line}") from None
     name = str(ckpt.get("name") or ckpt.get("variant") or Path(path).stem)
     settings, source = resolve_inference(ckpt, latent_scale, mode_temperature, mode_samples)
-    LOG.info("%s: latent_scale %g (%s), mode_temperature %g (%s), mode_samples %d (%s)", Path(path).name,
-             settings["latent_scale"], source["latent_scale"], settings["mode_temperature"], source["mode_temperature"],
-             int(settings["mode_samples"]) or num_samples, source["mode_samples"])
     predictor = LearnedPredictor(model, inputs, name, num_samples, num_modes=num_modes,
                                  mode_temperature=settings["mode_temperature"], latent_scale=settings["latent_scale"],
                                  mode_samples=int(settings["mode_samples"]))
+    LOG.info("%s: latent_scale %g (%s), mode_temperature %g (%s), mode_samples %d (%s)", Path(path).name,
+             predictor.latent_scale, source["latent_scale"], predictor.mode_temperature, source["mode_temperature"],
+             predictor.mode_draws, source["mode_samples"])
     window = warm_up_window(inputs)
     for branch in (BRANCH_LIDAR, BRANCH_RGB):  # first passes are several times slower than the rest
         predictor.step(window, branch)

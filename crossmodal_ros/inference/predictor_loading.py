@@ -108,7 +108,7 @@ def sampling_settings_text(predictor: Predictor) -> str:
     for label, p in (("", inner), ("motion_only: ", getattr(inner, "motion_only", None))):
         if p is not None and hasattr(p, "latent_scale"):
             parts.append(f"{label}latent_scale {p.latent_scale:g}, mode_temperature {p.mode_temperature:g}, "
-                         f"modes from {p.mode_samples or p.num_samples} draws")
+                         f"modes from {p.mode_draws} draws")
     return "; ".join(parts)
 
 

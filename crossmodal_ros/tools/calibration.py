@@ -186,6 +186,7 @@ def main(argv: list[str] | None = None) -> int:
     model = model_from_checkpoint(ckpt)
     resolved = resolve_inference(ckpt, args.latent_scale, 0.0, args.mode_samples)[0]
     args.latent_scale, args.mode_samples = resolved["latent_scale"], int(resolved["mode_samples"])
+    mode_draws = args.mode_samples or args.num_samples  # 0: the modes come from the samples
     temperature, scores, t_nll, nll_scores = 1.0, {}, 1.0, {}
     if args.fit_data:
         fit, dt_s = cached_collect(args.cache, args.checkpoint, model, args.fit_data, args.num_samples,
@@ -212,7 +213,7 @@ def main(argv: list[str] | None = None) -> int:
     result = {"data": args.data, "fit_data": args.fit_data, "checkpoint": args.checkpoint, "every": args.every,
               "probabilities_from": "the mode-probability head" if head else "cluster mass",
               "num_samples": args.num_samples, "num_modes": args.num_modes, "latent_scale": args.latent_scale,
-              "mode_samples": args.mode_samples or args.num_samples,
+              "mode_samples": mode_draws,
               "fitted_temperature": temperature,
               "fitted_temperature_nll": t_nll, "temperature_in_sample": bool(same),
               "temperature_scores_on_fit_data": scores, "temperature_nll_on_fit_data": nll_scores, "reports": reports}
@@ -228,7 +229,7 @@ def main(argv: list[str] | None = None) -> int:
                              "mode_samples": int(args.mode_samples),
                              "fitted_on": f"{args.fit_data}: temperature by NLL of the best of {args.num_modes} modes "
                                           f"(every {args.every}. window, N = {args.num_samples}, modes from "
-                                          f"{args.mode_samples or args.num_samples} draws)"}
+                                          f"{mode_draws} draws)"}
         save_checkpoint(args.store, ckpt)
         LOG.info("wrote %s with inference settings %s", args.store, ckpt["inference"])
     return 0
