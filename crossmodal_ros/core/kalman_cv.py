@@ -26,6 +26,16 @@ class ConstantVelocityModel:
         vel = (xy[:, 1] - xy[:, 0]) / gap[:, None]
         return np.concatenate([xy[:, 1], vel], axis=1)
 
+    def init_jacobian(self, xy: np.ndarray, t_s: np.ndarray) -> np.ndarray:
+        """d init / d (x0, y0, x1, y1) (A, 4, 4): position = the second point, velocity = the
+        difference over the gap (linear, exact)."""
+        inv_gap = 1.0 / np.maximum(t_s[:, 1] - t_s[:, 0], 1e-9)
+        out = np.zeros((xy.shape[0], 4, 4))
+        out[:, 0, 2] = out[:, 1, 3] = 1.0
+        out[:, 2, 2] = out[:, 3, 3] = inv_gap
+        out[:, 2, 0] = out[:, 3, 1] = -inv_gap
+        return out
+
     def init_from_fewer(self, xy: np.ndarray, t_s: np.ndarray, count: np.ndarray) -> np.ndarray:
         return np.concatenate([xy[:, 0], np.zeros_like(xy[:, 0])], axis=1)
 

@@ -63,6 +63,18 @@ def propagation_jacobian(model: MotionModel, x: np.ndarray, dt_s: np.ndarray) ->
     return numerical_jacobian(lambda s: model.propagate(s, dt_s), x, model.angle_indices)
 
 
+def init_jacobian(model: MotionModel, xy: np.ndarray, t_s: np.ndarray) -> np.ndarray:
+    """d init / d (the ``init_points`` positions, flattened x0, y0, x1, ...) (A, n, 2P): the
+    model's own ``init_jacobian`` when it has one (a linear initialisation's, exact, without the
+    differences' 4P calls of ``init``), else central differences."""
+    own = getattr(model, "init_jacobian", None)
+    if own is not None:
+        return own(xy, t_s)
+    p = xy.shape[1]
+    return numerical_jacobian(lambda m: model.init(m.reshape(-1, p, 2), t_s), xy.reshape(len(xy), -1),
+                              model.angle_indices)
+
+
 def numerical_jacobian(fn, x: np.ndarray, angle_outputs: tuple[int, ...] = ()) -> np.ndarray:
     """d fn(x) / dx for batched ``x`` (A, m) -> (A, n, m), central differences; differences of the
     outputs listed in ``angle_outputs`` are wrapped to [-pi, pi) (a heading near +-pi)."""
@@ -121,9 +133,7 @@ def filter_window(model: MotionModel, past_xy: np.ndarray, past_valid: np.ndarra
     if full.any():
         sel = np.flatnonzero(full)
         x[sel] = model.init(init_xy[sel], init_t[sel])
-        flat = init_xy[sel].reshape(len(sel), -1)
-        jac = numerical_jacobian(lambda m: model.init(m.reshape(-1, p, 2), init_t[sel]), flat,
-                                 model.angle_indices)  # (S, n, 2P)
+        jac = init_jacobian(model, init_xy[sel], init_t[sel])  # (S, n, 2P)
         cov[sel] = meas_var[sel, None, None] * np.einsum("sij,skj->sik", jac, jac)
     few = (count > 0) & ~full
     if few.any():
@@ -142,6 +152,8 @@ def filter_window(model: MotionModel, past_xy: np.ndarray, past_valid: np.ndarra
         upd = np.flatnonzero(full & valid[:, step] & (step > prev))
         if upd.size == 0:
             continue
+        if upd.size == a:  # every agent: views instead of gathers (most windows)
+            upd = slice(None)
         gap_s = (step - prev[upd]) * dt_s
         xs = x[upd]
         f = propagation_jacobian(model, xs, gap_s)

@@ -106,9 +106,12 @@ def select_modes(samples: np.ndarray, num_modes: int = DEFAULT_NUM_MODES, temper
                  mass=mass.astype(np.float32))
 
 
-def _sq_dist(X: np.ndarray, C: np.ndarray) -> np.ndarray:
-    """(A, N, D), (A, K, D) -> (A, N, K) squared Euclidean distances."""
-    d = (X * X).sum(-1)[:, :, None] - 2.0 * (X @ C.transpose(0, 2, 1)) + (C * C).sum(-1)[:, None, :]
+def _sq_dist(X: np.ndarray, C: np.ndarray, xx: np.ndarray | None = None) -> np.ndarray:
+    """(A, N, D), (A, K, D) -> (A, N, K) squared Euclidean distances; ``xx`` = ``(X * X).sum(-1)``
+    when the caller has it (the Lloyd loop computes it once)."""
+    if xx is None:
+        xx = (X * X).sum(-1)
+    d = xx[:, :, None] - 2.0 * (X @ C.transpose(0, 2, 1)) + (C * C).sum(-1)[:, None, :]
     return np.maximum(d, 0.0)
 
 
@@ -125,20 +128,22 @@ def _kmeans(X: np.ndarray, K: int, iterations: int) -> tuple[np.ndarray, np.ndar
         pick = np.argmax(nearest, axis=1)
         centres[:, k] = X[rows, pick]
         nearest = np.minimum(nearest, ((X - centres[:, k:k + 1]) ** 2).sum(-1))
-    assign = np.argmin(_sq_dist(X, centres), axis=2)
+    xx = (X * X).sum(-1)
+    eye = np.eye(K)
+    assign = np.argmin(_sq_dist(X, centres, xx), axis=2)
     for _ in range(iterations):
-        centres = _means(X, assign, centres)
-        new = np.argmin(_sq_dist(X, centres), axis=2)
+        centres = _means(X, assign, centres, eye)
+        new = np.argmin(_sq_dist(X, centres, xx), axis=2)
         if np.array_equal(new, assign):
             return centres, assign
         assign = new
-    return _means(X, assign, centres), assign
+    return _means(X, assign, centres, eye), assign
 
 
-def _means(X: np.ndarray, assign: np.ndarray, previous: np.ndarray) -> np.ndarray:
-    """Per-cluster means of ``X`` under ``assign``; an empty cluster keeps its ``previous`` centre."""
-    K = previous.shape[1]
-    onehot = (assign[:, :, None] == np.arange(K)[None, None, :]).astype(np.float64)  # (A, N, K)
+def _means(X: np.ndarray, assign: np.ndarray, previous: np.ndarray, eye: np.ndarray) -> np.ndarray:
+    """Per-cluster means of ``X`` under ``assign``; an empty cluster keeps its ``previous`` centre.
+    ``eye``: ``np.eye(K)`` (its rows are the one-hot assignments)."""
+    onehot = eye[assign]  # (A, N, K)
     counts = onehot.sum(axis=1)  # (A, K)
     sums = onehot.transpose(0, 2, 1) @ X  # (A, K, D)
     return np.where(counts[:, :, None] > 0, sums / np.maximum(counts, 1.0)[:, :, None], previous)

@@ -364,18 +364,11 @@ class SharedCrossModalModel(nn.Module):
         if cross_terms is None:
             cross_terms = self.spec.cross_terms
         conds = self.conditions(batch, self.modalities)
-        future_valid = batch["future_valid"]
         views, posteriors = {}, {}
         for m in self.modalities:
             branch = self.branches[m]
             c, last, mask, frame = conds[m]
-            target = branch.target(batch, last, frame)
-            step_mask = future_valid & mask.unsqueeze(-1)
-            if m == "frontal":
-                if "frontal_future_in_front" in batch:
-                    step_mask = step_mask & batch["frontal_future_in_front"]  # pixel target meaningful
-                fr = self.inputs_cfg.frontal
-                step_mask = step_mask & frontal_target_in_range(batch["frontal_future_px"], fr.width_px, fr.height_px)
+            target, step_mask = self.targets(batch, m, last, mask, frame)
             mu, logvar = branch.encoder(target, step_mask, c)
             eps = torch.randn(*mu.shape[:-1], num_samples, mu.shape[-1], generator=generator, device=mu.device)
             z = mu.unsqueeze(-2) + torch.exp(0.5 * logvar).unsqueeze(-2) * eps
@@ -405,6 +398,19 @@ class SharedCrossModalModel(nn.Module):
                                              "step_mask": views[m]["step_mask"] & both.unsqueeze(-1),
                                              "agent_mask": both}
         return {"views": views, "cross": cross}
+
+    def targets(self, batch: dict[str, torch.Tensor], modality: str, last: torch.Tensor, mask: torch.Tensor,
+                frame: AgentFrame) -> tuple[torch.Tensor, torch.Tensor]:
+        """What a branch learns to reconstruct, from its ``conditions`` entry: (target (B, K,
+        T_pred, 2) in the decoder's space, step_mask (B, K, T_pred) bool: the steps that are
+        targets; frontal: only where the pixel position is meaningful)."""
+        step_mask = batch["future_valid"] & mask.unsqueeze(-1)
+        if modality == "frontal":
+            if "frontal_future_in_front" in batch:
+                step_mask = step_mask & batch["frontal_future_in_front"]  # pixel target meaningful
+            fr = self.inputs_cfg.frontal
+            step_mask = step_mask & frontal_target_in_range(batch["frontal_future_px"], fr.width_px, fr.height_px)
+        return self.branches[modality].target(batch, last, frame), step_mask
 
     # -- inference --------------------------------------------------------------------------
     @torch.no_grad()
@@ -469,20 +475,39 @@ class SharedCrossModalModel(nn.Module):
             return (np.zeros((b, 0, num_samples, steps, 2), np.float32), np.zeros((b, 0, m_out, steps, 2), np.float32),
                     np.zeros((b, 0, m_out), np.float32) if has_scorer else None)
         c, last, mask, frame = self.conditions(inputs, (modality,))[modality]
-        draws = max(num_samples, mode_samples)
-        z = latent_scale * torch.randn(b, k, draws, self.latent_dim, generator=generator, device=c.device)
-        z[..., 0, :] = 0
-        drawn = branch.positions(branch.decoder(z, c), last, frame).cpu().numpy().astype(np.float32)
-        samples = drawn[:, :, :num_samples]
+        samples, modes = self.mode_candidates(c, last, frame, modality, num_samples, num_modes if has_scorer else 1,
+                                              generator, latent_scale, mode_samples)
         if not has_scorer:
-            return samples, samples[:, :, :1], None
-        clusters = select_modes(drawn[:, :, 1:mode_samples].reshape(b * k, mode_samples - 1, steps, 2), num_modes - 1)
-        modes = np.concatenate([drawn[:, :, :1], clusters.trajectories.reshape(b, k, -1, steps, 2)], axis=2)
+            return samples, modes, None
         logits = branch.scorer(branch.decoded(torch.from_numpy(modes).to(c.device), last, frame), c)
         probs = torch.softmax(logits, dim=-1).cpu().numpy()
         order = np.argsort(-probs, axis=-1, kind="stable")
         modes = np.take_along_axis(modes, order[..., None, None], axis=2)
         return samples, modes, np.take_along_axis(probs, order, axis=-1).astype(np.float32)
+
+    def mode_candidates(self, c: torch.Tensor, last: torch.Tensor, frame: AgentFrame, modality: str,
+                        num_samples: int, num_modes: int, generator: torch.Generator | None = None,
+                        latent_scale: float = 1.0, mode_samples: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """What the mode scorer ranks at test time, from a branch's condition (``conditions``):
+        (samples (B, K, N, T_pred, 2), candidates (B, K, num_modes, T_pred, 2)) float32 numpy,
+        absolute positions in the modality's frame and units. Sample 0 is z = 0, the others
+        prior draws times ``latent_scale``; the candidates are z = 0 and ``num_modes - 1``
+        k-means centres of the other draws (``mode_samples`` draws, 0 = ``num_samples``, of
+        which the first ``num_samples`` are the samples); ``num_modes`` 1: z = 0 alone.
+        The scorer's refit (``training/scorer_refit.py``) learns on exactly these."""
+        b, k = c.shape[:2]
+        steps = self.inputs_cfg.predicted_steps
+        branch = self.branches[modality]
+        mode_samples = int(mode_samples) or num_samples
+        z = latent_scale * torch.randn(b, k, max(num_samples, mode_samples), self.latent_dim, generator=generator,
+                                       device=c.device)
+        z[..., 0, :] = 0
+        drawn = branch.positions(branch.decoder(z, c), last, frame).cpu().numpy().astype(np.float32)
+        samples = drawn[:, :, :num_samples]
+        if num_modes < 2 or mode_samples < 2:
+            return samples, drawn[:, :, :1]
+        clusters = select_modes(drawn[:, :, 1:mode_samples].reshape(b * k, mode_samples - 1, steps, 2), num_modes - 1)
+        return samples, np.concatenate([drawn[:, :, :1], clusters.trajectories.reshape(b, k, -1, steps, 2)], axis=2)
 
     def predict_window_modes(self, inputs: ModelInputs, modality: str, num_samples: int, num_modes: int,
                              generator: torch.Generator | None = None, latent_scale: float = 1.0,

@@ -154,3 +154,14 @@ def test_constant_velocity_jacobian_is_exact():
     x, dt = rng.normal(size=(7, 4)), rng.uniform(0.1, 1.0, 7)
     np.testing.assert_allclose(MODEL.jacobian(x, dt), numerical_jacobian(lambda s: MODEL.propagate(s, dt), x),
                                atol=1e-8)
+
+
+def test_cv_init_jacobian_is_the_numerical_one():
+    from crossmodal_ros.core.kalman_cv import MODEL as CV
+    from crossmodal_ros.core.kalman_filter import numerical_jacobian
+
+    rng = np.random.default_rng(4)
+    xy = rng.normal(scale=20.0, size=(16, 2, 2))
+    t_s = np.stack([np.zeros(16), rng.uniform(0.4, 1.6, 16)], axis=1)
+    numerical = numerical_jacobian(lambda m: CV.init(m.reshape(-1, 2, 2), t_s), xy.reshape(16, -1))
+    np.testing.assert_allclose(CV.init_jacobian(xy, t_s), numerical, atol=1e-6)

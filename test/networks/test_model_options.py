@@ -174,3 +174,18 @@ def test_latent_scale_zero_makes_every_sample_the_z0_prediction_and_one_is_the_p
         scale_one, _ = model.predict(batch, "bev", 5, generator=torch.Generator().manual_seed(3), latent_scale=1.0)
     assert torch.allclose(collapsed, z0.expand_as(collapsed), atol=1e-6)
     assert torch.equal(prior, scale_one)
+
+
+def test_mode_candidates_are_the_modes_predict_modes_ranks():
+    torch.manual_seed(0)
+    model = build_model(smooth_cfg(), INPUTS).eval()
+    batch = synthetic_batch(INPUTS, batch_size=1, num_agents=3, with_targets=False)
+    _, modes, _ = model.predict_modes(batch, "bev", 12, 4, torch.Generator().manual_seed(3))
+    with torch.no_grad():
+        c, last, _, frame = model.conditions(batch, ("bev",))["bev"]
+        samples, cands = model.mode_candidates(c, last, frame, "bev", 12, 4, torch.Generator().manual_seed(3))
+    assert samples.shape == (1, 3, 12, 10, 2) and cands.shape == (1, 3, 4, 10, 2)
+    np.testing.assert_allclose(cands[:, :, 0], samples[:, :, 0])  # z = 0 first
+    for a in range(3):  # the same set, in the head's order
+        matched = np.isclose(modes[0, a][:, None], cands[0, a][None], atol=1e-6).all(axis=(2, 3))
+        assert matched.any(axis=1).all() and matched.any(axis=0).all()

@@ -1,0 +1,70 @@
+"""``python -m crossmodal_ros.tools.refit_scorer``: a new head, nothing else changed, the old
+temperature dropped, the curve written."""
+
+import json
+import shutil
+
+import pytest
+import torch
+from torch.utils.data import DataLoader
+
+from crossmodal_ros.core.model_inputs import InputsConfig
+from crossmodal_ros.data.dataset import TrajectoryDataset, collate_samples
+from crossmodal_ros.inference.checkpoint import (
+    inference_settings_of,
+    load_checkpoint,
+    make_checkpoint,
+    model_from_checkpoint,
+    save_checkpoint,
+)
+from crossmodal_ros.networks.config import ModelConfig
+from crossmodal_ros.networks.registry import build_model, resolve_model_config
+from crossmodal_ros.sim.generation import GenerationConfig, generate_split
+from crossmodal_ros.tools import refit_scorer
+from crossmodal_ros.training.scorer_refit import collect_examples
+
+TINY = ModelConfig(cnn_channels=(4, 8, 8, 16), node_dim=16, gnn_dim=16, cond_dim=16, latent_dim=4,
+                   encoder_hidden=(32,), decoder_hidden=(32,), mode_scorer=True)
+
+
+@pytest.fixture(scope="module")
+def splits(tmp_path_factory):
+    root = tmp_path_factory.mktemp("refit")
+    generate_split("train", [8_000_120], root / "train", GenerationConfig(duration_s=7.2, num_agents=6, camera=False),
+                   workers=1, progress=False)  # a seed outside every corpus range
+    shutil.copytree(root / "train", root / "val")
+    torch.manual_seed(0)
+    inputs = InputsConfig()
+    ckpt = make_checkpoint(build_model(TINY, inputs), resolve_model_config(TINY, inputs), inputs)
+    ckpt["inference"] = {"latent_scale": 1.0, "mode_temperature": 1.5, "fitted_on": "somewhere"}
+    return root, save_checkpoint(root / "m.pt", ckpt)
+
+
+def test_candidate_sets_share_z0_and_differ_in_their_draws(splits):
+    root, path = splits
+    model = model_from_checkpoint(path)
+    loader = DataLoader(TrajectoryDataset(str(root / "train")), batch_size=4, collate_fn=collate_samples)
+    ex = collect_examples(model, [next(iter(loader))], "bev", 8, 4, 3, torch.Generator().manual_seed(0))
+    assert ex.candidates.shape[1:] == (3, 4, 10, 2) and ex.best.shape == (len(ex), 3)
+    assert torch.equal(ex.candidates[:, 0, 0], ex.candidates[:, 1, 0])  # z = 0 in every set
+    assert not torch.allclose(ex.candidates[:, 0, 1:], ex.candidates[:, 1, 1:])
+    assert int(ex.best.min()) >= 0 and int(ex.best.max()) < 4
+
+
+def test_refit_replaces_only_the_head_and_drops_the_old_temperature(splits):
+    root, path = splits
+    out = root / "refit.pt"
+    rc = refit_scorer.main(["--checkpoint", str(path), "--train-data", str(root / "train"), "--val-data",
+                            str(root / "val"), "--out", str(out), "--num-samples", "8", "--epochs", "3",
+                            "--lr", "0.01", "--batch-size", "32"])
+    assert rc == 0
+    before, after = load_checkpoint(path), load_checkpoint(out)
+    report = json.loads((root / "refit.json").read_text())
+    assert [r["epoch"] for r in report["history"]] == [0, 1, 2, 3]
+    assert (root / "refit.md").is_file() and (root / "refit.png").is_file()
+    changed = {k for k in before["state_dict"] if not torch.equal(before["state_dict"][k], after["state_dict"][k])}
+    assert all(k.startswith("branches.bev.scorer.") for k in changed)
+    assert bool(changed) == (report["best_epoch"] > 0)
+    assert after["scorer_refit"]["best_epoch"] == report["best_epoch"]
+    assert after["scorer_refit"]["val_ce_after"] <= after["scorer_refit"]["val_ce_before"]
+    assert "mode_temperature" not in after["inference"] and inference_settings_of(after)["mode_temperature"] == 1.0
