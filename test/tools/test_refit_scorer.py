@@ -2,42 +2,23 @@
 temperature dropped, the curve written."""
 
 import json
-import shutil
 
 import pytest
 import torch
+from tiny_checkpoint import tiny_splits_and_checkpoint
 from torch.utils.data import DataLoader
 
-from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.data.dataset import TrajectoryDataset, collate_samples
-from crossmodal_ros.inference.checkpoint import (
-    inference_settings_of,
-    load_checkpoint,
-    make_checkpoint,
-    model_from_checkpoint,
-    save_checkpoint,
-)
-from crossmodal_ros.networks.config import ModelConfig
-from crossmodal_ros.networks.registry import build_model, resolve_model_config
-from crossmodal_ros.sim.generation import GenerationConfig, generate_split
+from crossmodal_ros.inference.checkpoint import inference_settings_of, load_checkpoint, model_from_checkpoint
 from crossmodal_ros.tools import refit_scorer
 from crossmodal_ros.training.scorer_refit import collect_examples
-
-TINY = ModelConfig(cnn_channels=(4, 8, 8, 16), node_dim=16, gnn_dim=16, cond_dim=16, latent_dim=4,
-                   encoder_hidden=(32,), decoder_hidden=(32,), mode_scorer=True)
 
 
 @pytest.fixture(scope="module")
 def splits(tmp_path_factory):
     root = tmp_path_factory.mktemp("refit")
-    generate_split("train", [8_000_120], root / "train", GenerationConfig(duration_s=7.2, num_agents=6, camera=False),
-                   workers=1, progress=False)  # a seed outside every corpus range
-    shutil.copytree(root / "train", root / "val")
-    torch.manual_seed(0)
-    inputs = InputsConfig()
-    ckpt = make_checkpoint(build_model(TINY, inputs), resolve_model_config(TINY, inputs), inputs)
-    ckpt["inference"] = {"latent_scale": 1.0, "mode_temperature": 1.5, "fitted_on": "somewhere"}
-    return root, save_checkpoint(root / "m.pt", ckpt)
+    return root, tiny_splits_and_checkpoint(root, "train", "val", 8_000_120,
+                                            {"latent_scale": 1.0, "mode_temperature": 1.5, "fitted_on": "somewhere"})
 
 
 def test_candidate_sets_share_z0_and_differ_in_their_draws(splits):
