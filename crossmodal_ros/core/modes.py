@@ -106,11 +106,9 @@ def select_modes(samples: np.ndarray, num_modes: int = DEFAULT_NUM_MODES, temper
                  mass=mass.astype(np.float32))
 
 
-def _sq_dist(X: np.ndarray, C: np.ndarray, xx: np.ndarray | None = None) -> np.ndarray:
+def _sq_dist(X: np.ndarray, C: np.ndarray, xx: np.ndarray) -> np.ndarray:
     """(A, N, D), (A, K, D) -> (A, N, K) squared Euclidean distances; ``xx`` = ``(X * X).sum(-1)``
-    when the caller has it (the Lloyd loop computes it once)."""
-    if xx is None:
-        xx = (X * X).sum(-1)
+    (the Lloyd loop computes it once)."""
     d = xx[:, :, None] - 2.0 * (X @ C.transpose(0, 2, 1)) + (C * C).sum(-1)[:, None, :]
     return np.maximum(d, 0.0)
 
