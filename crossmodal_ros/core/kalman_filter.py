@@ -152,8 +152,6 @@ def filter_window(model: MotionModel, past_xy: np.ndarray, past_valid: np.ndarra
         upd = np.flatnonzero(full & valid[:, step] & (step > prev))
         if upd.size == 0:
             continue
-        if upd.size == a:  # every agent: views instead of gathers (most windows)
-            upd = slice(None)
         gap_s = (step - prev[upd]) * dt_s
         xs = x[upd]
         f = propagation_jacobian(model, xs, gap_s)
