@@ -85,6 +85,7 @@ def main(argv: list[str] | None = None) -> int:
         model_from_checkpoint,
         save_checkpoint,
     )
+    from crossmodal_ros.tools.train import variant_fields
     from crossmodal_ros.training.scorer_refit import collect_examples, refit_scorer
 
     torch.set_num_threads(args.threads)
@@ -98,9 +99,11 @@ def main(argv: list[str] | None = None) -> int:
     train_cfg = ckpt.get("train_config") or {}
     class_weights = tuple(train_cfg.get("class_loss_weights") or ())
     generator = torch.Generator().manual_seed(args.seed)
+    # the branch's own view only (fusion: every view): the other view's rasters are half the reading
+    fields = variant_fields(ckpt["variant"], model.modalities if model.spec.fusion else (args.modality,))
 
     def examples(data_dir: str, draw_sets: int, semantic_dropout: float, desc: str):
-        data = TrajectoryDataset(data_dir)
+        data = TrajectoryDataset(data_dir, fields=fields)
         check_preprocessing(inputs_config_of(ckpt), data.inputs_config)
         loader = DataLoader(data, batch_size=args.data_batch_size, shuffle=False, collate_fn=collate_samples)
         total = min(len(loader), args.max_batches) if args.max_batches else len(loader)

@@ -26,10 +26,16 @@ LOG = logging.getLogger("crossmodal_ros.tools.train")
 
 def dataset_fields(cfg: ExperimentConfig) -> tuple[str, ...] | None:
     """The dataset fields the model needs (rasters skipped without Env, other views skipped)."""
+    return variant_fields(cfg.model.variant, tuple(cfg.model.modalities))
+
+
+def variant_fields(variant: str, modalities: tuple[str, ...]) -> tuple[str, ...]:
+    """The dataset fields a ``variant`` model reads for ``modalities`` (its views' fields, rasters
+    only with Env; a trajectory-only model reads the top-down view's)."""
     from crossmodal_ros.data.dataset import FIELD_ENCODING
 
-    spec = variant_spec(cfg.model.variant)
-    mods = ("bev",) if spec.trajectory_only else tuple(cfg.model.modalities)
+    spec = variant_spec(variant)
+    mods = ("bev",) if spec.trajectory_only else modalities
     keep = []
     for name in FIELD_ENCODING:
         view = "bev" if name.startswith("bev_") else "frontal" if name.startswith("frontal_") else None
