@@ -40,6 +40,10 @@ class TrainConfig:
     # Start from this checkpoint's weights (same architecture; a changed prior or loss is fine), not
     # its optimiser or step count; ignored when resuming.
     init_from: str = ""
+    # Start the bev branch from this tracks-only (trajectory_only) checkpoint's weights with the
+    # environment's terms at zero (``training.tracks_warm_start``); other branches start fresh.
+    # Ignored when resuming; not together with init_from.
+    init_tracks_from: str = ""
     log_every_steps: int = 50
     max_minutes: float = 0.0  # training minutes, counted across resumes; 0 = no wall-clock limit
     # Learning-rate schedule over the budget (``training.lr_schedule``): "constant" or "cosine"

@@ -31,6 +31,7 @@ from crossmodal_ros.training.augment import drop_semantic_channels
 from crossmodal_ros.training.config import ExperimentConfig
 from crossmodal_ros.training.losses import LossWeights, total_loss
 from crossmodal_ros.training.lr_schedule import budget_progress, check_schedule, lr_factor
+from crossmodal_ros.training.tracks_warm_start import warm_start_from_tracks
 
 LOG = logging.getLogger(__name__)
 
@@ -139,6 +140,8 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
     model = build_model(model_cfg, inputs_cfg).to(device)
     opt = torch.optim.Adam(model.parameters(), lr=tc.lr, weight_decay=tc.weight_decay, foreach=True)
     check_schedule(tc.lr_schedule, tc.max_steps, tc.max_minutes)
+    if tc.init_from and tc.init_tracks_from:
+        raise ValueError("train.init_from and train.init_tracks_from are two warm starts: set one")
     step, epoch, best_score, best_metrics = 0, 0, float("inf"), {}
     minutes_before = 0.0  # training minutes of the earlier sessions of a resumed run
     last_path = out_dir / "last.pt"
@@ -159,6 +162,10 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
         model.load_state_dict(load_checkpoint(tc.init_from)["state_dict"])
         if rank == 0:
             LOG.info("weights from %s (warm start at step 0)", tc.init_from)
+    elif tc.init_tracks_from:
+        warm_start_from_tracks(model, load_checkpoint(tc.init_tracks_from)["state_dict"])
+        if rank == 0:
+            LOG.info("bev branch from the tracks-only %s (warm start at step 0)", tc.init_tracks_from)
     net: torch.nn.Module = model
     if world > 1:
         net = torch.nn.parallel.DistributedDataParallel(

@@ -1,0 +1,63 @@
+"""Warm-start a model with rasters from a tracks-only model, its environment terms at zero.
+
+On the v2 corpus the tracks-only model (``trajectory_only``) has beaten every LiDAR model trained
+from scratch (`docs/results.md`): the rasters did not add what they cost. This gives the LiDAR branch
+the tracks-only solution as its starting point. The bev branch's trajectory parts (node encoders,
+GNN, CVAE, mode head) are copied from the tracks-only checkpoint, and every way the environment
+reaches them starts at zero:
+
+- ``F`` (Eq. 6, added to the GNN's node states): the CNNs' last layers, the 2-D CNN's last 1x1
+  convolution and the 3-D CNN's ``merge_time``, weights and biases zeroed;
+- ``Omega`` (Eq. 4, added to the target's step embeddings): ``omega_proj`` zeroed;
+- the absolute raster position, a step feature the tracks-only model sees as zero: its columns of
+  the target encoder's first layer zeroed.
+
+So at step 0 the bev branch predicts exactly what the tracks-only model predicts, and training moves
+the environment terms away from zero only as far as the loss pays for them (the zero-initialised
+residual of ControlNet's "zero convolutions"). The other branches (the camera's) start from their
+initialisation.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import torch
+
+LOG = logging.getLogger(__name__)
+
+#: Columns of the target step features holding the absolute raster position
+#: (``node_encoders.target_step_features``: offset 0:2, step 2:4, absolute 4:6, valid 6).
+ABSOLUTE_COLUMNS = slice(4, 6)
+
+
+def warm_start_from_tracks(model: torch.nn.Module, tracks_state_dict: dict[str, torch.Tensor],
+                           modality: str = "bev") -> list[str]:
+    """Copy ``tracks_state_dict``'s ``branches.<modality>.*`` weights into ``model`` (the same sizes
+    required) and zero the branch's environment terms (module docstring). Returns the copied names.
+    Raises ``ValueError`` when the checkpoint has no such branch, a tensor's shape differs, or the
+    model's branch has no environment encoder (use ``train.init_from`` for same-architecture starts)."""
+    prefix = f"branches.{modality}."
+    source = {k: v for k, v in tracks_state_dict.items() if k.startswith(prefix)}
+    if not source:
+        raise ValueError(f"the tracks-only checkpoint has no {prefix}* weights")
+    branch = model.branches[modality]
+    if branch.external is None:
+        raise ValueError(f"the model's {modality} branch has no environment encoder to start at zero")
+    own = model.state_dict()
+    for name, tensor in source.items():
+        if name not in own:
+            raise ValueError(f"{name} of the tracks-only checkpoint is not in the model")
+        if own[name].shape != tensor.shape:
+            raise ValueError(f"{name}: checkpoint {tuple(tensor.shape)} != model {tuple(own[name].shape)}")
+    with torch.no_grad():
+        for name, tensor in source.items():
+            own[name].copy_(tensor)
+        for layer in (branch.external.cnn2d.sets[-1][-1], branch.external.cnn3d.merge_time,
+                      branch.target_encoder.omega_proj):
+            layer.weight.zero_()
+            layer.bias.zero_()
+        branch.target_encoder.mlp[0].weight[:, ABSOLUTE_COLUMNS] = 0.0
+    LOG.info("bev trajectory weights from a tracks-only model (%d tensors); environment terms at zero",
+             len(source))
+    return sorted(source)
