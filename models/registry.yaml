@@ -2,7 +2,7 @@
 # motion_only branch with `motion_only` (a registry model or a baseline name) when
 # model.motion_only is empty.
 default: crossmodal_kalman_l0
-motion_only: crossmodal_kalman_tracks
+motion_only: crossmodal_tracks_l0
 models:
   crossmodal_kalman_l0:
     file: crossmodal_kalman_l0.pt
@@ -10,6 +10,12 @@ models:
     variant: full
     config: config/train/kalman_l0.yaml
     sha256: 69a626a648787b4da9a6ecc10809e4c210665f7e53243ec8c247e31f62ab52c0
+  crossmodal_tracks_l0:
+    file: crossmodal_tracks_l0.pt
+    card: crossmodal_tracks_l0.md
+    variant: trajectory_only
+    config: config/train/tracks_l0_scratch.yaml
+    sha256: 34f96aeabdd99c9036257d32b8641918a502b953b050702d5f792427db2b52f3
   crossmodal_kalman:
     file: crossmodal_kalman.pt
     card: crossmodal_kalman.md
