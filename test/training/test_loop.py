@@ -9,27 +9,9 @@ from crossmodal_ros.inference.checkpoint import load_checkpoint, model_from_chec
 from crossmodal_ros.networks.config import ModelConfig
 from crossmodal_ros.training.config import ExperimentConfig, TrainConfig
 from crossmodal_ros.training.loop import train
-from crossmodal_ros.training.synthetic_batch import synthetic_batch
+from synthetic_windows import WindowList, collate
 
 INPUTS = InputsConfig()
-
-
-class WindowList(torch.utils.data.Dataset):
-    """Unbatched numpy windows cut from synthetic batches."""
-
-    def __init__(self, n: int, seed: int):
-        b = synthetic_batch(INPUTS, batch_size=n, num_agents=4, modalities=("bev",), with_rasters=False, seed=seed)
-        self.items = [{k: v[i].numpy() for k, v in b.items()} for i in range(n)]
-
-    def __len__(self):
-        return len(self.items)
-
-    def __getitem__(self, i):
-        return self.items[i]
-
-
-def collate(items):
-    return {k: torch.from_numpy(np.stack([it[k] for it in items])) for k in items[0]}
 
 
 def test_train_resume_and_evaluate(tmp_path):

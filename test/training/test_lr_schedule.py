@@ -11,7 +11,8 @@ from crossmodal_ros.training.config import ExperimentConfig, TrainConfig
 from crossmodal_ros.training.loop import train
 from crossmodal_ros.training.lr_schedule import budget_progress, lr_factor
 
-from test.training.test_loop import INPUTS, WindowList, collate
+from synthetic_windows import WindowList, collate
+from test.training.test_loop import INPUTS
 
 
 def test_progress_is_the_larger_used_fraction_of_the_budgets():

@@ -16,6 +16,7 @@ from crossmodal_ros.training.config import ExperimentConfig, TrainConfig
 from crossmodal_ros.training.loop import train
 from crossmodal_ros.training.synthetic_batch import synthetic_batch
 from crossmodal_ros.training.tracks_warm_start import warm_start_from_tracks
+from synthetic_windows import WindowList, collate
 
 INPUTS = InputsConfig()
 TINY = dict(cnn_channels=(4, 4, 8, 16), node_dim=16, gnn_dim=16, cond_dim=16, latent_dim=4,
@@ -82,24 +83,6 @@ def test_a_model_without_an_environment_is_refused():
         warm_start_from_tracks(other, tracks.state_dict())
 
 
-class Windows(torch.utils.data.Dataset):
-    """Unbatched numpy windows with both views' rasters."""
-
-    def __init__(self, n: int):
-        b = synthetic_batch(INPUTS, batch_size=n, num_agents=4, seed=5)
-        self.items = [{k: v[i].numpy() for k, v in b.items()} for i in range(n)]
-
-    def __len__(self):
-        return len(self.items)
-
-    def __getitem__(self, i):
-        return self.items[i]
-
-
-def collate(items):
-    return {k: torch.from_numpy(np.stack([it[k] for it in items])) for k in items[0]}
-
-
 def run_config(out_dir: Path, **train_over) -> ExperimentConfig:
     return ExperimentConfig(model=FULL, train=TrainConfig(out_dir=str(out_dir), max_steps=1, batch_size=2, lr=0.0,
                                                           val_every_steps=0, train_samples=2, val_samples=2,
@@ -109,7 +92,7 @@ def run_config(out_dir: Path, **train_over) -> ExperimentConfig:
 def test_training_with_init_tracks_from_starts_from_the_tracks_model(tmp_path):
     tracks, _ = models()
     save_checkpoint(tmp_path / "tracks.pt", make_checkpoint(tracks, TRACKS, INPUTS))
-    train(run_config(tmp_path / "run", init_tracks_from=str(tmp_path / "tracks.pt")), INPUTS, Windows(4), None, collate)
+    train(run_config(tmp_path / "run", init_tracks_from=str(tmp_path / "tracks.pt")), INPUTS, WindowList(4, 5, rasters=True), None, collate)
     warm = model_from_checkpoint(tmp_path / "run" / "last.pt", node_inputs_cfg=INPUTS)
     batch = synthetic_batch(INPUTS, batch_size=2, num_agents=5, seed=3)
     got = warm.predict_modes(batch, "bev", 8, 3, generator=torch.Generator().manual_seed(1))[1]
@@ -120,4 +103,4 @@ def test_training_with_init_tracks_from_starts_from_the_tracks_model(tmp_path):
 def test_two_warm_starts_at_once_are_refused(tmp_path):
     cfg = run_config(tmp_path / "run", init_from="a.pt", init_tracks_from="b.pt")
     with pytest.raises(ValueError, match="set one"):
-        train(cfg, INPUTS, Windows(2), None, collate)
+        train(cfg, INPUTS, WindowList(2, 5, rasters=True), None, collate)
