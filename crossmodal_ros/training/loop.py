@@ -163,9 +163,10 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
         if rank == 0:
             LOG.info("weights from %s (warm start at step 0)", tc.init_from)
     elif tc.init_tracks_from:
-        warm_start_from_tracks(model, load_checkpoint(tc.init_tracks_from)["state_dict"])
+        copied = warm_start_from_tracks(model, load_checkpoint(tc.init_tracks_from)["state_dict"])
         if rank == 0:
-            LOG.info("bev branch from the tracks-only %s (warm start at step 0)", tc.init_tracks_from)
+            LOG.info("bev branch from the tracks-only %s (%d tensors; environment terms at zero; warm start at "
+                     "step 0)", tc.init_tracks_from, len(copied))
     net: torch.nn.Module = model
     if world > 1:
         net = torch.nn.parallel.DistributedDataParallel(

@@ -20,11 +20,7 @@ initialisation.
 
 from __future__ import annotations
 
-import logging
-
 import torch
-
-LOG = logging.getLogger(__name__)
 
 #: Columns of the target step features holding the absolute raster position
 #: (``node_encoders.target_step_features``: offset 0:2, step 2:4, absolute 4:6, valid 6).
@@ -58,6 +54,4 @@ def warm_start_from_tracks(model: torch.nn.Module, tracks_state_dict: dict[str, 
             layer.weight.zero_()
             layer.bias.zero_()
         branch.target_encoder.mlp[0].weight[:, ABSOLUTE_COLUMNS] = 0.0
-    LOG.info("bev trajectory weights from a tracks-only model (%d tensors); environment terms at zero",
-             len(source))
     return sorted(source)
