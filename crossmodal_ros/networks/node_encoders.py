@@ -18,6 +18,8 @@ from torch import nn
 
 #: Per-step feature sizes.
 TARGET_STEP_FEATURES = 7  # offset to last obs (2), step displacement (2), absolute (2), valid (1)
+#: Where the absolute raster position sits among them (zero in the tracks-only variant).
+TARGET_ABSOLUTE_COLUMNS = slice(4, 6)
 RELATIVE_STEP_FEATURES = 5  # x^k - x^j (2), its step change (2), both valid (1)
 
 

@@ -22,9 +22,7 @@ from __future__ import annotations
 
 import torch
 
-#: Columns of the target step features holding the absolute raster position
-#: (``node_encoders.target_step_features``: offset 0:2, step 2:4, absolute 4:6, valid 6).
-ABSOLUTE_COLUMNS = slice(4, 6)
+from crossmodal_ros.networks.node_encoders import TARGET_ABSOLUTE_COLUMNS
 
 
 def warm_start_from_tracks(model: torch.nn.Module, tracks_state_dict: dict[str, torch.Tensor],
@@ -53,5 +51,5 @@ def warm_start_from_tracks(model: torch.nn.Module, tracks_state_dict: dict[str, 
                       branch.target_encoder.omega_proj):
             layer.weight.zero_()
             layer.bias.zero_()
-        branch.target_encoder.mlp[0].weight[:, ABSOLUTE_COLUMNS] = 0.0
+        branch.target_encoder.mlp[0].weight[:, TARGET_ABSOLUTE_COLUMNS] = 0.0
     return sorted(source)

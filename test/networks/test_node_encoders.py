@@ -4,7 +4,7 @@ import numpy as np
 import torch
 
 from crossmodal_ros.networks.node_encoders import (
-    TargetNodeEncoder, relative_step_features, target_step_features,
+    TARGET_ABSOLUTE_COLUMNS, TargetNodeEncoder, relative_step_features, target_step_features,
 )
 
 
@@ -16,6 +16,13 @@ def test_target_step_features_are_offsets_steps_absolute_and_valid():
     assert f.tolist() == [[-3.0, -1.0, 0.0, 0.0, 10.0, 10.0, 0.0],
                           [-2.0, -1.0, 1.0, 0.0, 11.0, 10.0, 1.0],
                           [0.0, 0.0, 2.0, 1.0, 13.0, 11.0, 1.0]]
+
+
+def test_the_absolute_columns_are_where_the_absolute_position_goes():
+    past = torch.tensor([[[[0.0, 0.0], [1.0, 0.0], [3.0, 1.0]]]])
+    absolute = torch.tensor([[[[7.0, 8.0], [9.0, 6.0], [5.0, 4.0]]]])
+    f = target_step_features(past, past[:, :, -1], absolute, torch.ones(1, 1, 3, dtype=torch.bool))
+    assert torch.equal(f[..., TARGET_ABSOLUTE_COLUMNS], absolute)
 
 
 def test_relative_step_features_of_a_neighbour_and_of_a_padded_slot():

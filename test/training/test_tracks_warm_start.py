@@ -11,6 +11,7 @@ import torch
 from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.inference.checkpoint import make_checkpoint, model_from_checkpoint, save_checkpoint
 from crossmodal_ros.networks.config import ModelConfig
+from crossmodal_ros.networks.node_encoders import TARGET_ABSOLUTE_COLUMNS
 from crossmodal_ros.networks.registry import build_model
 from crossmodal_ros.training.config import ExperimentConfig, TrainConfig
 from crossmodal_ros.training.loop import train
@@ -52,7 +53,7 @@ def test_the_environment_terms_start_at_zero_but_learn():
     zeroed = [bev.external.cnn2d.sets[-1][-1], bev.external.cnn3d.merge_time, bev.target_encoder.omega_proj]
     with torch.no_grad():
         assert all(float(layer.weight.abs().sum() + layer.bias.abs().sum()) == 0.0 for layer in zeroed)
-        assert float(bev.target_encoder.mlp[0].weight[:, 4:6].abs().sum()) == 0.0
+        assert float(bev.target_encoder.mlp[0].weight[:, TARGET_ABSOLUTE_COLUMNS].abs().sum()) == 0.0
     batch = synthetic_batch(INPUTS, batch_size=2, num_agents=5, seed=3)
     out = full.train()(batch, num_samples=2, zero_z=True)
     out["views"]["bev"]["pred_zero"].square().sum().backward()
