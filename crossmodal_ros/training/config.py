@@ -44,6 +44,9 @@ class TrainConfig:
     # environment's terms at zero (``training.tracks_warm_start``); other branches start fresh.
     # Ignored when resuming; not together with init_from.
     init_tracks_from: str = ""
+    # With init_tracks_from: keep the copied tracks-only weights fixed for the whole training (also
+    # after a resume), so only the environment's terms and the other branches learn.
+    freeze_tracks: bool = False
     log_every_steps: int = 50
     max_minutes: float = 0.0  # training minutes, counted across resumes; 0 = no wall-clock limit
     # Learning-rate schedule over the budget (``training.lr_schedule``): "constant" or "cosine"

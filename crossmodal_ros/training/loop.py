@@ -31,7 +31,7 @@ from crossmodal_ros.training.augment import drop_semantic_channels
 from crossmodal_ros.training.config import ExperimentConfig
 from crossmodal_ros.training.losses import LossWeights, total_loss
 from crossmodal_ros.training.lr_schedule import budget_progress, check_schedule, lr_factor
-from crossmodal_ros.training.tracks_warm_start import warm_start_from_tracks
+from crossmodal_ros.training.tracks_warm_start import freeze_tracks_parts, warm_start_from_tracks
 
 LOG = logging.getLogger(__name__)
 
@@ -142,6 +142,8 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
     check_schedule(tc.lr_schedule, tc.max_steps, tc.max_minutes)
     if tc.init_from and tc.init_tracks_from:
         raise ValueError("train.init_from and train.init_tracks_from are two warm starts: set one")
+    if tc.freeze_tracks and not tc.init_tracks_from:
+        raise ValueError("train.freeze_tracks keeps train.init_tracks_from's weights fixed: set that too")
     step, epoch, best_score, best_metrics = 0, 0, float("inf"), {}
     minutes_before = 0.0  # training minutes of the earlier sessions of a resumed run
     last_path = out_dir / "last.pt"
@@ -167,6 +169,10 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
         if rank == 0:
             LOG.info("bev branch from the tracks-only %s (%d tensors; environment terms at zero; warm start at "
                      "step 0)", tc.init_tracks_from, len(copied))
+    if tc.freeze_tracks:
+        frozen = freeze_tracks_parts(model)
+        if rank == 0:
+            LOG.info("%d tracks-only tensors of the bev branch fixed (train.freeze_tracks)", len(frozen))
     net: torch.nn.Module = model
     if world > 1:
         net = torch.nn.parallel.DistributedDataParallel(

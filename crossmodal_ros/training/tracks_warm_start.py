@@ -16,6 +16,10 @@ So at step 0 the bev branch predicts exactly what the tracks-only model predicts
 the environment terms away from zero only as far as the loss pays for them (the zero-initialised
 residual of ControlNet's "zero convolutions"). The other branches (the camera's) start from their
 initialisation.
+
+:func:`freeze_tracks_parts` (``train.freeze_tracks``) goes one step further: the copied weights stay
+fixed for the whole training, so the environment can only add to the tracks-only solution (through
+``F`` and ``Omega``), never move it (session 10's phase 2 trained them and drifted off it).
 """
 
 from __future__ import annotations
@@ -53,3 +57,22 @@ def warm_start_from_tracks(model: torch.nn.Module, tracks_state_dict: dict[str, 
             layer.bias.zero_()
         branch.target_encoder.mlp[0].weight[:, TARGET_ABSOLUTE_COLUMNS] = 0.0
     return sorted(source)
+
+
+def freeze_tracks_parts(model: torch.nn.Module, modality: str = "bev") -> list[str]:
+    """Set ``requires_grad = False`` on every parameter of the ``modality`` branch that the tracks-only
+    model has, that is every one except the environment encoder's (``external``) and the ``Omega``
+    projection's, so training changes only the environment's terms (and the other branches). The
+    absolute raster position's columns stay at zero with the rest of the target encoder. Returns the
+    frozen names (``branches.<modality>.*``). Raises ``ValueError`` when the branch has no
+    environment encoder (nothing would be left to train in it)."""
+    branch = model.branches[modality]
+    if branch.external is None:
+        raise ValueError(f"the model's {modality} branch has no environment encoder: nothing to train with the rest frozen")
+    trainable = {id(p) for module in (branch.external, branch.target_encoder.omega_proj) for p in module.parameters()}
+    frozen = []
+    for name, param in branch.named_parameters():
+        if id(param) not in trainable:
+            param.requires_grad_(False)
+            frozen.append(f"branches.{modality}.{name}")
+    return sorted(frozen)

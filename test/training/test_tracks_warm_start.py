@@ -1,5 +1,6 @@
 """``train.init_tracks_from``: a LiDAR model warm-started from a tracks-only model, its
-environment terms at zero (``training.tracks_warm_start``)."""
+environment terms at zero, and ``train.freeze_tracks``: those weights kept fixed
+(``training.tracks_warm_start``)."""
 
 import dataclasses
 from pathlib import Path
@@ -16,7 +17,7 @@ from crossmodal_ros.networks.registry import build_model
 from crossmodal_ros.training.config import ExperimentConfig, TrainConfig
 from crossmodal_ros.training.loop import train
 from crossmodal_ros.training.synthetic_batch import synthetic_batch
-from crossmodal_ros.training.tracks_warm_start import warm_start_from_tracks
+from crossmodal_ros.training.tracks_warm_start import freeze_tracks_parts, warm_start_from_tracks
 from synthetic_windows import WindowList, collate
 
 INPUTS = InputsConfig()
@@ -104,4 +105,52 @@ def test_training_with_init_tracks_from_starts_from_the_tracks_model(tmp_path):
 def test_two_warm_starts_at_once_are_refused(tmp_path):
     cfg = run_config(tmp_path / "run", init_from="a.pt", init_tracks_from="b.pt")
     with pytest.raises(ValueError, match="set one"):
+        train(cfg, INPUTS, WindowList(2, 5, rasters=True), None, collate)
+
+
+def test_freezing_leaves_only_the_environment_terms_of_the_bev_branch_trainable():
+    tracks, full = models()
+    frozen = set(freeze_tracks_parts(full))
+    trainable = {name for name, p in full.named_parameters() if p.requires_grad}
+    assert frozen == {name for name in tracks.state_dict() if name.startswith("branches.bev.")}
+    bev_trainable = {name.split(".")[2] + "." + name.split(".")[3] for name in trainable if name.startswith("branches.bev.")}
+    assert {n.split(".")[0] for n in bev_trainable} == {"external", "target_encoder"}
+    assert {n for n in bev_trainable if n.startswith("target_encoder")} == {"target_encoder.omega_proj"}
+    assert any(name.startswith("branches.frontal.") for name in trainable)
+
+
+def frozen_run_config(out_dir: Path, steps: int, tracks_path: Path) -> ExperimentConfig:
+    cfg = run_config(out_dir, init_tracks_from=str(tracks_path), freeze_tracks=True)
+    return dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, max_steps=steps, lr=1e-2))
+
+
+def trained_state(tmp_path: Path, steps: tuple[int, ...]) -> tuple[dict, dict]:
+    """-> the warm start's bev weights (the tracks model's, absolute-position columns zeroed) and the
+    state after training with them fixed for ``steps``."""
+    tracks, _ = models()
+    save_checkpoint(tmp_path / "tracks.pt", make_checkpoint(tracks, TRACKS, INPUTS))
+    for n in steps:  # a second entry resumes the first run from its last.pt
+        train(frozen_run_config(tmp_path / "run", n, tmp_path / "tracks.pt"), INPUTS, WindowList(6, 5, rasters=True),
+              None, collate)
+    start = {k: v.clone() for k, v in tracks.state_dict().items()}
+    start["branches.bev.target_encoder.mlp.0.weight"][:, TARGET_ABSOLUTE_COLUMNS] = 0.0
+    return start, model_from_checkpoint(tmp_path / "run" / "last.pt", node_inputs_cfg=INPUTS).state_dict()
+
+
+def test_training_with_freeze_tracks_moves_only_the_environment_terms(tmp_path):
+    start, trained = trained_state(tmp_path, (3,))
+    for name, weight in start.items():
+        assert torch.equal(weight, trained[name]), name
+    assert float(trained["branches.bev.target_encoder.omega_proj.weight"].abs().sum()) > 0.0  # lr 1e-2: it learnt
+
+
+def test_a_resumed_run_keeps_the_tracks_weights_fixed(tmp_path):
+    start, trained = trained_state(tmp_path, (2, 4))
+    for name, weight in start.items():
+        assert torch.equal(weight, trained[name]), name
+
+
+def test_freeze_tracks_without_init_tracks_from_is_refused(tmp_path):
+    cfg = run_config(tmp_path / "run", freeze_tracks=True)
+    with pytest.raises(ValueError, match="init_tracks_from"):
         train(cfg, INPUTS, WindowList(2, 5, rasters=True), None, collate)
