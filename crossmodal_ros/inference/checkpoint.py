@@ -14,6 +14,8 @@ Keys:
   ``fitted_on``, a string), written by ``crossmodal-calibration --store``; the node uses them where
   its ``model.latent_scale`` / ``model.mode_temperature`` / ``model.mode_samples`` are 0
   (:func:`resolve_inference`)
+- optional ``name`` (str) and ``branch_sources`` (``{modality: file}``: branches lent by another
+  checkpoint, ``inference.branch_merge``)
 
 :func:`check_preprocessing` compares a checkpoint's inputs configuration with the node's
 and raises :class:`PreprocessingMismatchError` naming every differing key.

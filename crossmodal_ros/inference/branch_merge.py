@@ -1,0 +1,50 @@
+"""One checkpoint from the branches of two: each modality branch from the model that predicts it best.
+
+At inference a modality branch of :class:`~crossmodal_ros.networks.model.SharedCrossModalModel`
+predicts from its own inputs alone (its encoders, GNN, decoder and mode head; the cross-modal terms
+act in training only), so two checkpoints of one architecture and one preprocessing can lend each
+other branches. Session 11 ships the LiDAR branch of one training and the camera branch of another
+this way (``docs/model.md`` 38).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+from typing import Any
+
+from crossmodal_ros.inference.checkpoint import check_preprocessing
+
+#: Keys of a training checkpoint that only serve to resume it: a merged file has no training to resume.
+RESUME_KEYS: tuple[str, ...] = ("optimizer", "torch_rng_state")
+
+
+def file_sha256(path: str | Path) -> str:
+    """The hex SHA-256 of a file's bytes."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def merge_branches(base: dict[str, Any], donor: dict[str, Any], modalities: tuple[str, ...],
+                   donor_label: str) -> dict[str, Any]:
+    """A copy of checkpoint ``base`` whose ``branches.<m>.*`` weights, for each ``m`` in
+    ``modalities``, are ``donor``'s; everything else (the other branches, the inference settings,
+    the metrics and recipe) is ``base``'s, without its resume state. ``branch_sources`` records
+    ``{m: donor_label}``. Raises ``ValueError`` when the two differ in model configuration or
+    preprocessing, or a branch is missing from either."""
+    if base["model_config"] != donor["model_config"]:
+        diffs = sorted(k for k in set(base["model_config"]) | set(donor["model_config"])
+                       if base["model_config"].get(k) != donor["model_config"].get(k))
+        raise ValueError(f"the two checkpoints' model configurations differ: {', '.join(diffs)}")
+    check_preprocessing(base["inputs_config"], donor["inputs_config"])
+    state = dict(base["state_dict"])
+    for m in modalities:
+        prefix = f"branches.{m}."
+        own = {k for k in state if k.startswith(prefix)}
+        lent = {k: v for k, v in donor["state_dict"].items() if k.startswith(prefix)}
+        if not own or set(lent) != own:
+            raise ValueError(f"branch {m!r} is not in both checkpoints with the same tensors")
+        state.update({k: v.clone() for k, v in lent.items()})
+    merged = {k: v for k, v in base.items() if k not in RESUME_KEYS}
+    merged["state_dict"] = state
+    merged["branch_sources"] = {**base.get("branch_sources", {}), **{m: donor_label for m in modalities}}
+    return merged
