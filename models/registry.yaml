@@ -1,9 +1,15 @@
 # Shipped checkpoints. The node loads `default` when model.checkpoint is empty and serves the
 # motion_only branch with `motion_only` (a registry model or a baseline name) when
 # model.motion_only is empty.
-default: crossmodal_kalman_l0
+default: crossmodal_tracks_env
 motion_only: crossmodal_tracks_l0
 models:
+  crossmodal_tracks_env:
+    file: crossmodal_tracks_env.pt
+    card: crossmodal_tracks_env.md
+    variant: full
+    config: config/train/kalman_l0_frozen_tracks.yaml
+    sha256: fc68d86b9247552d87715bed815a7c571aa1d6e9cb52d705bceff0a78eb902ba
   crossmodal_kalman_l0:
     file: crossmodal_kalman_l0.pt
     card: crossmodal_kalman_l0.md
