@@ -7,6 +7,8 @@
 # them and drifted off it). 60 training minutes or 20 epochs, whichever comes first, so that both
 # phases stay within 120 minutes on two cores; the scratch recipe's rate 1e-3 (the environment
 # terms and the camera branch start fresh) decayed by a cosine; resumable like phase 1.
+# Session 11: 5 636 steps in 60.6 min on two cores under torchrun; its last.pt is the bev branch of
+# the shipped default crossmodal_tracks_env (models/crossmodal_tracks_env.md).
 model:
   variant: full
   modalities: [bev, frontal]
