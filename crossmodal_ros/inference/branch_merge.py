@@ -9,19 +9,9 @@ this way (``docs/model.md`` 38).
 
 from __future__ import annotations
 
-import hashlib
-from pathlib import Path
 from typing import Any
 
-from crossmodal_ros.inference.checkpoint import check_preprocessing
-
-#: Keys of a training checkpoint that only serve to resume it: a merged file has no training to resume.
-RESUME_KEYS: tuple[str, ...] = ("optimizer", "torch_rng_state")
-
-
-def file_sha256(path: str | Path) -> str:
-    """The hex SHA-256 of a file's bytes."""
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+from crossmodal_ros.inference.checkpoint import RESUME_KEYS, check_preprocessing
 
 
 def merge_branches(base: dict[str, Any], donor: dict[str, Any], modalities: tuple[str, ...],
@@ -31,9 +21,9 @@ def merge_branches(base: dict[str, Any], donor: dict[str, Any], modalities: tupl
     the metrics and recipe) is ``base``'s, without its resume state. ``branch_sources`` records
     ``{m: donor_label}``. Raises ``ValueError`` when the two differ in model configuration or
     preprocessing, or a branch is missing from either."""
-    if base["model_config"] != donor["model_config"]:
-        diffs = sorted(k for k in set(base["model_config"]) | set(donor["model_config"])
-                       if base["model_config"].get(k) != donor["model_config"].get(k))
+    a, b = base["model_config"], donor["model_config"]
+    diffs = sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k))
+    if diffs:
         raise ValueError(f"the two checkpoints' model configurations differ: {', '.join(diffs)}")
     check_preprocessing(base["inputs_config"], donor["inputs_config"])
     state = dict(base["state_dict"])

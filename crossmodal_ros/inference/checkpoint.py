@@ -36,6 +36,8 @@ from crossmodal_ros.networks.config import ModelConfig, model_config_from_dict
 LOG = logging.getLogger(__name__)
 
 CHECKPOINT_VERSION = 1
+#: Keys that :func:`make_checkpoint` writes with an optimizer, read only to resume a training.
+RESUME_KEYS: tuple[str, ...] = ("optimizer", "torch_rng_state")
 #: InputsConfig keys that do not change what one agent's inputs look like (runtime caps).
 PREPROCESSING_IGNORED_KEYS: frozenset[str] = frozenset({"max_agents"})
 

@@ -8,13 +8,19 @@ named branches (``inference.branch_merge``); the two must share architecture and
 from __future__ import annotations
 
 import argparse
+import hashlib
 import logging
 from pathlib import Path
 
-from crossmodal_ros.inference.branch_merge import file_sha256, merge_branches
+from crossmodal_ros.inference.branch_merge import merge_branches
 from crossmodal_ros.inference.checkpoint import load_checkpoint, save_checkpoint
 
 LOG = logging.getLogger(__name__)
+
+
+def file_sha256(path: str | Path) -> str:
+    """The hex SHA-256 of a file's bytes (the donor's label in ``branch_sources``)."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -6,12 +6,12 @@ import pytest
 import torch
 
 from crossmodal_ros.core.model_inputs import InputsConfig
-from crossmodal_ros.inference.branch_merge import file_sha256, merge_branches
+from crossmodal_ros.inference.branch_merge import merge_branches
 from crossmodal_ros.inference.checkpoint import (PreprocessingMismatchError, load_checkpoint, make_checkpoint,
                                                  model_from_checkpoint, save_checkpoint)
 from crossmodal_ros.networks.config import ModelConfig
 from crossmodal_ros.networks.registry import build_model, resolve_model_config
-from crossmodal_ros.tools.merge_branches import main
+from crossmodal_ros.tools.merge_branches import file_sha256, main
 from crossmodal_ros.training.synthetic_batch import synthetic_batch
 
 INPUTS = InputsConfig()
