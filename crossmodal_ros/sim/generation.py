@@ -46,6 +46,7 @@ from crossmodal_ros.data.dataset import (
     write_dataset_json,
 )
 from crossmodal_ros.data.ground_truth import GroundTruth
+from crossmodal_ros.sim.tracker import TrackerConfig
 from crossmodal_ros.sim.recording import (
     FRAME_DT_S,
     SIM_VERSION,
@@ -77,6 +78,8 @@ class GenerationConfig:
     stride_s: float = 0.4
     shard_size: int = 256
     keep_bag: bool = False
+    #: per-agent tracker noise multiplier range (``TrackerConfig.noise_scale_range``; 1, 1: corpus v2)
+    tracker_noise_scale: tuple[float, float] = (1.0, 1.0)
 
 
 def recording_name(seed: int) -> str:
@@ -108,7 +111,9 @@ def generate_recording_samples(seed: int, out_dir: str | Path, gen: GenerationCo
     out_dir = Path(out_dir)
     name = recording_name(seed)
     t_wall, t_cpu = time.perf_counter(), time.process_time()
-    sc = Scenario(seed, layout=gen.layout, num_agents=gen.num_agents, beams=gen.beams, camera=gen.camera)
+    tracker = TrackerConfig(noise_scale_range=tuple(float(v) for v in gen.tracker_noise_scale))
+    sc = Scenario(seed, layout=gen.layout, num_agents=gen.num_agents, beams=gen.beams, camera=gen.camera,
+                  tracker=tracker)
     n_frames = max(1, int(round(gen.duration_s / FRAME_DT_S)))
     frames = []  # pass 1: traffic and tracker only (cheap); the sensors need to know which frames
     log = GroundTruthLog()
@@ -228,7 +233,7 @@ def _check_resumable(out_dir: Path, generation: dict) -> None:
     if old is None:
         raise ValueError(f"{out_dir} holds a dataset that was not generated; choose another --out")
     for key in ("split", "sim_version", "config", "inputs_config"):
-        if old.get(key) != generation[key]:
+        if old.get(key) != json.loads(json.dumps(generation[key])):  # tuples read back as lists
             raise ValueError(f"{out_dir} was generated with another {key} ({old.get(key)} != {generation[key]}); "
                              "resume with the same settings or choose another --out")
 

@@ -48,7 +48,7 @@ from crossmodal_ros.sim.camera_render import CameraRenderer
 from crossmodal_ros.sim.lane_graph import write_lane_graph
 from crossmodal_ros.sim.lidar import Lidar
 from crossmodal_ros.data.sensor_rig import BASE_FRAME, CAMERA_FRAME, LIDAR_FRAME, ODOM_FRAME, SensorRig
-from crossmodal_ros.sim.tracker import Tracker, TrackerOutput
+from crossmodal_ros.sim.tracker import Tracker, TrackerConfig, TrackerOutput
 from crossmodal_ros.sim.world import LAYOUTS, build_world
 
 LOG = logging.getLogger(__name__)
@@ -112,7 +112,7 @@ class Scenario:
     """World + traffic + sensors of one seed, stepped frame by frame (10 Hz)."""
 
     def __init__(self, seed: int, layout: str | None = None, num_agents: int | None = None, beams: int = 32,
-                 camera: bool = True, rig: SensorRig | None = None):
+                 camera: bool = True, rig: SensorRig | None = None, tracker: TrackerConfig | None = None):
         ss = np.random.SeedSequence(int(seed))
         g_world, g_traffic, _, _, g_track, g_misc, g_bright = (np.random.default_rng(s) for s in ss.spawn(len(STREAMS)))
         self.seed = int(seed)
@@ -124,7 +124,7 @@ class Scenario:
         self.traffic = Traffic(self.world, g_traffic, self.counts)
         self.lidar = Lidar(self.rig)
         self.camera = CameraRenderer(self.rig.camera()) if camera else None
-        self.tracker = Tracker(g_track)
+        self.tracker = Tracker(g_track, tracker or TrackerConfig(), scale_seed=self.seed)
         self.rng_brightness = g_bright
         self.brightness = float(g_misc.uniform(0.85, 1.15))
         self.frame = 0

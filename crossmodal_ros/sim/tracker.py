@@ -11,6 +11,13 @@ are tested against the footprints of the other boxes (agents and static boxes at
 visible fraction (a fully hidden agent is never detected, so its track is lost after
 ``max_missed_frames``), and the noise of a partly hidden agent grows by up to
 ``occluded_noise_gain``.
+
+Noise level: ``noise_scale_range`` multiplies each agent's position and heading noise by its own
+factor, drawn log-uniformly once per agent from a generator keyed by the scenario seed and the
+agent id (not the tracker's stream, so detections and ids stay those of the fixed-noise run).
+Real tracks range from annotation-clean (Argoverse 2 cuboids: ~0.01-0.03 m second differences
+per 0.4 s) to a LiDAR tracker's ~0.1-0.3 m; a model trained on one level only learns to smooth
+(or not) accordingly. The default ``(1.0, 1.0)`` is the corpus-v2 tracker.
 """
 
 from __future__ import annotations
@@ -74,6 +81,7 @@ class TrackerConfig:
     id_switch_prob: float = 0.003
     occluder_height_frac: float = 0.6
     occluded_noise_gain: float = 1.5
+    noise_scale_range: tuple[float, float] = (1.0, 1.0)
 
 
 @dataclass
@@ -90,12 +98,30 @@ class TrackerOutput:
 
 
 class Tracker:
-    def __init__(self, rng: np.random.Generator, config: TrackerConfig = TrackerConfig()):
+    def __init__(self, rng: np.random.Generator, config: TrackerConfig = TrackerConfig(), scale_seed: int = 0):
+        lo, hi = (float(v) for v in config.noise_scale_range)
+        if not 0.0 < lo <= hi:
+            raise ValueError(f"noise_scale_range must satisfy 0 < low <= high, got {config.noise_scale_range}")
         self.rng = rng
         self.config = config
+        self.scale_seed = int(scale_seed)
+        self.noise_range = (lo, hi)
+        self.noise_scale_of_agent: dict[int, float] = {}
         self.next_track_id = 1
         self.track_of_agent: dict[int, int] = {}
         self.missed: dict[int, int] = {}
+
+    def noise_scale(self, agent_id: int) -> float:
+        """The position / heading noise multiplier of ``agent_id`` (1.0 for the default range)."""
+        lo, hi = self.noise_range
+        if lo == hi:
+            return lo
+        scale = self.noise_scale_of_agent.get(agent_id)
+        if scale is None:
+            g = np.random.default_rng(np.random.SeedSequence(self.scale_seed, spawn_key=(int(agent_id),)))
+            scale = float(np.exp(g.uniform(np.log(lo), np.log(hi))))
+            self.noise_scale_of_agent[agent_id] = scale
+        return scale
 
     def update(self, states: dict[str, np.ndarray], ego_xy_m: np.ndarray,
                occluders: BoxSet | None = None) -> TrackerOutput:
@@ -137,6 +163,10 @@ class Tracker:
         idx = np.array(out_idx, dtype=np.int64)
         nz = noise[idx] if len(idx) else np.zeros((0, 6))
         nz = nz * (1.0 + cfg.occluded_noise_gain * (1.0 - vis[idx]))[:, None]
+        if self.noise_range != (1.0, 1.0):
+            scale = np.array([self.noise_scale(int(a)) for a in states["agent_id"][idx]], dtype=np.float64)
+            nz = nz.copy()
+            nz[:, :3] *= scale[:, None]
         ext = np.stack([states["length_m"], states["width_m"], states["height_m"]], axis=1)[idx]
         return TrackerOutput(
             track_id=np.array(out_tid, dtype=np.int64),

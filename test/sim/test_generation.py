@@ -76,7 +76,8 @@ def test_sidecars_match_the_bag_recordings(bag_and_generated):
 
 
 def test_split_resumes_and_reads_back(tmp_path):
-    gen = GenerationConfig(duration_s=6.4, num_agents=6, camera=False)
+    # a tuple setting reads back from dataset.json as a list: resuming must still match
+    gen = GenerationConfig(duration_s=6.4, num_agents=6, camera=False, tracker_noise_scale=(0.1, 1.0))
     seeds = [8_000_100, 8_000_101]  # outside every corpus seed range
     generate_split("val", seeds[:1], tmp_path, gen, workers=1, progress=False)
     first = (tmp_path / "parts" / f"seed{seeds[0]}.json").stat().st_mtime_ns

@@ -8,7 +8,7 @@ import pytest
 
 from crossmodal_ros.core.types import AGENT_CLASSES, CLASS_ID
 from crossmodal_ros.sim.agents import CLASS_SPECS, Traffic
-from crossmodal_ros.sim.tracker import Tracker
+from crossmodal_ros.sim.tracker import Tracker, TrackerConfig
 from crossmodal_ros.sim.world import build_world
 
 COUNTS = {"car": 14, "truck": 2, "bus": 1, "cyclist": 2, "pedestrian": 14}
@@ -137,3 +137,41 @@ def test_tracker_noise_misses_and_id_switches():
     assert np.mean(counts) < in_range  # misses
     assert max(len(v) for v in ids_per_agent.values()) > 1  # identity switches
     assert np.median([len(v) for v in ids_per_agent.values()]) <= 3  # but ids mostly stable
+
+
+def _line_of_parked_agents(n: int = 20) -> dict[str, np.ndarray]:
+    return {"agent_id": np.arange(1, n + 1), "class_id": np.zeros(n, np.int64),
+            "x_m": np.linspace(5, 50, n), "y_m": np.zeros(n), "yaw_rad": np.zeros(n),
+            "vx_mps": np.zeros(n), "vy_mps": np.zeros(n), "length_m": np.full(n, 4.5),
+            "width_m": np.full(n, 1.8), "height_m": np.full(n, 1.5)}
+
+
+def test_tracker_noise_scale_multiplies_each_agents_noise_and_keeps_detections():
+    states = _line_of_parked_agents()
+    fixed = Tracker(np.random.default_rng(5))
+    scaled = Tracker(np.random.default_rng(5), TrackerConfig(noise_scale_range=(0.05, 1.0)), scale_seed=11)
+    for _ in range(20):
+        a, b = fixed.update(states, np.zeros(2)), scaled.update(states, np.zeros(2))
+        np.testing.assert_array_equal(a.track_id, b.track_id)  # same detections, ids and switches
+        scale = np.array([scaled.noise_scale(int(i)) for i in b.agent_id])
+        truth_x = states["x_m"][b.agent_id - 1]
+        np.testing.assert_allclose(b.x_m - truth_x, scale * (a.x_m - truth_x), atol=1e-12)
+        np.testing.assert_allclose(b.y_m, scale * a.y_m, atol=1e-12)
+        np.testing.assert_array_equal(b.extent_m, a.extent_m)  # size noise is not scaled
+    scales = np.array(list(scaled.noise_scale_of_agent.values()))
+    assert scales.min() >= 0.05 and scales.max() <= 1.0 and scales.std() > 0.1
+
+
+def test_tracker_noise_scale_is_fixed_per_agent_and_seed():
+    config = TrackerConfig(noise_scale_range=(0.1, 2.0))
+    a = Tracker(np.random.default_rng(0), config, scale_seed=3)
+    b = Tracker(np.random.default_rng(99), config, scale_seed=3)
+    c = Tracker(np.random.default_rng(0), config, scale_seed=4)
+    assert [a.noise_scale(i) for i in range(5)] == [b.noise_scale(i) for i in range(5)]
+    assert a.noise_scale(1) == a.noise_scale(1) and a.noise_scale(1) != a.noise_scale(2)
+    assert a.noise_scale(1) != c.noise_scale(1)
+
+
+def test_tracker_refuses_an_empty_noise_scale_range():
+    with pytest.raises(ValueError, match="noise_scale_range"):
+        Tracker(np.random.default_rng(0), TrackerConfig(noise_scale_range=(1.0, 0.5)))
