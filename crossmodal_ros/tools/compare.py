@@ -13,6 +13,10 @@ two methods of one evaluation.
 
 Metrics: ``minADE``, ``minFDE`` (block ``N=<n>``, default ``N=1``; or ``K=6``), ``MR`` and
 ``brier_minFDE`` (block ``K=6``). Markdown and JSON out.
+
+Groups: "all", and with ``--by class`` each class, with ``--by jitter --data D`` each bin of the
+agents' observed-track jitter (``metrics.history_jitter``, read from the dataset D the
+evaluations ran on): where on the range from annotation-clean to noisy tracks a method wins.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from scipy.stats import bootstrap
 
 from crossmodal_ros.core.types import AGENT_CLASSES
 from crossmodal_ros.metrics.displacement import HORIZONS_S, horizon_label
+from crossmodal_ros.metrics.history_jitter import bin_names, history_jitter_m, jitter_bin_labels
 
 BASELINE_NAMES = ("constant_velocity", "kalman_cv", "kalman_ctrv", "lane_following")
 K_ONLY = {"MR": "miss", "brier_minFDE": "brier_minFDE"}
@@ -87,9 +92,26 @@ def paired_difference(a: np.ndarray, b: np.ndarray, recording: np.ndarray, resam
     return out
 
 
+def dataset_jitter(data_dir: str | Path) -> dict[str, float]:
+    """(recording, stamp, track) key, as ``load_rows`` makes them, -> the observed track's jitter
+    (m per step^2, NaN with a missing step) for every agent of the dataset in ``data_dir``."""
+    from crossmodal_ros.data.dataset import TrajectoryDataset
+
+    ds = TrajectoryDataset(data_dir, fields=("bev_past_m", "past_valid", "track_ids", "stamp_ns"))
+    out = {}
+    for i, entry in enumerate(ds.samples):
+        s = ds[i]
+        jitter = history_jitter_m(s["bev_past_m"], s["past_valid"])
+        for track, j in zip(s["track_ids"], jitter):
+            out[f"{entry['bag']}|{int(s['stamp_ns'])}|{int(track)}"] = float(j)
+    return out
+
+
 def compare(a_json: str, b_json: str, method_a: str, method_b: str, metric: str, horizon: str, block_a: str,
-            block_b: str, view: str = "bev", by_class: bool = False, resamples: int = 9999, seed: int = 0) -> dict:
-    """The comparison (see the module docstring) as a dict, one entry per group ("all", classes)."""
+            block_b: str, view: str = "bev", by_class: bool = False, resamples: int = 9999, seed: int = 0,
+            jitter: dict[str, float] | None = None) -> dict:
+    """The comparison (see the module docstring) as a dict, one entry per group ("all", classes
+    with ``by_class``, bins of the observed-track jitter with ``jitter`` from ``dataset_jitter``)."""
     h = [horizon_label(t) for t in HORIZONS_S].index(horizon)
     ra = load_rows(a_json, method_a, block_a, metric, view)
     rb = load_rows(b_json, method_b, block_b, metric, view)
@@ -102,6 +124,9 @@ def compare(a_json: str, b_json: str, method_a: str, method_b: str, metric: str,
     groups = {"all": np.ones(len(common), bool)}
     if by_class:
         groups.update({c: cls == i for i, c in enumerate(AGENT_CLASSES) if (cls == i).any()})
+    if jitter is not None:
+        labels = jitter_bin_labels(np.array([jitter.get(k, np.nan) for k in common]))
+        groups.update({f"jitter {b} m": labels == b for b in bin_names() if (labels == b).any()})
     out = {"a": {"json": str(a_json), "method": method_a, "block": block_a},
            "b": {"json": str(b_json), "method": method_b, "block": block_b},
            "metric": metric, "horizon": horizon, "view": view, "paired_agents": len(common),
@@ -135,7 +160,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("b_json")
     p.add_argument("--metric", default="minFDE", choices=["minADE", "minFDE", "MR", "brier_minFDE"])
     p.add_argument("--horizon", default="4s", choices=[horizon_label(t) for t in HORIZONS_S])
-    p.add_argument("--by", default=None, choices=["class"], help="also per class")
+    p.add_argument("--by", default=None, choices=["class", "jitter"],
+                   help="also per class, or per bin of the observed tracks' jitter (needs --data)")
+    p.add_argument("--data", default=None, help="the dataset both evaluations ran on (for --by jitter)")
     p.add_argument("--method-a", default=None, help="default: A's first non-baseline method")
     p.add_argument("--method-b", default=None, help="default: the same name in B, or constant_velocity within one file")
     p.add_argument("--block-a", default=None, help="N=<n> or K=6 (default N=1; K=6 for MR/brier)")
@@ -152,9 +179,11 @@ def main(argv: list[str] | None = None) -> int:
         same_file = Path(args.a_json).resolve() == Path(args.b_json).resolve()
         method_b = args.method_b or ("constant_velocity" if same_file else method_a)
         default_block = "K=6" if args.metric in K_ONLY else "N=1"
+        if args.by == "jitter" and not args.data:
+            raise ValueError("--by jitter needs --data (the dataset the evaluations ran on)")
         result = compare(args.a_json, args.b_json, method_a, method_b, args.metric, args.horizon,
                          args.block_a or default_block, args.block_b or default_block, args.view, args.by == "class",
-                         args.resamples, args.seed)
+                         args.resamples, args.seed, dataset_jitter(args.data) if args.by == "jitter" else None)
     except (FileNotFoundError, KeyError, ValueError) as err:
         print(f"crossmodal-compare: {err}", file=sys.stderr)
         return 2

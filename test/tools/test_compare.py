@@ -65,3 +65,17 @@ def test_two_methods_of_one_file(tmp_path):
                    np.zeros(len(a), int))
     r = compare(str(f), str(f), "model", "constant_velocity", "minFDE", "4s", "N=1", "N=1", resamples=999)
     assert r["groups"]["all"]["ci_low"] > 0.5
+
+
+def test_groups_by_jitter_bin_split_the_paired_agents(tmp_path):
+    a, b, rec = synthetic(shift=0.2)
+    n = len(a)
+    stamps, tracks = np.arange(n) * 10, np.zeros(n, int)
+    f = write_eval(tmp_path / "e.json", {"model": a, "constant_velocity": b}, rec, stamps, tracks, np.zeros(n, int))
+    keys = [f"{r}|{int(s)}|0" for r, s in zip(rec, stamps)]
+    jitter = {k: (0.01 if i % 3 else 0.4) for i, k in enumerate(keys)}  # a third noisy
+    res = compare(str(f), str(f), "model", "constant_velocity", "minFDE", "4s", "N=1", "N=1", resamples=999,
+                  jitter=jitter)
+    clean, noisy = res["groups"]["jitter [0, 0.05) m"], res["groups"]["jitter >= 0.35 m"]
+    assert clean["agents"] + noisy["agents"] == n and noisy["agents"] == (n + 2) // 3
+    assert set(res["groups"]) == {"all", "jitter [0, 0.05) m", "jitter >= 0.35 m"}
