@@ -96,3 +96,16 @@ def test_resume_with_other_settings_is_refused(tmp_path):
     with pytest.raises(ValueError, match="config"):
         generate_split("val", [8_000_102], tmp_path, GenerationConfig(duration_s=8.0, num_agents=6, camera=False),
                        workers=1, progress=False)
+
+
+def test_cli_generate_records_the_tracker_noise_scale(tmp_path):
+    import json
+
+    from crossmodal_ros.tools.dataset import main
+
+    out = tmp_path / "v3"
+    assert main(["generate", "--split", "val", "--recordings", "1", "--duration-s", "4.8", "--agents", "4",
+                 "--workers", "1", "--seed-base", "8000103", "--modalities", "bev", "--no-progress",
+                 "--tracker-noise-scale", "0.1", "0.5", "--out", str(out)]) == 0
+    generation = json.loads((out / "dataset.json").read_text())["generation"]
+    assert generation["config"]["tracker_noise_scale"] == [0.1, 0.5]
