@@ -13,7 +13,11 @@ from crossmodal_ros.tools import calibration
 @pytest.fixture(scope="module")
 def splits(tmp_path_factory):
     root = tmp_path_factory.mktemp("calib")
-    return root, tiny_splits_and_checkpoint(root, "test", "val", 8_000_110)
+    path = tiny_splits_and_checkpoint(root, "test", "val", 8_000_110)
+    ckpt = load_checkpoint(path)  # as a training run saves it: with its resume state
+    ckpt.update(optimizer={"state": {}, "param_groups": []}, torch_rng_state=torch.get_rng_state())
+    torch.save(ckpt, path)
+    return root, path
 
 
 def test_store_writes_the_scale_and_the_nll_temperature(splits):
@@ -29,6 +33,7 @@ def test_store_writes_the_scale_and_the_nll_temperature(splits):
     assert stored["inference"]["mode_samples"] == 9 and report["mode_samples"] == 9
     assert stored["inference"]["mode_temperature"] == pytest.approx(report["fitted_temperature_nll"])
     assert resolve_inference(stored, 0.0, 0.0)[0]["latent_scale"] == 0.75
+    assert "optimizer" not in stored and "torch_rng_state" not in stored
     assert torch.equal(stored["state_dict"]["branches.bev.decoder.net.out.weight"],
                        load_checkpoint(path)["state_dict"]["branches.bev.decoder.net.out.weight"])
 
