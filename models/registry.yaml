@@ -22,6 +22,18 @@ models:
     variant: trajectory_only
     config: config/train/tracks_l0_scratch.yaml
     sha256: 34f96aeabdd99c9036257d32b8641918a502b953b050702d5f792427db2b52f3
+  crossmodal_tracks_env_v3:
+    file: crossmodal_tracks_env_v3.pt
+    card: crossmodal_tracks_env_v3.md
+    variant: full
+    config: config/train/tracks_env_v3_frozen.yaml
+    sha256: f4261eba9ad6d588024df05cc62baa05719b57d308edeaa5d248a611d79f6c2c
+  crossmodal_tracks_v3:
+    file: crossmodal_tracks_v3.pt
+    card: crossmodal_tracks_v3.md
+    variant: trajectory_only
+    config: config/train/tracks_v3_scratch.yaml
+    sha256: b2e04cbea8755a3c585f3a14c2a520fb9fe51b1fea27fb14a4d31e20fcf9bbf2
   crossmodal_kalman:
     file: crossmodal_kalman.pt
     card: crossmodal_kalman.md

@@ -84,7 +84,7 @@ def _load_inner(model: ModelSelectionConfig) -> tuple[Predictor, str, InputsConf
     spec = model.checkpoint.strip()
     if spec in BASELINE_PREDICTORS:  # a kinematic baseline by name (constant_velocity, kalman_cv, kalman_ctrv)
         return baseline_predictor(spec), spec, InputsConfig()
-    path = Path(spec) if spec else default_checkpoint()
+    path = (registry_model_file(spec) or Path(spec)) if spec else default_checkpoint()
     if path is None:
         logger.warning("no shipped checkpoint in %s: every branch is served by constant velocity", models_dir())
         return ConstantVelocityPredictor(), CONSTANT_VELOCITY, InputsConfig()

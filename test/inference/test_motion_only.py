@@ -87,3 +87,13 @@ def test_each_model_runs_with_its_own_stored_settings(tmp_path):
                                                  "modes from 20 draws")
     given, _, _ = load_predictor(ModelSelectionConfig(checkpoint=str(full), motion_only=str(tracks), latent_scale=0.5))
     assert given.inner.latent_scale == 0.5 and given.inner.motion_only.latent_scale == 0.5
+
+
+def test_model_checkpoint_takes_a_registry_name_as_motion_only_does():
+    from crossmodal_ros.inference.predictor_loading import registry_model_file
+
+    path = registry_model_file("crossmodal_tracks_v3")
+    assert path is not None and path.is_file()
+    by_name, name_a, _ = load_predictor(ModelSelectionConfig(checkpoint="crossmodal_tracks_v3"))
+    by_path, name_b, _ = load_predictor(ModelSelectionConfig(checkpoint=str(path)))
+    assert name_a == name_b and name_a != "constant_velocity"
