@@ -15,9 +15,9 @@ visible fraction (a fully hidden agent is never detected, so its track is lost a
 Noise level: ``noise_scale_range`` multiplies each agent's position and heading noise by its own
 factor, drawn log-uniformly once per agent from a generator keyed by the scenario seed and the
 agent id (not the tracker's stream, so detections and ids stay those of the fixed-noise run).
-Real tracks range from annotation-clean (Argoverse 2 cuboids: ~0.01-0.03 m second differences
-per 0.4 s) to a LiDAR tracker's ~0.1-0.3 m; a model trained on one level only learns to smooth
-(or not) accordingly. The default ``(1.0, 1.0)`` is the corpus-v2 tracker.
+Real tracks range from annotation-clean (Argoverse 2 cuboids: 0.01-0.03 m mean second
+difference per 0.4 s step for a parked agent, against 0.46 m here) to a noisy tracker's; a model
+trained on one level learns one amount of smoothing. The default ``(1.0, 1.0)`` is the corpus-v2 tracker.
 """
 
 from __future__ import annotations
@@ -165,7 +165,6 @@ class Tracker:
         nz = nz * (1.0 + cfg.occluded_noise_gain * (1.0 - vis[idx]))[:, None]
         if self.noise_range != (1.0, 1.0):
             scale = np.array([self.noise_scale(int(a)) for a in states["agent_id"][idx]], dtype=np.float64)
-            nz = nz.copy()
             nz[:, :3] *= scale[:, None]
         ext = np.stack([states["length_m"], states["width_m"], states["height_m"]], axis=1)[idx]
         return TrackerOutput(

@@ -94,7 +94,7 @@ def paired_difference(a: np.ndarray, b: np.ndarray, recording: np.ndarray, resam
 
 def dataset_jitter(data_dir: str | Path) -> dict[str, float]:
     """(recording, stamp, track) key, as ``load_rows`` makes them, -> the observed track's jitter
-    (m per step^2, NaN with a missing step) for every agent of the dataset in ``data_dir``."""
+    (m per step^2; NaN without three consecutive observed steps) for every agent of the dataset in ``data_dir``."""
     from crossmodal_ros.data.dataset import TrajectoryDataset
 
     ds = TrajectoryDataset(data_dir, fields=("bev_past_m", "past_valid", "track_ids", "stamp_ns"))
