@@ -24,6 +24,9 @@ class TrainConfig:
 
     seed: int = 0
     train_data: str = "datasets/synth/train"
+    # More training datasets of the same preprocessing, read as one with train_data (e.g. the same
+    # seeds at another tracker noise: corpus v2 and v3).
+    extra_train_data: tuple[str, ...] = ()
     val_data: str = "datasets/synth/val"
     out_dir: str = "runs/compact"
     epochs: int = 20
