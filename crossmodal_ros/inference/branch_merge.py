@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from crossmodal_ros.inference.checkpoint import RESUME_KEYS, check_preprocessing
+from crossmodal_ros.inference.checkpoint import check_preprocessing, without_resume_state
 
 
 def merge_branches(base: dict[str, Any], donor: dict[str, Any], modalities: tuple[str, ...],
@@ -34,7 +34,7 @@ def merge_branches(base: dict[str, Any], donor: dict[str, Any], modalities: tupl
         if not own or set(lent) != own:
             raise ValueError(f"branch {m!r} is not in both checkpoints with the same tensors")
         state.update({k: v.clone() for k, v in lent.items()})
-    merged = {k: v for k, v in base.items() if k not in RESUME_KEYS}
+    merged = without_resume_state(base)
     merged["state_dict"] = state
     merged["branch_sources"] = {**base.get("branch_sources", {}), **{m: donor_label for m in modalities}}
     return merged

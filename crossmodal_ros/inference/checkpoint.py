@@ -38,6 +38,12 @@ LOG = logging.getLogger(__name__)
 CHECKPOINT_VERSION = 1
 #: Keys that :func:`make_checkpoint` writes with an optimizer, read only to resume a training.
 RESUME_KEYS: tuple[str, ...] = ("optimizer", "torch_rng_state")
+
+
+def without_resume_state(ckpt: dict[str, Any]) -> dict[str, Any]:
+    """A shallow copy of ``ckpt`` without the :data:`RESUME_KEYS`: what a shipped (inference)
+    checkpoint keeps; the optimizer state alone would about triple its size."""
+    return {k: v for k, v in ckpt.items() if k not in RESUME_KEYS}
 #: InputsConfig keys that do not change what one agent's inputs look like (runtime caps).
 PREPROCESSING_IGNORED_KEYS: frozenset[str] = frozenset({"max_agents"})
 

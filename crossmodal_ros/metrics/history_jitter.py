@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from crossmodal_ros.metrics.smoothness import second_differences_m
+
 #: Bin edges (m per step^2) of ``jitter_bin_labels``: annotation-clean, a good tracker, corpus v2's.
 JITTER_BIN_EDGES_M = (0.0, 0.05, 0.1, 0.2, 0.35, np.inf)
 
@@ -23,7 +25,7 @@ def history_jitter_m(past_m: np.ndarray, valid: np.ndarray) -> np.ndarray:
     detection leaves its neighbours' out, not the whole track); NaN where there is none."""
     p = np.asarray(past_m, dtype=np.float64)
     v = np.asarray(valid, bool)
-    second = np.linalg.norm(p[..., 2:, :] - 2.0 * p[..., 1:-1, :] + p[..., :-2, :], axis=-1)
+    second = second_differences_m(p)
     ok = v[..., 2:] & v[..., 1:-1] & v[..., :-2]
     count = ok.sum(axis=-1)
     with np.errstate(invalid="ignore"):

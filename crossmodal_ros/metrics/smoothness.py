@@ -23,11 +23,16 @@ MIN_STEP_M = 0.05
 SMOOTHNESS_KEYS = ("second_difference_m_per_step2", "heading_change_rad_per_step")
 
 
+def second_differences_m(p: np.ndarray) -> np.ndarray:
+    """``p`` (..., T, 2) positions (m) -> (..., T - 2) ``|| p_{t+1} - 2 p_t + p_{t-1} ||`` (m/step^2)."""
+    return np.linalg.norm(p[..., 2:, :] - 2.0 * p[..., 1:-1, :] + p[..., :-2, :], axis=-1)
+
+
 def smoothness(traj: np.ndarray, min_step_m: float = MIN_STEP_M) -> dict[str, np.ndarray]:
     """``traj`` (..., T, 2) -> per-trajectory means (...,) of both measures (NaN where undefined:
     fewer than 3 positions, or fewer than two steps longer than ``min_step_m``)."""
     p = np.asarray(traj, dtype=np.float64)
-    second = np.linalg.norm(p[..., 2:, :] - 2.0 * p[..., 1:-1, :] + p[..., :-2, :], axis=-1)
+    second = second_differences_m(p)
     with np.errstate(invalid="ignore"):
         second_mean = second.mean(axis=-1) if second.shape[-1] else np.full(p.shape[:-2], np.nan)
     step = np.diff(p, axis=-2)

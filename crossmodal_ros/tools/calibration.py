@@ -176,11 +176,11 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--store needs --fit-data other than --data (settings are fitted on validation, reported on test)")
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     from crossmodal_ros.inference.checkpoint import (
-        RESUME_KEYS,
         load_checkpoint,
         model_from_checkpoint,
         resolve_inference,
         save_checkpoint,
+        without_resume_state,
     )
 
     ckpt = load_checkpoint(args.checkpoint)
@@ -231,8 +231,7 @@ def main(argv: list[str] | None = None) -> int:
                              "fitted_on": f"{args.fit_data}: temperature by NLL of the best of {args.num_modes} modes "
                                           f"(every {args.every}. window, N = {args.num_samples}, modes from "
                                           f"{mode_draws} draws)"}
-        # an inference copy: a training run's optimizer state would only triple its size
-        save_checkpoint(args.store, {k: v for k, v in ckpt.items() if k not in RESUME_KEYS})
+        save_checkpoint(args.store, without_resume_state(ckpt))
         LOG.info("wrote %s with inference settings %s", args.store, ckpt["inference"])
     return 0
 

@@ -37,6 +37,11 @@ BASELINE_NAMES = ("constant_velocity", "kalman_cv", "kalman_ctrv", "lane_followi
 K_ONLY = {"MR": "miss", "brier_minFDE": "brier_minFDE"}
 
 
+def row_key(recording: str, stamp_ns: int, track_id: int) -> str:
+    """The key that pairs one agent's rows across evaluations (and with ``dataset_jitter``)."""
+    return f"{recording}|{int(stamp_ns)}|{int(track_id)}"
+
+
 def load_rows(json_path: str | Path, method: str, block: str, metric: str, view: str) -> dict:
     """Per-agent values of one method's metric: ``keys`` (A,) of (recording, stamp, track),
     ``values`` (A, H), ``class_id`` (A,), ``recording`` (A,)."""
@@ -51,7 +56,7 @@ def load_rows(json_path: str | Path, method: str, block: str, metric: str, view:
         rec = data[f"{view}/recording"].astype(str)
         stamp, track, cls = data[f"{view}/stamp_ns"], data[f"{view}/track_id"], data[f"{view}/class_id"]
         values = np.asarray(data[key], dtype=np.float64)
-    keys = [f"{r}|{int(s)}|{int(t)}" for r, s, t in zip(rec, stamp, track)]
+    keys = [row_key(r, s, t) for r, s, t in zip(rec, stamp, track)]
     return {"keys": np.asarray(keys), "values": values, "class_id": cls, "recording": rec}
 
 
@@ -93,7 +98,7 @@ def paired_difference(a: np.ndarray, b: np.ndarray, recording: np.ndarray, resam
 
 
 def dataset_jitter(data_dir: str | Path) -> dict[str, float]:
-    """(recording, stamp, track) key, as ``load_rows`` makes them, -> the observed track's jitter
+    """``row_key`` -> the observed track's jitter
     (m per step^2; NaN without three consecutive observed steps) for every agent of the dataset in ``data_dir``."""
     from crossmodal_ros.data.dataset import TrajectoryDataset
 
@@ -103,7 +108,7 @@ def dataset_jitter(data_dir: str | Path) -> dict[str, float]:
         s = ds[i]
         jitter = history_jitter_m(s["bev_past_m"], s["past_valid"])
         for track, j in zip(s["track_ids"], jitter):
-            out[f"{entry['bag']}|{int(s['stamp_ns'])}|{int(track)}"] = float(j)
+            out[row_key(entry["bag"], s["stamp_ns"], track)] = float(j)
     return out
 
 
