@@ -1,8 +1,8 @@
-# Not run yet (prepared in session 12): phase 1 on corpus v2 and v3 together (train.extra_train_data):
-# every seed once at the simulator's full tracker noise and once with a per-agent noise 0.05-1x, so
-# the full-noise level is not starved (tracks_v3_scratch.yaml lost 3.6 % on v2 val for -6.6 % on v3
-# val, docs/results.md session 12). Needs datasets/corpus_v2/train (docs/corpus.md). Validation on v3;
-# judge it on both validation splits. Same recipe otherwise (30 minutes, cosine rate). Resumable.
+# Phase 1 on corpus v2 and v3 together (train.extra_train_data; prepared in session 12, run in
+# session 13): every seed once at the simulator's full tracker noise and once with a per-agent noise
+# 0.05-1x, so the full-noise level is not starved (tracks_v3_scratch.yaml lost 3.6 % on v2 val for
+# -6.6 % on v3 val, docs/results.md session 12). Validation on v3; judged on both validation splits
+# (docs/results/session13/selection_rule.md). Same recipe otherwise (30 minutes, cosine rate). Resumable.
 model:
   variant: trajectory_only
   modalities: [bev]

@@ -4,6 +4,11 @@ Process noise over a gap ``dt`` for acceleration spectral density ``q`` (m^2/s^3
 ``q [[dt^3/3, dt^2/2], [dt^2/2, dt]]`` (continuous white-noise acceleration, Bar-Shalom et al.
 §6.2.2). Initialised from the first two valid positions (exact velocity); agents with one valid
 position stay where they were. See ``core.kalman_filter`` for the loop.
+
+``kalman_cv_adaptive`` is the same filter with each agent's measurement std estimated from its own
+observed history (``history_meas_std_m``) instead of the class's fitted value: a clean track
+(annotations, a good tracker) is then not smoothed as if it carried the simulator's 0.15 m noise,
+which makes the fixed-noise filter lag (it loses to constant velocity on Argoverse 2).
 """
 
 from __future__ import annotations
@@ -12,6 +17,15 @@ import numpy as np
 
 from crossmodal_ros.core.kalman_filter import filter_window, forecast
 from crossmodal_ros.core.kalman_noise import CvNoiseByClass, class_rows, noise_table
+
+
+#: Smallest measurement std (m) the adaptive filter assumes. A parked agent's annotated track in
+#: Argoverse 2 jitters 0.011-0.025 m per step^2 (``metrics.history_jitter``), about 0.005 m of noise;
+#: the floor keeps the filter from trusting three second differences completely.
+ADAPTIVE_MEAS_FLOOR_M = 0.02
+#: Fewest fully observed triples (three consecutive valid steps) an estimate needs; fewer keep the
+#: class's fitted value.
+ADAPTIVE_MIN_TRIPLES = 2
 
 
 class ConstantVelocityModel:
@@ -64,11 +78,37 @@ class ConstantVelocityModel:
 MODEL = ConstantVelocityModel()
 
 
+def history_meas_std_m(past_xy: np.ndarray, past_valid: np.ndarray, dt_s: float, accel_psd_m2ps3: np.ndarray,
+                       cap_m: np.ndarray, floor_m: float = ADAPTIVE_MEAS_FLOOR_M,
+                       min_triples: int = ADAPTIVE_MIN_TRIPLES) -> np.ndarray:
+    """(A,) measurement std (m) of each agent's observed positions ``past_xy`` (A, T, 2), metres.
+
+    Under white position noise ``s`` and white-noise acceleration of density ``q`` (m^2/s^3), the
+    second difference ``p[t+1] - 2 p[t] + p[t-1]`` over steps ``dt_s`` apart has, per axis, variance
+    ``6 s^2 + (2/3) q dt_s^3``. So ``s`` is estimated from the mean square over the fully observed
+    triples and both axes, clipped to ``[floor_m, cap_m]`` (``cap_m`` (A,): the class's fitted value,
+    which agents with fewer than ``min_triples`` triples keep). Manoeuvres count as noise here: the
+    estimate is capped, never raised above the fitted value."""
+    p = np.asarray(past_xy, dtype=np.float64)
+    v = np.asarray(past_valid, bool)
+    cap = np.asarray(cap_m, dtype=np.float64)
+    second = p[:, 2:] - 2.0 * p[:, 1:-1] + p[:, :-2]
+    ok = v[:, 2:] & v[:, 1:-1] & v[:, :-2]
+    count = ok.sum(axis=1)
+    mean_square = np.where(ok[..., None], second ** 2, 0.0).sum(axis=(1, 2)) / np.maximum(2 * count, 1)
+    noise_var = (mean_square - (2.0 / 3.0) * np.asarray(accel_psd_m2ps3, np.float64) * dt_s ** 3) / 6.0
+    estimate = np.sqrt(np.clip(noise_var, floor_m ** 2, cap ** 2))
+    return np.where(count >= min_triples, np.minimum(estimate, cap), cap)
+
+
 def kalman_cv_forecast(past_xy: np.ndarray, past_valid: np.ndarray, class_ids: np.ndarray, dt_s: float,
-                       steps: int, noise: CvNoiseByClass) -> np.ndarray:
+                       steps: int, noise: CvNoiseByClass, adaptive: bool = False) -> np.ndarray:
     """(A, 1, steps, 2) float32 forecast in the frame and unit of ``past_xy`` (A, T_obs, 2);
-    step j is at ``(j + 1) dt_s`` after the window's last step (as ``constant_velocity_forecast``)."""
+    step j is at ``(j + 1) dt_s`` after the window's last step (as ``constant_velocity_forecast``).
+    ``adaptive``: each agent's measurement std from its history (``history_meas_std_m``)."""
     meas_std, params = noise_table(noise, class_ids)
+    if adaptive:
+        meas_std = history_meas_std_m(past_xy, past_valid, dt_s, params[:, 0], meas_std)
     state, _, last = filter_window(MODEL, past_xy, past_valid, dt_s, meas_std, params)
     return forecast(MODEL, state, last, np.asarray(past_xy).shape[1], dt_s, steps).astype(np.float32)
 
@@ -85,13 +125,17 @@ def kalman_cv_state(past_xy: np.ndarray, past_valid: np.ndarray, class_ids: np.n
 
 
 def kalman_cv_prior(past_xy: np.ndarray, past_valid: np.ndarray, class_ids: np.ndarray, dt_s: float, steps: int,
-                    meas_std_by_class: np.ndarray, accel_psd_by_class: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                    meas_std_by_class: np.ndarray, accel_psd_by_class: np.ndarray,
+                    adaptive_floor_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """The Kalman CV forecast as a learned model's prior: ``(positions (A, steps, 2), velocity
     (A, 2) per second at the window's last step)``, both 0 for agents without a valid step.
     Noise per class as arrays in ``AGENT_CLASSES`` order (a checkpoint carries them); other ids get
-    ``unknown``'s."""
+    ``unknown``'s. ``adaptive_floor_m`` > 0: each agent's measurement std from its history
+    (``history_meas_std_m`` with that floor), at most the class's."""
     ids = class_rows(class_ids)
-    state, _, last = filter_window(MODEL, past_xy, past_valid, dt_s, meas_std_by_class[ids],
-                                   accel_psd_by_class[ids, None])
+    meas_std, accel_psd = meas_std_by_class[ids], accel_psd_by_class[ids]
+    if adaptive_floor_m > 0:
+        meas_std = history_meas_std_m(past_xy, past_valid, dt_s, accel_psd, meas_std, adaptive_floor_m)
+    state, _, last = filter_window(MODEL, past_xy, past_valid, dt_s, meas_std, accel_psd[:, None])
     future = forecast(MODEL, state, last, np.asarray(past_xy).shape[1], dt_s, steps)[:, 0]
     return np.nan_to_num(future), np.where((last >= 0)[:, None], np.nan_to_num(state[:, 2:4]), 0.0)

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from crossmodal_ros.core.config_loading import ConfigError, config_from_dict, flatten_dotted, unflatten_dotted
 from crossmodal_ros.core.input_kinds import MESSAGE_TYPE, TRACKS
+from crossmodal_ros.core.predictor import BASELINE_PREDICTORS
 
 
 @dataclass(frozen=True)
@@ -172,7 +173,8 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
                        "stationary path. Names: car, truck, bus, pedestrian, cyclist, unknown.",
     "predict.max_agents": "The model runs on this many agents nearest to the ego, the rest get predict.kinematic "
                           "(0 = the checkpoint's max_agents).",
-    "predict.kinematic": "Predictor of the objects beyond predict.max_agents: constant_velocity, kalman_cv or kalman_ctrv.",
+    "predict.kinematic": "Predictor of the objects beyond predict.max_agents: constant_velocity, kalman_cv, kalman_ctrv "
+                         "or kalman_cv_adaptive.",
     "extrinsics.lidar_xyz_m": "LiDAR position in base_link [x, y, z], metres.",
     "extrinsics.lidar_rpy_rad": "LiDAR orientation in base_link [roll, pitch, yaw], radians.",
     "extrinsics.camera_xyz_m": "Camera body position in base_link [x, y, z], metres.",
@@ -271,8 +273,8 @@ def validate(config: NodeConfig) -> NodeConfig:
     need(all(c in ("car", "truck", "bus", "pedestrian", "cyclist", "unknown") for c in config.predict.classes),
          "predict.classes", "must name classes among car, truck, bus, pedestrian, cyclist, unknown")
     need(config.predict.max_agents >= 0, "predict.max_agents", "must be >= 0")
-    need(config.predict.kinematic in ("constant_velocity", "kalman_cv", "kalman_ctrv"), "predict.kinematic",
-         "must be constant_velocity, kalman_cv or kalman_ctrv")
+    need(config.predict.kinematic in BASELINE_PREDICTORS, "predict.kinematic",
+         f"must be one of {', '.join(BASELINE_PREDICTORS)}")
     need(config.model.num_samples >= 1, "model.num_samples", "must be >= 1")
     need(config.model.num_modes >= 1, "model.num_modes", "must be >= 1")
     need(config.inputs.tracked_objects_type in TRACK_TYPES, "inputs.tracked_objects_type", f"must be one of {TRACK_TYPES}")

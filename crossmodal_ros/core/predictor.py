@@ -23,6 +23,7 @@ from crossmodal_ros.core.types import Predictions, Window
 CONSTANT_VELOCITY = "constant_velocity"
 KALMAN_CV = "kalman_cv"
 KALMAN_CTRV = "kalman_ctrv"
+KALMAN_CV_ADAPTIVE = "kalman_cv_adaptive"
 
 
 class Predictor(Protocol):
@@ -94,11 +95,12 @@ def baseline_forecasts(noise: KalmanNoiseConfig | None = None) -> dict[str, Call
         CONSTANT_VELOCITY: constant_velocity_baseline,
         KALMAN_CV: partial(_cv, noise=noise.kalman_cv),
         KALMAN_CTRV: partial(_ctrv, noise=noise.kalman_ctrv),
+        KALMAN_CV_ADAPTIVE: partial(_cv, noise=noise.kalman_cv, adaptive=True),
     }
 
 
-def _cv(past_xy, past_valid, class_ids, dt_s, steps, noise):
-    return kalman_cv_forecast(past_xy, past_valid, class_ids, dt_s, steps, noise)
+def _cv(past_xy, past_valid, class_ids, dt_s, steps, noise, adaptive=False):
+    return kalman_cv_forecast(past_xy, past_valid, class_ids, dt_s, steps, noise, adaptive)
 
 
 def _ctrv(past_xy, past_valid, class_ids, dt_s, steps, noise):
@@ -106,7 +108,7 @@ def _ctrv(past_xy, past_valid, class_ids, dt_s, steps, noise):
 
 
 #: Names ``model.checkpoint`` may give instead of a checkpoint path.
-BASELINE_PREDICTORS: tuple[str, ...] = (CONSTANT_VELOCITY, KALMAN_CV, KALMAN_CTRV)
+BASELINE_PREDICTORS: tuple[str, ...] = (CONSTANT_VELOCITY, KALMAN_CV, KALMAN_CTRV, KALMAN_CV_ADAPTIVE)
 
 
 def baseline_predictor(name: str, predicted_steps: int = 10, noise: KalmanNoiseConfig | None = None) -> Predictor:

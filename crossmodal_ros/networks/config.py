@@ -55,11 +55,15 @@ class ModelConfig:
     # noise (top-down view; the frontal view then uses ``least_squares``). The Kalman noise per
     # class (``AGENT_CLASSES`` order) is filled in from ``config/kalman_noise.yaml`` (fitted on the
     # train split) when the model is built, and travels in the checkpoint.
+    # ``prior_kalman_adaptive_floor_m`` > 0: each agent's measurement std is estimated from its own
+    # history instead (core/kalman_cv.py ``history_meas_std_m``, at least this, at most the class's);
+    # 0 keeps the class's value (every model before session 13).
     cv_residual: bool = True
     prior: str = "constant_velocity"
     prior_fit_steps: int = 5
     prior_kalman_accel_psd_m2ps3: tuple[float, ...] = ()
     prior_kalman_meas_std_m: tuple[float, ...] = ()
+    prior_kalman_adaptive_floor_m: float = 0.0
     # Agent-centric frame (top-down view only): each target's inputs, neighbours and future are
     # rotated into the heading of its prior velocity (identity below ``agent_frame_min_speed_mps``).
     agent_frame: bool = False
@@ -89,6 +93,8 @@ def validate_model_config(cfg: ModelConfig) -> ModelConfig:
             len(cfg.prior_kalman_accel_psd_m2ps3) == len(cfg.prior_kalman_meas_std_m) == len(AGENT_CLASSES)):
         raise ValueError(f"model.prior kalman_cv needs prior_kalman_accel_psd_m2ps3 and prior_kalman_meas_std_m "
                          f"with one value per class {AGENT_CLASSES}")
+    if cfg.prior_kalman_adaptive_floor_m < 0:
+        raise ValueError(f"model.prior_kalman_adaptive_floor_m must be >= 0, got {cfg.prior_kalman_adaptive_floor_m}")
     if cfg.decoder_poly_degree < 1:
         raise ValueError(f"model.decoder_poly_degree must be >= 1, got {cfg.decoder_poly_degree}")
     return cfg

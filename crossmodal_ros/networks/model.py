@@ -138,6 +138,7 @@ class ModalityBranch(nn.Module):
         self.prior_fit_steps = int(cfg.prior_fit_steps)
         self.kalman_noise = (np.asarray(cfg.prior_kalman_meas_std_m, np.float64),
                              np.asarray(cfg.prior_kalman_accel_psd_m2ps3, np.float64))
+        self.kalman_adaptive_floor_m = float(cfg.prior_kalman_adaptive_floor_m)
         self.agent_frame_on = bool(cfg.agent_frame) and modality == "bev"
         self.agent_frame_min_step = float(cfg.agent_frame_min_speed_mps) * inputs_cfg.dt_s  # metres per step
         self.inputs_cfg = inputs_cfg
@@ -257,13 +258,15 @@ class ModalityBranch(nn.Module):
                         ) -> tuple[torch.Tensor, torch.Tensor]:
         """Normalised Kalman CV offsets (B, K, T_pred, 2) from the last observed position (the
         window's last step, invalid steps filled) and the filtered velocity (B, K, 2) per step,
-        metres; zeros for agents without a valid step. Not differentiated (a fixed prior)."""
+        metres; zeros for agents without a valid step. Not differentiated (a fixed prior). With
+        ``prior_kalman_adaptive_floor_m`` each agent's measurement noise comes from its history."""
         b, k, t, _ = past.shape
         dt_s = self.inputs_cfg.dt_s
         meas_std, accel_psd = self.kalman_noise
         fut, vel = kalman_cv_prior(past.detach().reshape(b * k, t, 2).cpu().double().numpy(),
                                    valid.reshape(b * k, t).cpu().numpy(), class_ids.reshape(b * k).cpu().numpy(),
-                                   dt_s, self.inputs_cfg.predicted_steps, meas_std, accel_psd)
+                                   dt_s, self.inputs_cfg.predicted_steps, meas_std, accel_psd,
+                                   self.kalman_adaptive_floor_m)
         _, last = fill_invalid_steps(past, valid)
         fut_t = torch.from_numpy(fut).to(past).reshape(b, k, -1, 2)
         vel_t = torch.from_numpy(vel * dt_s).to(past).reshape(b, k, 2)

@@ -29,11 +29,12 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import bootstrap
 
+from crossmodal_ros.core.predictor import BASELINE_PREDICTORS
 from crossmodal_ros.core.types import AGENT_CLASSES
 from crossmodal_ros.metrics.displacement import HORIZONS_S, horizon_label
 from crossmodal_ros.metrics.history_jitter import bin_names, history_jitter_m, jitter_bin_labels
 
-BASELINE_NAMES = ("constant_velocity", "kalman_cv", "kalman_ctrv", "lane_following")
+BASELINE_NAMES = (*BASELINE_PREDICTORS, "lane_following")
 K_ONLY = {"MR": "miss", "brier_minFDE": "brier_minFDE"}
 
 

@@ -31,7 +31,7 @@ from crossmodal_ros.training.augment import drop_semantic_channels
 from crossmodal_ros.training.config import ExperimentConfig
 from crossmodal_ros.training.losses import LossWeights, total_loss
 from crossmodal_ros.training.lr_schedule import budget_progress, check_schedule, lr_factor
-from crossmodal_ros.training.tracks_warm_start import freeze_tracks_parts, warm_start_from_tracks
+from crossmodal_ros.training.tracks_warm_start import check_same_meaning, freeze_tracks_parts, warm_start_from_tracks
 
 LOG = logging.getLogger(__name__)
 
@@ -165,7 +165,9 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
         if rank == 0:
             LOG.info("weights from %s (warm start at step 0)", tc.init_from)
     elif tc.init_tracks_from:
-        copied = warm_start_from_tracks(model, load_checkpoint(tc.init_tracks_from)["state_dict"])
+        tracks = load_checkpoint(tc.init_tracks_from)
+        check_same_meaning(tracks.get("model_config", {}), model.cfg)
+        copied = warm_start_from_tracks(model, tracks["state_dict"])
         if rank == 0:
             LOG.info("bev branch from the tracks-only %s (%d tensors; environment terms at zero; warm start at "
                      "step 0)", tc.init_tracks_from, len(copied))

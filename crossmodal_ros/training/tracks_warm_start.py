@@ -26,7 +26,33 @@ from __future__ import annotations
 
 import torch
 
+from crossmodal_ros.networks.config import ModelConfig
 from crossmodal_ros.networks.node_encoders import TARGET_ABSOLUTE_COLUMNS
+
+#: ``ModelConfig`` fields that change what the copied weights mean without changing a tensor's shape
+#: (the kinematic prior the residual is added to, the frame, the decoder's basis, the scale).
+MEANING_FIELDS: tuple[str, ...] = (
+    "cv_residual", "prior", "prior_fit_steps", "prior_kalman_accel_psd_m2ps3", "prior_kalman_meas_std_m",
+    "prior_kalman_adaptive_floor_m", "agent_frame", "agent_frame_min_speed_mps", "decoder_basis",
+    "decoder_poly_degree", "bev_scale_m")
+
+
+def check_same_meaning(tracks_model_config: dict, cfg: ModelConfig) -> None:
+    """Raise ``ValueError`` naming the fields where the tracks-only checkpoint's model config (a
+    checkpoint's plain dict; keys it predates take ``ModelConfig``'s defaults) and ``cfg`` differ in a
+    ``MEANING_FIELDS`` entry: the weights would load and predict something else. An empty Kalman
+    noise is filled in from the same file when either model is built, so it matches any."""
+    def norm(value):
+        return tuple(value) if isinstance(value, (list, tuple)) else value
+
+    default = ModelConfig()
+    differ = []
+    for name in MEANING_FIELDS:
+        theirs, ours = norm(tracks_model_config.get(name, getattr(default, name))), norm(getattr(cfg, name))
+        if theirs != ours and theirs != () and ours != ():
+            differ.append(f"{name}: checkpoint {theirs!r} != config {ours!r}")
+    if differ:
+        raise ValueError("train.init_tracks_from: the tracks-only model was trained with another " + "; ".join(differ))
 
 
 def warm_start_from_tracks(model: torch.nn.Module, tracks_state_dict: dict[str, torch.Tensor],

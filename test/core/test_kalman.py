@@ -165,3 +165,43 @@ def test_cv_init_jacobian_is_the_numerical_one():
     t_s = np.stack([np.zeros(16), rng.uniform(0.4, 1.6, 16)], axis=1)
     numerical = numerical_jacobian(lambda m: CV.init(m.reshape(-1, 2, 2), t_s), xy.reshape(16, -1))
     np.testing.assert_allclose(CV.init_jacobian(xy, t_s), numerical, atol=1e-6)
+
+
+def test_history_meas_std_from_second_differences_exactly():
+    """Noise (0, a, 0, -a, 0) on a straight track: second differences -2a, 0, 2a, so the mean square
+    per axis is 4a^2/3 = 6 s^2 with q = 0, i.e. s = a sqrt(2) / 3."""
+    from crossmodal_ros.core.kalman_cv import history_meas_std_m
+
+    a = 0.3
+    past = line(PAST_T)[None].copy()
+    past[0, :, 0] += [0.0, a, 0.0, -a, 0.0]
+    s = history_meas_std_m(past, np.ones((1, T_OBS), bool), DT, np.zeros(1), np.array([0.5]))
+    np.testing.assert_allclose(s, [a * np.sqrt(2.0) / 3.0])
+
+
+def test_history_meas_std_subtracts_process_noise_and_clips():
+    """The acceleration's share (2/3) q dt^3 comes off; a clean track gets the floor, a noisier one
+    the cap, and one with fewer than two observed triples keeps the cap."""
+    from crossmodal_ros.core.kalman_cv import ADAPTIVE_MEAS_FLOOR_M, history_meas_std_m
+
+    a = 0.3
+    noisy = line(PAST_T).copy()
+    noisy[:, 0] += [0.0, a, 0.0, -a, 0.0]
+    q = 6.0 * (a * np.sqrt(2.0) / 3.0) ** 2 / (2.0 / 3.0 * DT ** 3) / 2.0  # half the mean square is noise
+    past = np.stack([noisy, noisy, line(PAST_T), noisy])
+    valid = np.ones((4, T_OBS), bool)
+    valid[3, 2] = False  # one triple left
+    s = history_meas_std_m(past, valid, DT, np.array([q, 0.0, 0.0, 0.0]), np.array([0.5, 0.1, 0.5, 0.5]))
+    np.testing.assert_allclose(s, [a / 3.0, 0.1, ADAPTIVE_MEAS_FLOOR_M, 0.5])
+
+
+def test_adaptive_cv_follows_a_clean_accelerating_track_more_closely():
+    """On a noise-free track at constant acceleration the fixed filter (0.2 m noise) lags; the
+    adaptive one, which measures almost no noise, ends nearer the true position."""
+    t_all = np.concatenate([PAST_T, FUTURE_T])
+    xy = np.stack([2.0 * t_all + 0.5 * 0.5 * t_all ** 2, np.zeros_like(t_all)], axis=-1)
+    past, end = xy[None, :T_OBS], xy[-1]
+    noise = CvNoiseByClass()
+    fixed, adaptive = (kalman_cv_forecast(past, np.ones((1, T_OBS), bool), np.array([0]), DT, STEPS, noise, flag)
+                       for flag in (False, True))
+    assert np.linalg.norm(adaptive[0, 0, -1] - end) < np.linalg.norm(fixed[0, 0, -1] - end) - 0.1

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from crossmodal_ros.core.kalman_cv import kalman_cv_forecast
+from crossmodal_ros.core.kalman_cv import ADAPTIVE_MEAS_FLOOR_M, kalman_cv_forecast
 from crossmodal_ros.core.kalman_noise import load_kalman_noise
 from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.networks.config import ModelConfig
@@ -72,10 +72,12 @@ def test_zero_decoder_predicts_the_least_squares_line():
     assert torch.allclose(got, torch.stack([2.0 * ahead, 0.5 * ahead], dim=-1), atol=1e-4)
 
 
-def test_zero_decoder_predicts_the_kalman_cv_baseline_and_frontal_keeps_the_line():
+@pytest.mark.parametrize("floor_m", [0.0, ADAPTIVE_MEAS_FLOOR_M])
+def test_zero_decoder_predicts_the_kalman_cv_baseline_and_frontal_keeps_the_line(floor_m):
     """With ``prior: kalman_cv`` a zero residual is exactly the ``kalman_cv`` baseline (the noise
-    the build filled in from config/kalman_noise.yaml), per class; the pixel view keeps the line."""
-    model = build_model(smooth_cfg(prior="kalman_cv"), INPUTS).eval()
+    the build filled in from config/kalman_noise.yaml), per class; the pixel view keeps the line.
+    With an adaptive floor it is ``kalman_cv_adaptive``, which differs on the clean, turning car."""
+    model = build_model(smooth_cfg(prior="kalman_cv", prior_kalman_adaptive_floor_m=floor_m), INPUTS).eval()
     assert len(model.cfg.prior_kalman_meas_std_m) == 6  # filled in and stored in the checkpoint
     assert model.branches["frontal"].prior == "least_squares"
     for branch in model.branches.values():
@@ -90,8 +92,12 @@ def test_zero_decoder_predicts_the_kalman_cv_baseline_and_frontal_keeps_the_line
     got = model.predict(batch, "bev", 1)[0][0, :2, 0].numpy()
     noise = load_kalman_noise()
     want = kalman_cv_forecast(batch["bev_past_m"][0, :2].numpy(), batch["past_valid"][0, :2].numpy(),
-                              batch["class_ids"][0, :2].numpy(), INPUTS.dt_s, 10, noise.kalman_cv)[:, 0]
+                              batch["class_ids"][0, :2].numpy(), INPUTS.dt_s, 10, noise.kalman_cv,
+                              adaptive=floor_m > 0)[:, 0]
     np.testing.assert_allclose(got, want, atol=1e-4)
+    fixed = kalman_cv_forecast(batch["bev_past_m"][0, 1:2].numpy(), batch["past_valid"][0, 1:2].numpy(),
+                               batch["class_ids"][0, 1:2].numpy(), INPUTS.dt_s, 10, noise.kalman_cv)[0, 0]
+    assert (np.abs(got[1] - fixed).max() > 0.1) == (floor_m > 0)
 
 
 def test_agent_frame_makes_the_top_down_prediction_rotation_equivariant():

@@ -154,3 +154,18 @@ def test_freeze_tracks_without_init_tracks_from_is_refused(tmp_path):
     cfg = run_config(tmp_path / "run", freeze_tracks=True)
     with pytest.raises(ValueError, match="init_tracks_from"):
         train(cfg, INPUTS, WindowList(2, 5, rasters=True), None, collate)
+
+
+def test_a_tracks_model_with_another_prior_is_refused():
+    """The weights would load (same shapes) but add their residual to another prior: refused, the
+    field named. A checkpoint from before a field existed reads as its default."""
+    from crossmodal_ros.core.config_loading import config_to_dict
+    from crossmodal_ros.training.tracks_warm_start import check_same_meaning
+
+    tracks, full = models()
+    saved = config_to_dict(tracks.cfg)
+    check_same_meaning(saved, full.cfg)
+    del saved["prior_kalman_adaptive_floor_m"]
+    check_same_meaning(saved, full.cfg)
+    with pytest.raises(ValueError, match="prior_kalman_adaptive_floor_m: checkpoint 0.0 != config 0.02"):
+        check_same_meaning(saved, dataclasses.replace(full.cfg, prior_kalman_adaptive_floor_m=0.02))
