@@ -416,7 +416,7 @@ class SharedCrossModalModel(nn.Module):
         return self.branches[modality].target(batch, last, frame), step_mask
 
     # -- inference --------------------------------------------------------------------------
-    @torch.no_grad()
+    @torch.inference_mode()
     def predict(self, inputs: dict[str, torch.Tensor], modality: str, num_samples: int = 1,
                 generator: torch.Generator | None = None, latent_scale: float = 1.0
                 ) -> tuple[torch.Tensor, torch.Tensor]:
@@ -453,7 +453,7 @@ class SharedCrossModalModel(nn.Module):
         """Whether ``modality``'s branch has a mode-probability head (:meth:`predict_modes`)."""
         return modality in self.branches and self.branches[modality].scorer is not None
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def predict_modes(self, inputs: dict[str, torch.Tensor], modality: str, num_samples: int, num_modes: int,
                       generator: torch.Generator | None = None, latent_scale: float = 1.0, mode_samples: int = 0
                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
