@@ -4,8 +4,8 @@
 
 - agents of a class switched off in ``predict.classes`` get a stationary path (probability 1);
 - of the others, the ``max_agents`` nearest to the ego run the wrapped predictor (the model);
-  the rest get the kinematic predictor (``predict.kinematic``: constant velocity, kalman_cv or
-  kalman_ctrv, ``core.predictor``);
+  the rest get the kinematic predictor (``predict.kinematic``: constant velocity, kalman_cv,
+  kalman_ctrv or kalman_cv_adaptive, ``core.predictor``);
 - an agent observed at one step only, whose tracker sends a velocity (Autoware TrackedObjects
   does), is extrapolated with that velocity instead of being held still (a single position
   carries no motion; the model and constant velocity would keep it in place).

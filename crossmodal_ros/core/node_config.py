@@ -183,9 +183,9 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
                                  "(empty: no check).",
     "extrinsics.camera_frame_id": "frame_id (optical) the camera extrinsics describe; images in another frame are "
                                   "reported once (empty: no check).",
-    "model.checkpoint": "Model checkpoint: a registry model name (models/registry.yaml) or a .pt file; empty = the shipped default model; 'constant_velocity', 'kalman_cv' or 'kalman_ctrv' = that kinematic baseline, no model.",
+    "model.checkpoint": "Model checkpoint: a registry model name (models/registry.yaml) or a .pt file; empty = the shipped default model; 'constant_velocity', 'kalman_cv', 'kalman_ctrv' or 'kalman_cv_adaptive' = that kinematic baseline, no model.",
     "model.motion_only": "Predictor of the motion_only branch (no LiDAR, no camera): a baseline name "
-                         "(constant_velocity, kalman_cv, kalman_ctrv), a registry model or a tracks-only checkpoint; "
+                         "(constant_velocity, kalman_cv, kalman_ctrv, kalman_cv_adaptive), a registry model or a tracks-only checkpoint; "
                          "empty = the registry's motion_only choice.",
     "model.num_samples": "Trajectory samples per agent (1 = z=0 mode; 20 as the paper).",
     "model.num_modes": "Published modes per agent (>= 1): z = 0 plus scored cluster centres with the model's "
