@@ -2,8 +2,14 @@
 # motion_only branch with `motion_only` (a registry model or a baseline name) when
 # model.motion_only is empty.
 default: crossmodal_tracks_env
-motion_only: crossmodal_tracks_l0
+motion_only: crossmodal_tracks_v23
 models:
+  crossmodal_tracks_v23:
+    file: crossmodal_tracks_v23.pt
+    card: crossmodal_tracks_v23.md
+    variant: trajectory_only
+    config: config/train/tracks_v23_scratch.yaml
+    sha256: 826a82e5e4c2282c740282cf7ea06aab686c516681cacade4cf7e0f4a659c1b7
   crossmodal_tracks_env:
     file: crossmodal_tracks_env.pt
     card: crossmodal_tracks_env.md
