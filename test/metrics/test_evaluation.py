@@ -3,7 +3,7 @@
 import numpy as np
 import torch
 
-from crossmodal_ros.core.predictor import baseline_forecasts
+from crossmodal_ros.core.predictor import BASELINE_PREDICTORS, baseline_forecasts
 from crossmodal_ros.core.types import CLASS_ID
 from crossmodal_ros.metrics.evaluation import (
     evaluate,
@@ -43,7 +43,7 @@ def run():
 
 def test_every_baseline_scores_the_same_agents_per_class():
     results = results_from_errors(run())
-    assert set(results) == {"constant_velocity", "kalman_cv", "kalman_ctrv"}
+    assert set(results) == set(BASELINE_PREDICTORS)
     for name in results:
         cell = results[name]["N=1"]["bev"]
         assert cell["count"] == 2
@@ -79,7 +79,7 @@ def test_markdown_has_the_per_class_table_first_and_curves_exist():
     md = results_to_markdown(results_from_errors(records))
     assert md.index("per class") < md.index("ADE / FDE in m")
     assert "| pedestrian | kalman_cv |" in md
-    assert set(success_curves(records, "bev", 5.0, "pedestrian")) == {"constant_velocity", "kalman_cv", "kalman_ctrv"}
+    assert set(success_curves(records, "bev", 5.0, "pedestrian")) == set(BASELINE_PREDICTORS)
 
 
 def test_npz_round_trip_and_adding_a_method_to_an_earlier_evaluation():
