@@ -11,7 +11,9 @@ from __future__ import annotations
 
 from typing import Any
 
+from crossmodal_ros.core.config_loading import config_to_dict
 from crossmodal_ros.inference.checkpoint import check_preprocessing, without_resume_state
+from crossmodal_ros.networks.config import ModelConfig
 
 
 def merge_branches(base: dict[str, Any], donor: dict[str, Any], modalities: tuple[str, ...],
@@ -20,8 +22,10 @@ def merge_branches(base: dict[str, Any], donor: dict[str, Any], modalities: tupl
     ``modalities``, are ``donor``'s; everything else (the other branches, the inference settings,
     the metrics and recipe) is ``base``'s, without its resume state. ``branch_sources`` records
     ``{m: donor_label}``. Raises ``ValueError`` when the two differ in model configuration or
-    preprocessing, or a branch is missing from either."""
-    a, b = base["model_config"], donor["model_config"]
+    preprocessing, or a branch is missing from either. A field one checkpoint predates reads as its
+    ``ModelConfig`` default."""
+    default = config_to_dict(ModelConfig())
+    a, b = {**default, **base["model_config"]}, {**default, **donor["model_config"]}
     diffs = sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k))
     if diffs:
         raise ValueError(f"the two checkpoints' model configurations differ: {', '.join(diffs)}")

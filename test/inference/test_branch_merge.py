@@ -55,6 +55,17 @@ def test_another_architecture_is_refused():
         merge_branches(checkpoint(0), checkpoint(1, dataclasses.replace(TINY, node_dim=8)), ("frontal",), "d")
 
 
+def test_a_checkpoint_from_before_a_field_reads_as_its_default():
+    """A donor saved before ``prior_kalman_adaptive_floor_m`` existed merges with a base that has it
+    at the default, and is refused against one that sets it."""
+    base, donor = checkpoint(0), checkpoint(1)
+    del donor["model_config"]["prior_kalman_adaptive_floor_m"]
+    merge_branches(base, donor, ("frontal",), "old.pt")
+    base["model_config"]["prior_kalman_adaptive_floor_m"] = 0.02
+    with pytest.raises(ValueError, match="prior_kalman_adaptive_floor_m"):
+        merge_branches(base, donor, ("frontal",), "old.pt")
+
+
 def test_another_preprocessing_is_refused():
     other = dataclasses.replace(INPUTS, bev=dataclasses.replace(INPUTS.bev, resolution_m=0.25))
     with pytest.raises(PreprocessingMismatchError):
