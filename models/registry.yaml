@@ -1,9 +1,15 @@
 # Shipped checkpoints. The node loads `default` when model.checkpoint is empty and serves the
 # motion_only branch with `motion_only` (a registry model or a baseline name) when
 # model.motion_only is empty.
-default: crossmodal_tracks_env
+default: crossmodal_tracks_env_v23
 motion_only: crossmodal_tracks_v23
 models:
+  crossmodal_tracks_env_v23:
+    file: crossmodal_tracks_env_v23.pt
+    card: crossmodal_tracks_env_v23.md
+    variant: full
+    config: config/train/tracks_env_v23_frozen.yaml
+    sha256: 61801bda02a5a3ed8d93d48ef6d95fab0641b23ddb0a853506e5e87dc16424fa
   crossmodal_tracks_v23:
     file: crossmodal_tracks_v23.pt
     card: crossmodal_tracks_v23.md
