@@ -98,7 +98,7 @@ def history_meas_std_m(past_xy: np.ndarray, past_valid: np.ndarray, dt_s: float,
     mean_square = np.where(ok[..., None], second ** 2, 0.0).sum(axis=(1, 2)) / np.maximum(2 * count, 1)
     noise_var = (mean_square - (2.0 / 3.0) * np.asarray(accel_psd_m2ps3, np.float64) * dt_s ** 3) / 6.0
     estimate = np.sqrt(np.clip(noise_var, floor_m ** 2, cap ** 2))
-    return np.where(count >= min_triples, np.minimum(estimate, cap), cap)
+    return np.where(count >= min_triples, estimate, cap)
 
 
 def kalman_cv_forecast(past_xy: np.ndarray, past_valid: np.ndarray, class_ids: np.ndarray, dt_s: float,
