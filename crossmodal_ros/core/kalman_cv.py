@@ -102,13 +102,14 @@ def history_meas_std_m(past_xy: np.ndarray, past_valid: np.ndarray, dt_s: float,
 
 
 def kalman_cv_forecast(past_xy: np.ndarray, past_valid: np.ndarray, class_ids: np.ndarray, dt_s: float,
-                       steps: int, noise: CvNoiseByClass, adaptive: bool = False) -> np.ndarray:
+                       steps: int, noise: CvNoiseByClass, adaptive_floor_m: float = 0.0) -> np.ndarray:
     """(A, 1, steps, 2) float32 forecast in the frame and unit of ``past_xy`` (A, T_obs, 2);
     step j is at ``(j + 1) dt_s`` after the window's last step (as ``constant_velocity_forecast``).
-    ``adaptive``: each agent's measurement std from its history (``history_meas_std_m``)."""
+    ``adaptive_floor_m`` > 0: each agent's measurement std from its history (``history_meas_std_m``
+    with that floor; ``kalman_cv_adaptive`` uses ``ADAPTIVE_MEAS_FLOOR_M``), at most the class's."""
     meas_std, params = noise_table(noise, class_ids)
-    if adaptive:
-        meas_std = history_meas_std_m(past_xy, past_valid, dt_s, params[:, 0], meas_std)
+    if adaptive_floor_m > 0:
+        meas_std = history_meas_std_m(past_xy, past_valid, dt_s, params[:, 0], meas_std, adaptive_floor_m)
     state, _, last = filter_window(MODEL, past_xy, past_valid, dt_s, meas_std, params)
     return forecast(MODEL, state, last, np.asarray(past_xy).shape[1], dt_s, steps).astype(np.float32)
 

@@ -16,7 +16,7 @@ import numpy as np
 from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
 from crossmodal_ros.core.geometry import transform_points_2d
 from crossmodal_ros.core.kalman_ctrv import kalman_ctrv_forecast
-from crossmodal_ros.core.kalman_cv import kalman_cv_forecast
+from crossmodal_ros.core.kalman_cv import ADAPTIVE_MEAS_FLOOR_M, kalman_cv_forecast
 from crossmodal_ros.core.kalman_noise import KalmanNoiseConfig, load_kalman_noise
 from crossmodal_ros.core.types import Predictions, Window
 
@@ -95,12 +95,12 @@ def baseline_forecasts(noise: KalmanNoiseConfig | None = None) -> dict[str, Call
         CONSTANT_VELOCITY: constant_velocity_baseline,
         KALMAN_CV: partial(_cv, noise=noise.kalman_cv),
         KALMAN_CTRV: partial(_ctrv, noise=noise.kalman_ctrv),
-        KALMAN_CV_ADAPTIVE: partial(_cv, noise=noise.kalman_cv, adaptive=True),
+        KALMAN_CV_ADAPTIVE: partial(_cv, noise=noise.kalman_cv, adaptive_floor_m=ADAPTIVE_MEAS_FLOOR_M),
     }
 
 
-def _cv(past_xy, past_valid, class_ids, dt_s, steps, noise, adaptive=False):
-    return kalman_cv_forecast(past_xy, past_valid, class_ids, dt_s, steps, noise, adaptive)
+def _cv(past_xy, past_valid, class_ids, dt_s, steps, noise, adaptive_floor_m=0.0):
+    return kalman_cv_forecast(past_xy, past_valid, class_ids, dt_s, steps, noise, adaptive_floor_m)
 
 
 def _ctrv(past_xy, past_valid, class_ids, dt_s, steps, noise):

@@ -9,11 +9,11 @@ this way (``docs/model.md`` 38).
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
-from crossmodal_ros.core.config_loading import config_to_dict
 from crossmodal_ros.inference.checkpoint import check_preprocessing, without_resume_state
-from crossmodal_ros.networks.config import ModelConfig
+from crossmodal_ros.networks.config import ModelConfig, model_config_from_dict
 
 
 def merge_branches(base: dict[str, Any], donor: dict[str, Any], modalities: tuple[str, ...],
@@ -22,11 +22,10 @@ def merge_branches(base: dict[str, Any], donor: dict[str, Any], modalities: tupl
     ``modalities``, are ``donor``'s; everything else (the other branches, the inference settings,
     the metrics and recipe) is ``base``'s, without its resume state. ``branch_sources`` records
     ``{m: donor_label}``. Raises ``ValueError`` when the two differ in model configuration or
-    preprocessing, or a branch is missing from either. A field one checkpoint predates reads as its
-    ``ModelConfig`` default."""
-    default = config_to_dict(ModelConfig())
-    a, b = {**default, **base["model_config"]}, {**default, **donor["model_config"]}
-    diffs = sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k))
+    preprocessing, or a branch is missing from either. Each model config is read as
+    ``model_config_from_dict`` reads it: a field one checkpoint predates takes its default."""
+    a, b = model_config_from_dict(base["model_config"]), model_config_from_dict(donor["model_config"])
+    diffs = sorted(f.name for f in dataclasses.fields(ModelConfig) if getattr(a, f.name) != getattr(b, f.name))
     if diffs:
         raise ValueError(f"the two checkpoints' model configurations differ: {', '.join(diffs)}")
     check_preprocessing(base["inputs_config"], donor["inputs_config"])

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import torch
 
-from crossmodal_ros.networks.config import ModelConfig
+from crossmodal_ros.networks.config import ModelConfig, model_config_from_dict
 from crossmodal_ros.networks.node_encoders import TARGET_ABSOLUTE_COLUMNS
 
 #: ``ModelConfig`` fields that change what the copied weights mean without changing a tensor's shape
@@ -39,16 +39,14 @@ MEANING_FIELDS: tuple[str, ...] = (
 
 def check_same_meaning(tracks_model_config: dict, cfg: ModelConfig) -> None:
     """Raise ``ValueError`` naming the fields where the tracks-only checkpoint's model config (a
-    checkpoint's plain dict; keys it predates take ``ModelConfig``'s defaults) and ``cfg`` differ in a
-    ``MEANING_FIELDS`` entry: the weights would load and predict something else. An empty Kalman
-    noise is filled in from the same file when either model is built, so it matches any."""
-    def norm(value):
-        return tuple(value) if isinstance(value, (list, tuple)) else value
-
-    default = ModelConfig()
+    checkpoint's plain dict, read as ``model_config_from_dict`` reads it: keys it predates take
+    their defaults) and ``cfg`` differ in a ``MEANING_FIELDS`` entry: the weights would load and
+    predict something else. An empty Kalman noise is filled in from the same file when either model
+    is built, so it matches any."""
+    theirs_cfg = model_config_from_dict(tracks_model_config)
     differ = []
     for name in MEANING_FIELDS:
-        theirs, ours = norm(tracks_model_config.get(name, getattr(default, name))), norm(getattr(cfg, name))
+        theirs, ours = getattr(theirs_cfg, name), getattr(cfg, name)
         if theirs != ours and theirs != () and ours != ():
             differ.append(f"{name}: checkpoint {theirs!r} != config {ours!r}")
     if differ:

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from crossmodal_ros.core.kalman_ctrv import kalman_ctrv_forecast
-from crossmodal_ros.core.kalman_cv import kalman_cv_forecast
+from crossmodal_ros.core.kalman_cv import ADAPTIVE_MEAS_FLOOR_M, history_meas_std_m, kalman_cv_forecast
 from crossmodal_ros.core.kalman_noise import (
     CtrvNoise,
     CtrvNoiseByClass,
@@ -170,8 +170,6 @@ def test_cv_init_jacobian_is_the_numerical_one():
 def test_history_meas_std_from_second_differences_exactly():
     """Noise (0, a, 0, -a, 0) on a straight track: second differences -2a, 0, 2a, so the mean square
     per axis is 4a^2/3 = 6 s^2 with q = 0, i.e. s = a sqrt(2) / 3."""
-    from crossmodal_ros.core.kalman_cv import history_meas_std_m
-
     a = 0.3
     past = line(PAST_T)[None].copy()
     past[0, :, 0] += [0.0, a, 0.0, -a, 0.0]
@@ -182,8 +180,6 @@ def test_history_meas_std_from_second_differences_exactly():
 def test_history_meas_std_subtracts_process_noise_and_clips():
     """The acceleration's share (2/3) q dt^3 comes off; a clean track gets the floor, a noisier one
     the cap, and one with fewer than two observed triples keeps the cap."""
-    from crossmodal_ros.core.kalman_cv import ADAPTIVE_MEAS_FLOOR_M, history_meas_std_m
-
     a = 0.3
     noisy = line(PAST_T).copy()
     noisy[:, 0] += [0.0, a, 0.0, -a, 0.0]
@@ -202,6 +198,6 @@ def test_adaptive_cv_follows_a_clean_accelerating_track_more_closely():
     xy = np.stack([2.0 * t_all + 0.5 * 0.5 * t_all ** 2, np.zeros_like(t_all)], axis=-1)
     past, end = xy[None, :T_OBS], xy[-1]
     noise = CvNoiseByClass()
-    fixed, adaptive = (kalman_cv_forecast(past, np.ones((1, T_OBS), bool), np.array([0]), DT, STEPS, noise, flag)
-                       for flag in (False, True))
+    fixed, adaptive = (kalman_cv_forecast(past, np.ones((1, T_OBS), bool), np.array([0]), DT, STEPS, noise, floor_m)
+                       for floor_m in (0.0, ADAPTIVE_MEAS_FLOOR_M))
     assert np.linalg.norm(adaptive[0, 0, -1] - end) < np.linalg.norm(fixed[0, 0, -1] - end) - 0.1

@@ -93,7 +93,7 @@ def test_zero_decoder_predicts_the_kalman_cv_baseline_and_frontal_keeps_the_line
     noise = load_kalman_noise()
     want = kalman_cv_forecast(batch["bev_past_m"][0, :2].numpy(), batch["past_valid"][0, :2].numpy(),
                               batch["class_ids"][0, :2].numpy(), INPUTS.dt_s, 10, noise.kalman_cv,
-                              adaptive=floor_m > 0)[:, 0]
+                              adaptive_floor_m=floor_m)[:, 0]
     np.testing.assert_allclose(got, want, atol=1e-4)
     fixed = kalman_cv_forecast(batch["bev_past_m"][0, 1:2].numpy(), batch["past_valid"][0, 1:2].numpy(),
                                batch["class_ids"][0, 1:2].numpy(), INPUTS.dt_s, 10, noise.kalman_cv)[0, 0]
