@@ -17,6 +17,7 @@ import numpy as np
 
 from crossmodal_ros.core.kalman_filter import filter_window, forecast
 from crossmodal_ros.core.kalman_noise import CvNoiseByClass, class_rows, noise_table
+from crossmodal_ros.core.second_differences import observed_triples, second_differences
 
 
 #: Smallest measurement std (m) the adaptive filter assumes. A parked agent's annotated track in
@@ -89,11 +90,9 @@ def history_meas_std_m(past_xy: np.ndarray, past_valid: np.ndarray, dt_s: float,
     triples and both axes, clipped to ``[floor_m, cap_m]`` (``cap_m`` (A,): the class's fitted value,
     which agents with fewer than ``min_triples`` triples keep). Manoeuvres count as noise here: the
     estimate is capped, never raised above the fitted value."""
-    p = np.asarray(past_xy, dtype=np.float64)
-    v = np.asarray(past_valid, bool)
     cap = np.asarray(cap_m, dtype=np.float64)
-    second = p[:, 2:] - 2.0 * p[:, 1:-1] + p[:, :-2]
-    ok = v[:, 2:] & v[:, 1:-1] & v[:, :-2]
+    second = second_differences(past_xy)
+    ok = observed_triples(past_valid)
     count = ok.sum(axis=1)
     mean_square = np.where(ok[..., None], second ** 2, 0.0).sum(axis=(1, 2)) / np.maximum(2 * count, 1)
     noise_var = (mean_square - (2.0 / 3.0) * np.asarray(accel_psd_m2ps3, np.float64) * dt_s ** 3) / 6.0

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from crossmodal_ros.core.second_differences import observed_triples
 from crossmodal_ros.metrics.smoothness import second_differences_m
 
 #: Bin edges (m per step^2) of ``jitter_bin_labels``: annotation-clean, a good tracker, corpus v2's.
@@ -23,10 +24,8 @@ def history_jitter_m(past_m: np.ndarray, valid: np.ndarray) -> np.ndarray:
     """``past_m`` (..., T, 2) observed positions (m), ``valid`` (..., T) -> (...,) jitter (m per
     step^2): the mean over the second differences whose three steps are all observed (a missed
     detection leaves its neighbours' out, not the whole track); NaN where there is none."""
-    p = np.asarray(past_m, dtype=np.float64)
-    v = np.asarray(valid, bool)
-    second = second_differences_m(p)
-    ok = v[..., 2:] & v[..., 1:-1] & v[..., :-2]
+    second = second_differences_m(past_m)
+    ok = observed_triples(valid)
     count = ok.sum(axis=-1)
     with np.errstate(invalid="ignore"):
         return np.where(count > 0, np.where(ok, second, 0.0).sum(axis=-1) / np.maximum(count, 1), np.nan)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from crossmodal_ros.core.geometry import wrap_angle
+from crossmodal_ros.core.second_differences import second_differences
 
 #: Shortest step (m) whose direction counts for the heading change.
 MIN_STEP_M = 0.05
@@ -25,7 +26,7 @@ SMOOTHNESS_KEYS = ("second_difference_m_per_step2", "heading_change_rad_per_step
 
 def second_differences_m(p: np.ndarray) -> np.ndarray:
     """``p`` (..., T, 2) positions (m) -> (..., T - 2) ``|| p_{t+1} - 2 p_t + p_{t-1} ||`` (m/step^2)."""
-    return np.linalg.norm(p[..., 2:, :] - 2.0 * p[..., 1:-1, :] + p[..., :-2, :], axis=-1)
+    return np.linalg.norm(second_differences(p), axis=-1)
 
 
 def smoothness(traj: np.ndarray, min_step_m: float = MIN_STEP_M) -> dict[str, np.ndarray]:
