@@ -46,6 +46,12 @@ def _kinematic_agents(result) -> int:
     return int(sum(bool(x) for x in mask)) if mask is not None else 0
 
 
+def _handed_off_agents(result) -> int:
+    """Agents of the cycle whose top mode is the kinematic handoff's filter path (``core.handoff``)."""
+    mask = getattr(getattr(result, "predictions", None), "handed_off", None)
+    return int(sum(bool(x) for x in mask)) if mask is not None else 0
+
+
 def cycle_statuses(result, problems: dict, cycles: int, overruns: int, model_name: str, prefix: str = PREFIX,
                    problem_window_s: float = PROBLEM_WINDOW_S) -> list[Status]:
     """Statuses for one cycle: the branch (with backend and latency), every input (state, age,
@@ -61,6 +67,7 @@ def cycle_statuses(result, problems: dict, cycles: int, overruns: int, model_nam
             "status_only": str(result.note == "no tracks: status only").lower(),
             "agents": str(result.num_agents), "cycles": str(cycles), "overruns": str(overruns),
             "kinematic_agents": str(_kinematic_agents(result)),
+            "handed_off_agents": str(_handed_off_agents(result)),
             **{f"stage_{k}_ms": f"{v:.2f}" for k, v in result.stage_ms.items()},
         },
     )]

@@ -89,6 +89,10 @@ class EveryObjectPredictor:
         if main.frontal_px is not None:
             frontal = np.full((A, K, T, 2), np.nan, np.float32)
             frontal[rows] = main.frontal_px
+        handed_off = None
+        if main.handed_off is not None:
+            handed_off = np.zeros(A, bool)
+            handed_off[rows] = main.handed_off
         samples = None
         if main.samples is not None:
             samples = np.repeat(traj[:, :1], main.samples.shape[1], axis=1)
@@ -99,6 +103,8 @@ class EveryObjectPredictor:
             probs[idx] = 0.0
             probs[idx, 0] = 1.0
             kinematic[idx] = True
+            if handed_off is not None:
+                handed_off[idx] = False
             if samples is not None:
                 samples[idx] = one_path[:, None]
             if frontal is not None:
@@ -120,4 +126,4 @@ class EveryObjectPredictor:
             stamp_ns=window.stamp_ns, frame_id=window.odom_frame_id, track_ids=a.track_ids, class_ids=a.class_ids,
             trajectories=traj, scores=probs, branch=branch, backend=main.backend, dt_s=window.dt_s,
             frontal_px=frontal, current_xy=now_xy, stage_ms=stage, probabilities=probs, samples=samples,
-            kinematic=kinematic)
+            kinematic=kinematic, handed_off=handed_off)

@@ -106,6 +106,7 @@ class ModelSelectionConfig:
     mode_temperature: float = 0.0
     latent_scale: float = 0.0
     mode_samples: int = 0
+    kinematic_handoff: bool = True
 
 
 @dataclass(frozen=True)
@@ -201,6 +202,11 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
                           "the first model.num_samples of them are the samples. More draws place the modes "
                           "better and cost decoder time; 0 = the value chosen on validation and stored in each "
                           "checkpoint (model.num_samples for one that has none).",
+    "model.kinematic_handoff": "Apply the checkpoint's kinematic handoff (fitted on validation, docs/model.md): "
+                               "the classes and tracks the model serves worse than the noise-adaptive Kalman "
+                               "filter get the filter's path as their most probable mode, the model's other modes "
+                               "moving with it; false: the model serves every agent. /diagnostics counts them "
+                               "(handed_off_agents).",
 }
 
 TRACK_TYPES = (

@@ -183,7 +183,8 @@ class Predictions:
     ``frontal_px`` optionally holds the frontal-view pixel modes (A, K, T_pred, 2) as the rgb
     branch's model made them (NaN rows for agents it did not serve). ``kinematic`` (A,) bool marks
     agents served by a kinematic predictor instead of the model (beyond ``max_agents``, a
-    skipped class, or the whole branch); ``None`` = none.
+    skipped class, or the whole branch); ``None`` = none. ``handed_off`` (A,) bool marks agents
+    whose most probable mode is the kinematic handoff's filter path (``core.handoff``); ``None`` = none.
     """
 
     stamp_ns: int
@@ -201,6 +202,7 @@ class Predictions:
     probabilities: np.ndarray | None = None
     samples: np.ndarray | None = None
     kinematic: np.ndarray | None = None
+    handed_off: np.ndarray | None = None
 
     def __post_init__(self):
         if self.probabilities is None:  # older callers give scores only: normalise them per agent

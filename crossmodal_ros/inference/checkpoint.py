@@ -16,6 +16,9 @@ Keys:
   (:func:`resolve_inference`)
 - optional ``name`` (str) and ``branch_sources`` (``{modality: file}``: branches lent by another
   checkpoint, ``inference.branch_merge``)
+- optional ``handoff``: the kinematic handoff's per-class settings (``core.handoff``:
+  ``{"meas_std_below_m": {class: metres}, "short_tracks": {class: bool}, "fitted_on": str}``), written by
+  ``python -m crossmodal_ros.tools.fit_handoff --write``; :func:`model_from_checkpoint` applies them
 
 :func:`check_preprocessing` compares a checkpoint's inputs configuration with the node's
 and raises :class:`PreprocessingMismatchError` naming every differing key.
@@ -30,6 +33,7 @@ from typing import Any
 import torch
 
 from crossmodal_ros.core.config_loading import config_from_dict, config_to_dict, flatten_dotted
+from crossmodal_ros.core.handoff import handoff_from_checkpoint
 from crossmodal_ros.core.model_inputs import InputsConfig
 from crossmodal_ros.networks.config import ModelConfig, model_config_from_dict
 
@@ -139,6 +143,7 @@ def model_from_checkpoint(ckpt_or_path: dict[str, Any] | str | Path, node_inputs
         check_preprocessing(inputs_cfg, node_inputs_cfg)
     model = build_model(model_config_from_dict(ckpt["model_config"]), inputs_cfg)
     model.load_state_dict(ckpt["state_dict"])
+    model.handoff = handoff_from_checkpoint(ckpt)
     return model.eval()
 
 

@@ -49,6 +49,12 @@ class LearnedPredictor:
         self.motion_only = motion_only
 
     @property
+    def handoff_text(self) -> str:
+        """The model's kinematic handoff in words (``core.handoff``), "none" without one."""
+        handoff = getattr(self.model, "handoff", None)
+        return handoff.describe() if handoff is not None else "none"
+
+    @property
     def mode_draws(self) -> int:
         """Latent draws the modes are built from (``mode_samples``, or the samples when it is 0)."""
         return self.mode_samples or self.num_samples
@@ -75,6 +81,7 @@ class LearnedPredictor:
         if modality is None and self.motion_only is not None:
             return self.motion_only.step(window, branch)
         stage: dict[str, float] = {}
+        handed_off = None
         cv = constant_velocity_forecast(a.past_xy_m, a.past_valid, window.dt_s, self.inputs.predicted_steps)
         backend = self.backend_name(branch) if modality is not None else CONSTANT_VELOCITY
         frontal_px = None
@@ -90,7 +97,7 @@ class LearnedPredictor:
                                         rasters=not self.tracks_only)
             t0 = time.perf_counter()
             if self.model.has_mode_scorer(modality):
-                out, mode_out, mode_probs = self.model.predict_window_modes(
+                out, mode_out, mode_probs, handed_off = self.model.predict_window_modes(
                     inputs, modality, self.num_samples, self.num_modes, self.generator, self.latent_scale,
                     self.mode_samples)
             else:
@@ -135,6 +142,7 @@ class LearnedPredictor:
             trajectories=to_output_frame(modes.trajectories, window), scores=modes.probabilities, branch=branch,
             backend=backend, dt_s=window.dt_s, frontal_px=frontal_px, current_xy=current_positions(window),
             stage_ms=stage, probabilities=modes.probabilities, samples=samples,
+            handed_off=handed_off if handed_off is not None and handed_off.any() else None,
         )
 
 
@@ -161,11 +169,12 @@ def warm_up_window(inputs: InputsConfig) -> Window:
 
 
 def load_learned_predictor(path: Path, num_samples: int, num_modes: int = DEFAULT_NUM_MODES,
-                           mode_temperature: float = 0.0, latent_scale: float = 0.0, mode_samples: int = 0
-                           ) -> tuple[LearnedPredictor, str, InputsConfig]:
+                           mode_temperature: float = 0.0, latent_scale: float = 0.0, mode_samples: int = 0,
+                           kinematic_handoff: bool = True) -> tuple[LearnedPredictor, str, InputsConfig]:
     """Load a checkpoint; raises ``PredictorLoadError`` with one line on any problem.
     ``mode_temperature`` / ``latent_scale`` / ``mode_samples``: > 0 overrides, 0 = the checkpoint's
-    fitted value (``checkpoint.resolve_inference``)."""
+    fitted value (``checkpoint.resolve_inference``). ``kinematic_handoff`` False drops the
+    checkpoint's handoff (``core.handoff``)."""
     from crossmodal_ros.inference.predictor_loading import PredictorLoadError
     from crossmodal_ros.inference.checkpoint import (inputs_config_of, load_checkpoint, model_from_checkpoint,
                                                      resolve_inference)
@@ -177,14 +186,19 @@ def load_learned_predictor(path: Path, num_samples: int, num_modes: int = DEFAUL
     except Exception as err:  # noqa: BLE001 - corrupt/incompatible files fail in many ways
         first_line = (str(err).strip().splitlines() or [""])[0]
         raise PredictorLoadError(f"cannot load model.checkpoint '{path}': {type(err).__name__}: {first_line}") from None
+    if model.handoff is not None and (not kinematic_handoff or not model.supports_handoff()):
+        if kinematic_handoff:
+            LOG.warning("%s: its kinematic handoff needs a mode scorer and a Kalman prior: not applied",
+                        Path(path).name)
+        model.handoff = None
     name = str(ckpt.get("name") or ckpt.get("variant") or Path(path).stem)
     settings, source = resolve_inference(ckpt, latent_scale, mode_temperature, mode_samples)
     predictor = LearnedPredictor(model, inputs, name, num_samples, num_modes=num_modes,
                                  mode_temperature=settings["mode_temperature"], latent_scale=settings["latent_scale"],
                                  mode_samples=int(settings["mode_samples"]))
-    LOG.info("%s: latent_scale %g (%s), mode_temperature %g (%s), mode_samples %d (%s)", Path(path).name,
-             predictor.latent_scale, source["latent_scale"], predictor.mode_temperature, source["mode_temperature"],
-             predictor.mode_draws, source["mode_samples"])
+    LOG.info("%s: latent_scale %g (%s), mode_temperature %g (%s), mode_samples %d (%s), kinematic handoff: %s",
+             Path(path).name, predictor.latent_scale, source["latent_scale"], predictor.mode_temperature,
+             source["mode_temperature"], predictor.mode_draws, source["mode_samples"], predictor.handoff_text)
     window = warm_up_window(inputs)
     for branch in (BRANCH_LIDAR, BRANCH_RGB):  # first passes are several times slower than the rest
         predictor.step(window, branch)

@@ -94,21 +94,23 @@ def _load_inner(model: ModelSelectionConfig) -> tuple[Predictor, str, InputsConf
 
     predictor, name, inputs = load_learned_predictor(path, num_samples=model.num_samples, num_modes=model.num_modes,
                                                      mode_temperature=model.mode_temperature,
-                                                     latent_scale=model.latent_scale, mode_samples=model.mode_samples)
+                                                     latent_scale=model.latent_scale, mode_samples=model.mode_samples,
+                                                     kinematic_handoff=model.kinematic_handoff)
     if not predictor.tracks_only:
         predictor.motion_only = load_motion_only(model, inputs)
     return predictor, name, inputs
 
 
 def sampling_settings_text(predictor: Predictor) -> str:
-    """``"latent_scale 1, mode_temperature 1.23, modes from 40 draws; motion_only: ..."`` for the
+    """``"latent_scale 1, mode_temperature 1.23, modes from 40 draws, kinematic handoff: none;
+    motion_only: ..."`` for the
     learned models behind ``predictor`` (as ``load_predictor`` returns it); empty for baselines."""
     parts = []
     inner = getattr(predictor, "inner", predictor)
     for label, p in (("", inner), ("motion_only: ", getattr(inner, "motion_only", None))):
         if p is not None and hasattr(p, "latent_scale"):
             parts.append(f"{label}latent_scale {p.latent_scale:g}, mode_temperature {p.mode_temperature:g}, "
-                         f"modes from {p.mode_draws} draws")
+                         f"modes from {p.mode_draws} draws, kinematic handoff: {p.handoff_text}")
     return "; ".join(parts)
 
 
@@ -132,7 +134,8 @@ def load_motion_only(model: ModelSelectionConfig, window_inputs: InputsConfig) -
 
     predictor, _, inputs = load_learned_predictor(path, num_samples=model.num_samples, num_modes=model.num_modes,
                                                   mode_temperature=model.mode_temperature,
-                                                  latent_scale=model.latent_scale, mode_samples=model.mode_samples)
+                                                  latent_scale=model.latent_scale, mode_samples=model.mode_samples,
+                                                  kinematic_handoff=model.kinematic_handoff)
     if not predictor.tracks_only:
         raise PredictorLoadError(f"model.motion_only '{spec}' is not a tracks-only (trajectory_only) model")
     differ = [f"{k}: {getattr(inputs, k)} vs {getattr(window_inputs, k)}" for k in TRACKS_WINDOW_KEYS

@@ -270,9 +270,19 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
                 add_smoothness(table, GROUND_TRUTH, "future", gt)
             if model is not None:
                 largest = None
+                published = None
+                if bev and getattr(model, "has_mode_scorer", lambda _: False)(view):
+                    # what the node publishes: one predict_modes call, the kinematic handoff (if
+                    # any) on its samples and modes; N = n scores the first n samples (0: z = 0)
+                    drawn, modes_raw, probs = model.predict_modes(batch, view, max(samples), k_modes, generator,
+                                                                  latent_scale, mode_samples)
+                    published = (*model.apply_handoff(batch, view, drawn, modes_raw)[:2], probs)
                 for n in sorted(samples):
-                    pos, _ = model.predict(batch, view, n, generator=generator, latent_scale=latent_scale)
-                    pred = pos[mask].numpy()
+                    if published is not None:
+                        pred = published[0][mask.numpy()][:, :n]
+                    else:
+                        pos, _ = model.predict(batch, view, n, generator=generator, latent_scale=latent_scale)
+                        pred = pos[mask].numpy()
                     ade, fde = displacement_errors(pred, gt, dt_s)
                     a, f, _ = best_of_n(ade, fde)
                     table.add(method, f"N={n}", "minADE", a)
@@ -284,8 +294,8 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
                     # the node's modes: the model's own (z = 0 + scored clusters) when it has a
                     # mode-probability head, else the clustered samples
                     if getattr(model, "has_mode_scorer", lambda _: False)(view):
-                        _, mode_traj, mode_probs = model.predict_modes(batch, view, max(samples), k_modes, generator,
-                                                                       latent_scale, mode_samples)
+                        _, mode_traj, mode_probs = published if published is not None else model.predict_modes(
+                            batch, view, max(samples), k_modes, generator, latent_scale, mode_samples)
                         mode_traj = mode_traj[mask.numpy()]
                         mode_probs = probabilities_from_mass(mode_probs[mask.numpy()], mode_temperature)
                     else:

@@ -35,6 +35,7 @@ import torch
 from torch import nn
 
 from crossmodal_ros.core.frontal import frontal_target_in_range
+from crossmodal_ros.core.handoff import Handoff, kinematic_handoff
 from crossmodal_ros.core.kalman_cv import kalman_cv_prior
 from crossmodal_ros.core.model_inputs import InputsConfig, ModelInputs
 from crossmodal_ros.core.modes import select_modes
@@ -332,6 +333,9 @@ class SharedCrossModalModel(nn.Module):
             self.fuse = nn.Linear(cfg.cond_dim * len(self.modalities), cfg.cond_dim)
         else:
             self.fuse = None
+        #: The kinematic handoff (``core.handoff``) :meth:`predict_modes` applies; ``None``: off.
+        #: Set from a checkpoint by ``model_from_checkpoint``; test time only.
+        self.handoff: Handoff | None = None
 
     @property
     def latent_dim(self) -> int:
@@ -416,6 +420,37 @@ class SharedCrossModalModel(nn.Module):
         return self.branches[modality].target(batch, last, frame), step_mask
 
     # -- inference --------------------------------------------------------------------------
+    def supports_handoff(self) -> bool:
+        """Whether :meth:`apply_handoff` can run: a "bev" branch with a mode scorer and a Kalman prior
+        (whose per-class noise the filter path uses)."""
+        branch = self.branches["bev"] if "bev" in self.branches else None
+        return branch is not None and branch.scorer is not None and len(branch.kalman_noise[0]) > 0
+
+    def apply_handoff(self, inputs: dict[str, torch.Tensor], modality: str, samples: np.ndarray, modes: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The kinematic handoff (``core.handoff``; "bev" only, metres) on :meth:`predict_modes`'
+        samples (B, K, N, T, 2) and modes (B, K, M, T, 2): each handed-off agent's first mode (the
+        most probable) becomes its ``kalman_cv_adaptive`` path and its samples and other modes move
+        with it (same offsets); the mode probabilities are not touched. Returns the moved arrays and
+        which agents were handed off (B, K) bool (all False without ``handoff``)."""
+        b, k = modes.shape[:2]
+        none = np.zeros((b, k), bool)
+        if self.handoff is None or modality != "bev" or k == 0 or not self.supports_handoff():
+            return samples, modes, none
+        past, valid = inputs[MODALITY_KEYS[modality][0]], inputs["past_valid"]
+        t = past.shape[2]
+        take, future = kinematic_handoff(past.reshape(b * k, t, 2).cpu().double().numpy(),
+                                         valid.reshape(b * k, t).cpu().numpy(),
+                                         inputs["class_ids"].reshape(b * k).cpu().numpy(), self.inputs_cfg.dt_s,
+                                         self.inputs_cfg.predicted_steps, *self.branches[modality].kalman_noise,
+                                         self.handoff)
+        if not take.any():
+            return samples, modes, none
+        shift = np.zeros((b * k,) + modes.shape[-2:], np.float32)
+        shift[take] = future - modes.reshape(b * k, -1, *modes.shape[-2:])[take, 0]
+        shift = shift.reshape(b, k, 1, *modes.shape[-2:])
+        return samples + shift, modes + shift, take.reshape(b, k)
+
     @torch.inference_mode()
     def predict(self, inputs: dict[str, torch.Tensor], modality: str, num_samples: int = 1,
                 generator: torch.Generator | None = None, latent_scale: float = 1.0
@@ -426,7 +461,7 @@ class SharedCrossModalModel(nn.Module):
         ``inputs``: batched dict (see module docstring). Returns ``(positions, agent_mask)``:
         positions (B, K, N, T_pred, 2) absolute, in metres in the window frame for "bev" and
         pixels in the first step's image for "frontal"; agent_mask (B, K) bool (rows of other
-        agents are meaningless)."""
+        agents are meaningless). The raw model (no kinematic handoff, :meth:`apply_handoff`)."""
         if modality not in self.branches:
             raise ValueError(f"model has no {modality!r} branch; it has {list(self.branches)}")
         if inputs["past_valid"].shape[1] == 0:  # a window without agents
@@ -467,7 +502,7 @@ class SharedCrossModalModel(nn.Module):
         without one, modes are the first samples and the probabilities ``None`` (the caller
         clusters the samples itself). ``mode_samples`` > 0: the modes come from that many draws
         (z = 0 first), of which the first ``num_samples`` are the returned samples; 0 = from the
-        ``num_samples`` samples."""
+        ``num_samples`` samples. The raw model: :meth:`apply_handoff` adds the kinematic handoff."""
         steps = self.inputs_cfg.predicted_steps
         b, k = inputs["past_valid"].shape[:2]
         branch = self.branches[modality]
@@ -514,12 +549,14 @@ class SharedCrossModalModel(nn.Module):
 
     def predict_window_modes(self, inputs: ModelInputs, modality: str, num_samples: int, num_modes: int,
                              generator: torch.Generator | None = None, latent_scale: float = 1.0,
-                             mode_samples: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-        """One unbatched window: :meth:`predict_modes` without the batch dimension."""
+                             mode_samples: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
+        """One unbatched window, as the node publishes it: :meth:`predict_modes` then
+        :meth:`apply_handoff`, without the batch dimension; the last item is the handed-off agents (K,)."""
         batch = {k: torch.from_numpy(np.ascontiguousarray(v)).unsqueeze(0) for k, v in inputs.as_dict().items()}
         samples, modes, probs = self.predict_modes(batch, modality, num_samples, num_modes, generator, latent_scale,
                                                    mode_samples)
-        return samples[0], modes[0], None if probs is None else probs[0]
+        samples, modes, handed_off = self.apply_handoff(batch, modality, samples, modes)
+        return samples[0], modes[0], None if probs is None else probs[0], handed_off[0]
 
 
 class TrajectoryOnlyModel(SharedCrossModalModel):

@@ -187,6 +187,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--mode-samples", type=int, default=ModelSelectionConfig.mode_samples,
                         help="latent draws the K modes are clustered from, as the node's model.mode_samples (default "
                              "0 = each checkpoint's choice; the largest --samples for one without)")
+    parser.add_argument("--no-handoff", action="store_true",
+                        help="drop each checkpoint's kinematic handoff (as the node's model.kinematic_handoff:=false)")
     parser.add_argument("--batch-size", type=int, default=8)
     parser.add_argument("--max-batches", type=int, default=0)
     parser.add_argument("--seed", type=int, default=0)
@@ -239,6 +241,8 @@ def main(argv: list[str] | None = None) -> int:
         ckpt = load_checkpoint(path)
         check_preprocessing(inputs_config_of(ckpt), data.inputs_config)
         model = model_from_checkpoint(ckpt)
+        if args.no_handoff:
+            model.handoff = None
         method = names[i] if i < len(names) else ckpt["variant"]
         views = tuple(v for v in (args.views or model.modalities) if v in model.modalities)
         settings, source = resolve_inference(ckpt, args.latent_scale, args.mode_temperature, args.mode_samples)
@@ -251,7 +255,7 @@ def main(argv: list[str] | None = None) -> int:
                        baselines=baselines if i == 0 else {}, recording_of=recording_of, bev_only_baselines=bev_only,
                        latent_scale=settings["latent_scale"], mode_temperature=settings["mode_temperature"],
                        mode_samples=int(settings["mode_samples"]))
-        settings_meta[method] = settings
+        settings_meta[method] = {**settings, "kinematic_handoff": model.handoff.describe() if model.handoff else "none"}
         if i == 0:
             records = rec
         else:

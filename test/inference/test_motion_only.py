@@ -17,10 +17,10 @@ TINY = dict(cnn_channels=(4, 4, 8, 16), node_dim=16, gnn_dim=16, cond_dim=16, la
             encoder_hidden=(16,), decoder_hidden=(16,))
 
 
-def _checkpoint(path, variant: str, name: str):
+def _checkpoint(path, variant: str, name: str, **over):
     torch.manual_seed(0)
     cfg = ModelConfig(variant=variant, modalities=("bev",) if variant == "trajectory_only" else ("bev", "frontal"),
-                      **TINY)
+                      **TINY, **over)
     ckpt = make_checkpoint(build_model(cfg, InputsConfig()), cfg, InputsConfig())
     ckpt["name"] = name
     save_checkpoint(path, ckpt)
@@ -82,9 +82,10 @@ def test_each_model_runs_with_its_own_stored_settings(tmp_path):
     inner = predictor.inner
     assert (inner.latent_scale, inner.mode_temperature) == (1.0, 1.2)
     assert (inner.motion_only.latent_scale, inner.motion_only.mode_temperature) == (0.75, 0.9)
-    assert sampling_settings_text(predictor) == ("latent_scale 1, mode_temperature 1.2, modes from 40 draws; "
+    assert sampling_settings_text(predictor) == ("latent_scale 1, mode_temperature 1.2, modes from 40 draws, "
+                                                 "kinematic handoff: none; "
                                                  "motion_only: latent_scale 0.75, mode_temperature 0.9, "
-                                                 "modes from 20 draws")
+                                                 "modes from 20 draws, kinematic handoff: none")
     given, _, _ = load_predictor(ModelSelectionConfig(checkpoint=str(full), motion_only=str(tracks), latent_scale=0.5))
     assert given.inner.latent_scale == 0.5 and given.inner.motion_only.latent_scale == 0.5
 
@@ -97,3 +98,37 @@ def test_model_checkpoint_takes_a_registry_name_as_motion_only_does():
     by_name, name_a, _ = load_predictor(ModelSelectionConfig(checkpoint="crossmodal_tracks_v3"))
     by_path, name_b, _ = load_predictor(ModelSelectionConfig(checkpoint=str(path)))
     assert name_a == name_b and name_a != "constant_velocity"
+
+
+def test_the_checkpoint_handoff_is_used_and_the_parameter_switches_it_off(tmp_path):
+    from crossmodal_ros.core.handoff import Handoff, handoff_entry
+
+    tracks = _checkpoint(tmp_path / "tracks.pt", "trajectory_only", "tiny-tracks", mode_scorer=True,
+                         prior="kalman_cv")
+    ckpt = torch.load(tracks, weights_only=True)
+    ckpt["handoff"] = handoff_entry(Handoff.from_classes({"cyclist": float("inf")}, {"pedestrian": True}), "test")
+    save_checkpoint(tracks, ckpt)
+    on, _, _ = load_predictor(ModelSelectionConfig(checkpoint=str(tracks)))
+    assert "kinematic handoff: pedestrian: short tracks; cyclist: every agent" in sampling_settings_text(on)
+    off, _, _ = load_predictor(ModelSelectionConfig(checkpoint=str(tracks), kinematic_handoff=False))
+    assert off.inner.model.handoff is None
+
+
+def test_the_handed_off_agents_are_marked_and_get_the_filter_path(tmp_path):
+    import numpy as np
+
+    from crossmodal_ros.core.handoff import Handoff, handoff_entry
+    from crossmodal_ros.core.predictor import baseline_predictor
+    from crossmodal_ros.inference.learned_predictor import warm_up_window
+
+    tracks = _checkpoint(tmp_path / "tracks.pt", "trajectory_only", "tiny-tracks", mode_scorer=True,
+                         prior="kalman_cv")
+    ckpt = torch.load(tracks, weights_only=True)
+    ckpt["handoff"] = handoff_entry(Handoff.from_classes({"pedestrian": float("inf")}), "test")
+    save_checkpoint(tracks, ckpt)
+    predictor, _, inputs = load_predictor(ModelSelectionConfig(checkpoint=str(tracks)))
+    window = warm_up_window(inputs)  # a car (class 0) and a pedestrian (class 3)
+    got = predictor.step(window, "lidar")
+    np.testing.assert_array_equal(got.handed_off, [False, True])
+    want = baseline_predictor("kalman_cv_adaptive", inputs.predicted_steps).step(window, "lidar")
+    np.testing.assert_allclose(got.trajectories[1, 0], want.trajectories[1, 0], atol=1e-3)

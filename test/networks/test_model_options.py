@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import torch
 
+from crossmodal_ros.core.handoff import Handoff
 from crossmodal_ros.core.kalman_cv import ADAPTIVE_MEAS_FLOOR_M, kalman_cv_forecast
 from crossmodal_ros.core.kalman_noise import load_kalman_noise
 from crossmodal_ros.core.model_inputs import InputsConfig
@@ -142,8 +143,9 @@ def test_published_modes_start_with_z0_and_probabilities_sum_to_one():
     from crossmodal_ros.core.model_inputs import ModelInputs
 
     inputs = ModelInputs(**{k: v[0].numpy() for k, v in batch.items() if k in ModelInputs.__dataclass_fields__})
-    samples, modes, probs = model.predict_window_modes(inputs, "bev", 20, 6, torch.Generator().manual_seed(1))
+    samples, modes, probs, handed_off = model.predict_window_modes(inputs, "bev", 20, 6, torch.Generator().manual_seed(1))
     assert samples.shape == (4, 20, 10, 2) and modes.shape == (4, 6, 10, 2) and probs.shape == (4, 6)
+    assert not handed_off.any()  # no handoff without a checkpoint entry
     np.testing.assert_allclose(probs.sum(axis=1), 1.0, rtol=1e-5)
     assert np.all(np.diff(probs, axis=1) <= 1e-7)  # most probable first
     z0 = model.predict(batch, "bev", 1)[0][0, :, 0].numpy()
@@ -195,3 +197,50 @@ def test_mode_candidates_are_the_modes_predict_modes_ranks():
     for a in range(3):  # the same set, in the head's order
         matched = np.isclose(modes[0, a][:, None], cands[0, a][None], atol=1e-6).all(axis=(2, 3))
         assert matched.any(axis=1).all() and matched.any(axis=0).all()
+
+
+def handoff_model_and_batch():
+    torch.manual_seed(0)
+    model = build_model(smooth_cfg(prior="kalman_cv"), INPUTS).eval()
+    batch = synthetic_batch(INPUTS, batch_size=1, num_agents=3, with_targets=False)
+    t = torch.arange(5, dtype=torch.float32)
+    batch["bev_past_m"][0, 0] = torch.stack([1.2 * t, 0.3 * t], dim=-1)
+    batch["bev_past_m"][0, 1] = torch.stack([8.0 + 2.0 * t, -3.0 + 0.0 * t], dim=-1)
+    batch["past_valid"][0, :2] = True
+    batch["class_ids"][0, :2] = torch.tensor([3, 0])  # a pedestrian (handed off) and a car (kept)
+    return model, batch
+
+
+def test_handoff_puts_the_top_mode_on_the_adaptive_filter_and_moves_samples_and_modes_with_it():
+    """Pedestrians handed off (threshold inf): the most probable mode is ``kalman_cv_adaptive``,
+    every sample and mode moves by the same offsets and the probabilities stay; the car is
+    untouched, and ``predict`` / ``predict_modes`` (the raw model) ignore the handoff."""
+    model, batch = handoff_model_and_batch()
+    gen = lambda: torch.Generator().manual_seed(3)  # noqa: E731
+    s0, m0, p0 = model.predict_modes(batch, "bev", 8, 3, gen())
+    model.handoff = Handoff.from_classes({"pedestrian": math.inf})
+    s1, m1, handed_off = model.apply_handoff(batch, "bev", *model.predict_modes(batch, "bev", 8, 3, gen())[:2])
+    p1 = model.predict_modes(batch, "bev", 8, 3, gen())[2]
+    np.testing.assert_array_equal(handed_off, [[True, False, False]])
+    noise = load_kalman_noise()
+    want = kalman_cv_forecast(batch["bev_past_m"][0, :1].numpy(), batch["past_valid"][0, :1].numpy(),
+                              np.array([3]), INPUTS.dt_s, 10, noise.kalman_cv, adaptive_floor_m=ADAPTIVE_MEAS_FLOOR_M)
+    np.testing.assert_allclose(m1[0, 0, 0], want[0, 0], atol=1e-4)
+    np.testing.assert_allclose(model.predict(batch, "bev", 1)[0][0, 0, 0].numpy(), s0[0, 0, 0], atol=1e-5)
+    shift = m1[0, 0, 0] - m0[0, 0, 0]
+    np.testing.assert_allclose(s1[0, 0] - s0[0, 0], np.broadcast_to(shift, s0[0, 0].shape), atol=1e-4)
+    np.testing.assert_allclose(m1[0, 0] - m0[0, 0], np.broadcast_to(shift, m0[0, 0].shape), atol=1e-4)
+    np.testing.assert_allclose(p1, p0, atol=1e-5)
+    np.testing.assert_allclose(s1[0, 1], s0[0, 1], atol=1e-6)
+    assert np.abs(shift).max() > 1e-3  # the model's own top mode was not the filter's
+
+
+def test_handoff_survives_the_checkpoint():
+    from crossmodal_ros.core.handoff import handoff_entry
+    from crossmodal_ros.inference.checkpoint import make_checkpoint, model_from_checkpoint
+
+    model, _ = handoff_model_and_batch()
+    ckpt = make_checkpoint(model, model.cfg, INPUTS)
+    assert model_from_checkpoint(ckpt).handoff is None
+    ckpt["handoff"] = handoff_entry(Handoff.from_classes({"pedestrian": math.inf, "car": 0.05}), "test")
+    np.testing.assert_array_equal(model_from_checkpoint(ckpt).handoff.below_m, [0.05, 0, 0, math.inf, 0, 0])

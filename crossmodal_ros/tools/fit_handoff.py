@@ -1,0 +1,255 @@
+"""Fit the kinematic handoff's per-class settings (``core.handoff``) on validation splits.
+
+    python -m crossmodal_ros.tools.fit_handoff --checkpoint models/M.pt \\
+        --data datasets/corpus_v2/val datasets/corpus_v3/val --out runs/handoff_M [--write models/M_h.pt]
+
+The model runs once per split without a handoff (``predict_modes``: its top mode);
+``kalman_cv_adaptive`` runs with the checkpoint's prior noise. A handed-off agent's top mode is the
+``kalman_cv_adaptive`` path (what the model then publishes, ``SharedCrossModalModel.apply_handoff``).
+Per class every pair (short tracks handed off or not) x (noise threshold in :data:`GRID_M`) is
+scored by the class's mean top-mode FDE over 1, 2, 3 and 4 s; the fit takes the pair with the
+lowest mean of the splits' scores (ties: no short-track handoff, then the smaller threshold).
+With two splits it also cross-fits (fit on one, score on the other), so that a reader sees whether
+the settings carry over. Writes ``OUT.json`` / ``OUT.md`` (tables) and ``OUT.png`` (score against
+threshold per class and split); ``--write`` saves the checkpoint with the fitted entry.
+Never give it a test split.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+from pathlib import Path
+
+import numpy as np
+
+from crossmodal_ros.core.handoff import CHECKPOINT_KEY, Handoff, handoff_entry
+from crossmodal_ros.core.kalman_cv import ADAPTIVE_MIN_TRIPLES, history_meas_std_m
+from crossmodal_ros.core.second_differences import observed_triples
+from crossmodal_ros.core.kalman_noise import class_rows
+from crossmodal_ros.core.types import AGENT_CLASSES
+
+LOG = logging.getLogger("crossmodal_ros.tools.fit_handoff")
+
+#: Candidate thresholds (m), the grid of ``docs/results/session14/selection_rule.md``.
+GRID_M: tuple[float, ...] = (0.0, 0.02, 0.03, 0.04, 0.05, 0.075, 0.1, 0.125, 0.15, math.inf)
+FITTED_CLASSES: tuple[str, ...] = ("car", "truck", "bus", "pedestrian", "cyclist")
+
+
+def collect(model, data_dir: str, batch_size: int = 8, max_batches: int = 0, seed: int = 0,
+            num_samples: int = 20, num_modes: int = 6, latent_scale: float = 1.0, mode_samples: int = 0) -> dict:
+    """Run ``model`` (handoff off) over ``data_dir``: per evaluated agent ``class_id``,
+    ``meas_std_m`` (the adaptive filter's estimate), ``short`` (too few triples for one), and FDE (A, 4) at 1-4 s of the top mode
+    (``top``) and of ``kalman_cv_adaptive`` (``handed``)."""
+    import torch
+    from torch.utils.data import DataLoader
+    from tqdm import tqdm
+
+    from crossmodal_ros.core.handoff import kinematic_handoff
+    from crossmodal_ros.data.dataset import TrajectoryDataset, collate_samples
+    from crossmodal_ros.metrics.displacement import displacement_errors
+    from crossmodal_ros.metrics.evaluation import eval_mask
+
+    data = TrajectoryDataset(data_dir)
+    dt_s, steps = data.inputs_config.dt_s, data.inputs_config.predicted_steps
+    meas_std, accel_psd = model.branches["bev"].kalman_noise
+    saved, model.handoff = model.handoff, None
+    generator = torch.Generator().manual_seed(seed)
+    every = Handoff(np.full(len(AGENT_CLASSES), math.inf), np.ones(len(AGENT_CLASSES), bool))
+    out: dict[str, list] = {"class_id": [], "meas_std_m": [], "short": [], "top": [], "handed": []}
+    loader = DataLoader(data, batch_size=batch_size, shuffle=False, collate_fn=collate_samples)
+    total = min(len(loader), max_batches) if max_batches else len(loader)
+    try:
+        for j, batch in enumerate(tqdm(loader, total=total, desc=Path(data_dir).name, unit="batch")):
+            if max_batches and j >= max_batches:
+                break
+            batch = {k: v for k, v in batch.items() if isinstance(v, torch.Tensor)}
+            mask = eval_mask(batch, "bev", data.inputs_config).numpy()
+            if not mask.any():
+                continue
+            _, modes, _ = model.predict_modes(batch, "bev", num_samples, num_modes, generator, latent_scale,
+                                              mode_samples)
+            past = batch["bev_past_m"][mask].double().numpy()
+            valid = batch["past_valid"][mask].numpy()
+            cls = batch["class_ids"][mask].numpy()
+            gt = batch["bev_future_m"][mask].double().numpy()
+            top = modes[mask][:, 0].astype(np.float64)
+            _, kcv = kinematic_handoff(past, valid, cls, dt_s, steps, meas_std, accel_psd, every)
+            ids = class_rows(cls)
+            out["class_id"].append(cls)
+            out["meas_std_m"].append(history_meas_std_m(past, valid, dt_s, accel_psd[ids], meas_std[ids]))
+            out["short"].append(observed_triples(valid).sum(axis=1) < ADAPTIVE_MIN_TRIPLES)
+            out["top"].append(displacement_errors(top[:, None], gt, dt_s)[1][:, 0])
+            out["handed"].append(displacement_errors(kcv[:, None], gt, dt_s)[1][:, 0])
+    finally:
+        model.handoff = saved
+    return {k: np.concatenate(v) for k, v in out.items()}
+
+
+def taken(rows: dict, class_id: int, short_tracks: bool, threshold_m: float) -> np.ndarray:
+    """(A,) bool: the agents of ``class_id`` handed off by ``(short_tracks, threshold_m)``."""
+    return (rows["class_id"] == class_id) & ((rows["meas_std_m"] < threshold_m) | math.isinf(threshold_m)
+                                             | (rows["short"] & short_tracks))
+
+
+def objective(rows: dict, class_id: int, short_tracks: bool, threshold_m: float) -> float:
+    """Mean over the class's agents of the top-mode FDE averaged over the horizons, with that
+    handoff (nan without agents of the class)."""
+    sel = rows["class_id"] == class_id
+    if not sel.any():
+        return math.nan
+    take = taken(rows, class_id, short_tracks, threshold_m)
+    return float(np.where(take[:, None], rows["handed"], rows["top"])[sel].mean())
+
+
+def fit(splits: dict[str, dict], grid: tuple[float, ...] = GRID_M) -> tuple[Handoff, dict]:
+    """Per class the (short tracks, threshold) pair minimising the mean over ``splits`` of
+    :func:`objective`. Returns ``(handoff, table {class: {"short": bool, split: [score per
+    grid], ...}})``; the table holds the row of the chosen ``short`` setting."""
+    below, short, table = {}, {}, {}
+    for name in FITTED_CLASSES:
+        c = AGENT_CLASSES.index(name)
+        best = (math.inf, False, 0.0, {})
+        for with_short in (False, True):
+            per_split = {s: [objective(rows, c, with_short, t) for t in grid] for s, rows in splits.items()}
+            scores = np.array(list(per_split.values()))
+            if np.isnan(scores).all():
+                continue
+            mean = np.nanmean(scores, axis=0)
+            i = int(np.argmin(mean))
+            if mean[i] < best[0] - 1e-12:
+                best = (float(mean[i]), with_short, float(grid[i]), per_split)
+        _, short[name], below[name], per_split = best
+        table[name] = {"short": short[name], **per_split}
+    return Handoff.from_classes(below, short), table
+
+
+def score(rows: dict, handoff: Handoff) -> dict[str, dict]:
+    """Per class (and "all") the mean top-mode FDE (4 horizons) without and with ``handoff``."""
+    take = np.zeros(len(rows["class_id"]), bool)
+    for c, name in enumerate(AGENT_CLASSES):
+        take |= taken(rows, c, bool(handoff.short_tracks[c]), float(handoff.below_m[c]))
+    served = np.where(take[:, None], rows["handed"], rows["top"])
+    out = {}
+    for name in ("all",) + FITTED_CLASSES:
+        sel = np.ones_like(take) if name == "all" else rows["class_id"] == AGENT_CLASSES.index(name)
+        if sel.any():
+            out[name] = {"agents": int(sel.sum()), "handed_off": int((take & sel).sum()),
+                         "without": [round(float(v), 4) for v in rows["top"][sel].mean(0)],
+                         "with": [round(float(v), 4) for v in served[sel].mean(0)]}
+    return out
+
+
+def markdown(report: dict) -> str:
+    lines = [f"# Kinematic handoff fit for `{report['checkpoint']}`", "",
+             "Objective: a class's mean top-mode FDE averaged over 1-4 s (m); fit = the threshold with the lowest "
+             "mean over the splits. `python -m crossmodal_ros.tools.fit_handoff`.", "",
+             "| class | " + " | ".join(f"{t:g}" for t in report["grid_m"]) + " | fitted |",
+             "|---|" + "---|" * (len(report["grid_m"]) + 1)]
+    for name, per_split in report["objective"].items():
+        for split, values in per_split.items():
+            if split == "short":
+                continue
+            label = f"{name}{' + short tracks' if per_split['short'] else ''} ({split})"
+            lines.append(f"| {label} | " + " | ".join(f"{v:.3f}" for v in values)
+                         + f" | {report['thresholds_m'][name]:g} |")
+    for title, key in (("Fitted on all splits", "score"), ("Cross-fit (thresholds from the other split)", "cross")):
+        if key not in report:
+            continue
+        lines += ["", f"## {title}", "", "| split | class | agents | handed off | FDE 1/2/3/4 s without | with |",
+                  "|---|---|---|---|---|---|"]
+        for split, per_class in report[key].items():
+            for name, r in per_class.items():
+                lines.append(f"| {split} | {name} | {r['agents']} | {r['handed_off']} | "
+                             + " / ".join(f"{v:.3f}" for v in r["without"]) + " | "
+                             + " / ".join(f"{v:.3f}" for v in r["with"]) + " |")
+    lines += ["", f"Fitted: {report['settings']}."]
+    if "cross_settings" in report:
+        lines += ["", "Cross-fit settings: " + " | ".join(f"from {s}: {t}" for s, t in report["cross_settings"].items())]
+    return "\n".join(lines) + "\n"
+
+
+def plot(report: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(report["objective"])
+    fig, axes = plt.subplots(1, len(names), figsize=(3.2 * len(names), 3.0))
+    x = np.arange(len(report["grid_m"]))
+    for ax, name in zip(np.atleast_1d(axes), names):
+        for split, values in report["objective"][name].items():
+            if split != "short":
+                ax.plot(x, values, marker="o", label=split)
+        ax.axvline(report["grid_m"].index(report["thresholds_m"][name]), color="k", ls=":", lw=1)
+        ax.set_xticks(x, [f"{t:g}" for t in report["grid_m"]], rotation=90, fontsize=7)
+        ax.set_title(name + (" + short tracks" if report["objective"][name]["short"] else ""))
+        ax.set_xlabel("threshold (m)")
+    np.atleast_1d(axes)[0].set_ylabel("top-mode FDE, mean of 1-4 s (m)")
+    np.atleast_1d(axes)[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="fit_handoff", description=__doc__.splitlines()[0])
+    p.add_argument("--checkpoint", required=True)
+    p.add_argument("--data", nargs="+", required=True, help="validation dataset directories (never a test split)")
+    p.add_argument("--out", required=True, help="output prefix (.json, .md, .png)")
+    p.add_argument("--write", default=None, help="save the checkpoint with the fitted handoff here")
+    p.add_argument("--batch-size", type=int, default=8)
+    p.add_argument("--max-batches", type=int, default=0)
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--log-level", default="INFO")
+    args = p.parse_args(argv)
+    logging.basicConfig(level=args.log_level, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    import torch
+
+    from crossmodal_ros.inference.checkpoint import (
+        load_checkpoint,
+        model_from_checkpoint,
+        resolve_inference,
+        save_checkpoint,
+    )
+
+    torch.set_num_threads(args.threads)
+    ckpt = load_checkpoint(args.checkpoint)
+    model = model_from_checkpoint(ckpt)
+    if not model.supports_handoff():
+        raise SystemExit(f"{args.checkpoint}: the handoff needs a mode scorer and a Kalman prior; this model lacks one")
+    settings, _ = resolve_inference(ckpt, 0.0, 0.0, 0.0)
+    splits = {}
+    for d in args.data:
+        label = "/".join(Path(d).parts[-2:])
+        splits[label] = collect(model, d, args.batch_size, args.max_batches, latent_scale=settings["latent_scale"],
+                                mode_samples=int(settings["mode_samples"]))
+    handoff, table = fit(splits)
+    below, short = handoff.as_classes()
+    report = {"checkpoint": str(args.checkpoint), "data": list(splits), "grid_m": list(GRID_M),
+              "thresholds_m": below, "short_tracks": short, "settings": handoff.describe(), "objective": table,
+              "score": {s: score(rows, handoff) for s, rows in splits.items()}}
+    if len(splits) == 2:
+        (a, ra), (b, rb) = splits.items()
+        h_a, _ = fit({a: ra})
+        h_b, _ = fit({b: rb})
+        report["cross_settings"] = {a: h_a.describe(), b: h_b.describe()}
+        report["cross"] = {b: score(rb, h_a), a: score(ra, h_b)}
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.with_suffix(".json").write_text(json.dumps(report, indent=1))
+    out.with_suffix(".md").write_text(markdown(report))
+    plot(report, out.with_suffix(".png"))
+    LOG.info("handoff %s; wrote %s(.json, .md, .png)", report["settings"], out)
+    if args.write:
+        ckpt[CHECKPOINT_KEY] = handoff_entry(handoff, f"{', '.join(args.data)}: mean top-mode FDE over 1-4 s")
+        save_checkpoint(args.write, ckpt)
+        LOG.info("wrote %s", args.write)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

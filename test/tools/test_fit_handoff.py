@@ -1,0 +1,45 @@
+"""The handoff fit on hand-made per-agent errors: exact objectives and the chosen settings."""
+
+import math
+
+import numpy as np
+import pytest
+
+from crossmodal_ros.core.types import AGENT_CLASSES
+from crossmodal_ros.tools.fit_handoff import fit, objective, score
+
+CAR, PED = AGENT_CLASSES.index("car"), AGENT_CLASSES.index("pedestrian")
+
+
+def rows(class_id, meas_std_m, short, top, handed):
+    return {"class_id": np.array(class_id), "meas_std_m": np.array(meas_std_m, float), "short": np.array(short),
+            "top": np.array(top, float)[:, None].repeat(4, 1), "handed": np.array(handed, float)[:, None].repeat(4, 1)}
+
+
+# three pedestrians: clean (the filter wins), noisy (the model wins), short (the filter wins);
+# one car where the model always wins
+SPLIT = rows([PED, PED, PED, CAR], [0.02, 0.15, 0.3, 0.02], [False, False, True, False],
+             top=[1.0, 1.0, 2.0, 1.0], handed=[0.5, 2.0, 1.0, 3.0])
+
+
+def test_objective_is_the_class_mean_with_the_handed_off_agents_replaced():
+    assert objective(SPLIT, PED, False, 0.0) == pytest.approx((1.0 + 1.0 + 2.0) / 3)
+    assert objective(SPLIT, PED, False, 0.03) == pytest.approx((0.5 + 1.0 + 2.0) / 3)
+    assert objective(SPLIT, PED, True, 0.03) == pytest.approx((0.5 + 1.0 + 1.0) / 3)
+    assert objective(SPLIT, PED, False, math.inf) == pytest.approx((0.5 + 2.0 + 1.0) / 3)
+    assert math.isnan(objective(SPLIT, AGENT_CLASSES.index("bus"), False, 0.0))
+
+
+def test_fit_takes_the_best_pair_per_class():
+    handoff, table = fit({"a": SPLIT}, grid=(0.0, 0.03, math.inf))
+    assert handoff.below_m[PED] == 0.03 and handoff.short_tracks[PED]
+    assert handoff.below_m[CAR] == 0.0 and not handoff.short_tracks[CAR]
+    assert table["pedestrian"]["short"] is True
+
+
+def test_score_reports_both_and_counts_the_handed_off():
+    handoff, _ = fit({"a": SPLIT}, grid=(0.0, 0.03, math.inf))
+    got = score(SPLIT, handoff)
+    assert got["pedestrian"]["handed_off"] == 2
+    assert got["pedestrian"]["with"][0] == pytest.approx(2.5 / 3, abs=1e-4)
+    assert got["all"]["without"][0] == pytest.approx(5.0 / 4)
