@@ -13,10 +13,11 @@ The handoff keeps the model where it wins. Per class it has two settings:
   ``ADAPTIVE_MIN_TRIPLES`` fully observed step triples (too short for an estimate; the filter
   uses the class's fitted noise for them).
 
-A handed-off agent's most probable mode becomes the ``kalman_cv_adaptive`` forecast, and the
-model moves its samples and other modes with it, so their spread and the mode probabilities stay
-the model's (``SharedCrossModalModel.apply_handoff``). A checkpoint carries the settings
-(``ckpt["handoff"]``), fitted on validation splits only.
+A handed-off agent's most probable mode becomes the ``kalman_cv_adaptive`` forecast; its other
+modes, its samples and the mode probabilities stay the model's
+(``SharedCrossModalModel.apply_handoff``; moving them all with the top mode was measured and cost
+best-of-20 accuracy, ``docs/results/session14/selection_rule.md``). A checkpoint carries the
+settings (``ckpt["handoff"]``), fitted on validation splits only.
 """
 
 from __future__ import annotations

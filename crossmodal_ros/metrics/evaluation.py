@@ -273,10 +273,10 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
                 published = None
                 if bev and getattr(model, "has_mode_scorer", lambda _: False)(view):
                     # what the node publishes: one predict_modes call, the kinematic handoff (if
-                    # any) on its samples and modes; N = n scores the first n samples (0: z = 0)
+                    # any) on its modes; N = n scores the first n samples (0: z = 0)
                     drawn, modes_raw, probs = model.predict_modes(batch, view, max(samples), k_modes, generator,
                                                                   latent_scale, mode_samples)
-                    published = (*model.apply_handoff(batch, view, drawn, modes_raw)[:2], probs)
+                    published = (drawn, model.apply_handoff(batch, view, modes_raw)[0], probs)
                 for n in sorted(samples):
                     if published is not None:
                         pred = published[0][mask.numpy()][:, :n]

@@ -426,17 +426,17 @@ class SharedCrossModalModel(nn.Module):
         branch = self.branches["bev"] if "bev" in self.branches else None
         return branch is not None and branch.scorer is not None and len(branch.kalman_noise[0]) > 0
 
-    def apply_handoff(self, inputs: dict[str, torch.Tensor], modality: str, samples: np.ndarray, modes: np.ndarray
-                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def apply_handoff(self, inputs: dict[str, torch.Tensor], modality: str, modes: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
         """The kinematic handoff (``core.handoff``; "bev" only, metres) on :meth:`predict_modes`'
-        samples (B, K, N, T, 2) and modes (B, K, M, T, 2): each handed-off agent's first mode (the
-        most probable) becomes its ``kalman_cv_adaptive`` path and its samples and other modes move
-        with it (same offsets); the mode probabilities are not touched. Returns the moved arrays and
-        which agents were handed off (B, K) bool (all False without ``handoff``)."""
+        modes (B, K, M, T, 2): each handed-off agent's first mode (the most probable) becomes its
+        ``kalman_cv_adaptive`` path; its other modes, its samples and the mode probabilities stay the
+        model's. Returns the modes and which agents were handed off (B, K) bool (all False without
+        ``handoff``)."""
         b, k = modes.shape[:2]
         none = np.zeros((b, k), bool)
         if self.handoff is None or modality != "bev" or k == 0 or not self.supports_handoff():
-            return samples, modes, none
+            return modes, none
         past, valid = inputs[MODALITY_KEYS[modality][0]], inputs["past_valid"]
         t = past.shape[2]
         take, future = kinematic_handoff(past.reshape(b * k, t, 2).cpu().double().numpy(),
@@ -445,11 +445,10 @@ class SharedCrossModalModel(nn.Module):
                                          self.inputs_cfg.predicted_steps, *self.branches[modality].kalman_noise,
                                          self.handoff)
         if not take.any():
-            return samples, modes, none
-        shift = np.zeros((b * k,) + modes.shape[-2:], np.float32)
-        shift[take] = future - modes.reshape(b * k, -1, *modes.shape[-2:])[take, 0]
-        shift = shift.reshape(b, k, 1, *modes.shape[-2:])
-        return samples + shift, modes + shift, take.reshape(b, k)
+            return modes, none
+        out = modes.reshape(b * k, *modes.shape[2:]).copy()
+        out[take, 0] = future
+        return out.reshape(modes.shape), take.reshape(b, k)
 
     @torch.inference_mode()
     def predict(self, inputs: dict[str, torch.Tensor], modality: str, num_samples: int = 1,
@@ -555,7 +554,7 @@ class SharedCrossModalModel(nn.Module):
         batch = {k: torch.from_numpy(np.ascontiguousarray(v)).unsqueeze(0) for k, v in inputs.as_dict().items()}
         samples, modes, probs = self.predict_modes(batch, modality, num_samples, num_modes, generator, latent_scale,
                                                    mode_samples)
-        samples, modes, handed_off = self.apply_handoff(batch, modality, samples, modes)
+        modes, handed_off = self.apply_handoff(batch, modality, modes)
         return samples[0], modes[0], None if probs is None else probs[0], handed_off[0]
 
 

@@ -211,28 +211,27 @@ def handoff_model_and_batch():
     return model, batch
 
 
-def test_handoff_puts_the_top_mode_on_the_adaptive_filter_and_moves_samples_and_modes_with_it():
-    """Pedestrians handed off (threshold inf): the most probable mode is ``kalman_cv_adaptive``,
-    every sample and mode moves by the same offsets and the probabilities stay; the car is
-    untouched, and ``predict`` / ``predict_modes`` (the raw model) ignore the handoff."""
+def test_handoff_replaces_the_top_mode_with_the_adaptive_filter_and_keeps_the_rest():
+    """Pedestrians handed off (threshold inf): the most probable mode is ``kalman_cv_adaptive``;
+    the other modes, the samples and the probabilities stay; the car is untouched, and ``predict`` /
+    ``predict_modes`` (the raw model) ignore the handoff."""
     model, batch = handoff_model_and_batch()
     gen = lambda: torch.Generator().manual_seed(3)  # noqa: E731
     s0, m0, p0 = model.predict_modes(batch, "bev", 8, 3, gen())
     model.handoff = Handoff.from_classes({"pedestrian": math.inf})
-    s1, m1, handed_off = model.apply_handoff(batch, "bev", *model.predict_modes(batch, "bev", 8, 3, gen())[:2])
-    p1 = model.predict_modes(batch, "bev", 8, 3, gen())[2]
-    np.testing.assert_array_equal(handed_off, [[True, False, False]])
+    s1, m1, p1 = model.predict_modes(batch, "bev", 8, 3, gen())
+    np.testing.assert_array_equal(s1, s0)
+    np.testing.assert_array_equal(m1, m0)
+    np.testing.assert_array_equal(p1, p0)
+    handed, which = model.apply_handoff(batch, "bev", m0)
+    np.testing.assert_array_equal(which, [[True, False, False]])
     noise = load_kalman_noise()
     want = kalman_cv_forecast(batch["bev_past_m"][0, :1].numpy(), batch["past_valid"][0, :1].numpy(),
                               np.array([3]), INPUTS.dt_s, 10, noise.kalman_cv, adaptive_floor_m=ADAPTIVE_MEAS_FLOOR_M)
-    np.testing.assert_allclose(m1[0, 0, 0], want[0, 0], atol=1e-4)
-    np.testing.assert_allclose(model.predict(batch, "bev", 1)[0][0, 0, 0].numpy(), s0[0, 0, 0], atol=1e-5)
-    shift = m1[0, 0, 0] - m0[0, 0, 0]
-    np.testing.assert_allclose(s1[0, 0] - s0[0, 0], np.broadcast_to(shift, s0[0, 0].shape), atol=1e-4)
-    np.testing.assert_allclose(m1[0, 0] - m0[0, 0], np.broadcast_to(shift, m0[0, 0].shape), atol=1e-4)
-    np.testing.assert_allclose(p1, p0, atol=1e-5)
-    np.testing.assert_allclose(s1[0, 1], s0[0, 1], atol=1e-6)
-    assert np.abs(shift).max() > 1e-3  # the model's own top mode was not the filter's
+    np.testing.assert_allclose(handed[0, 0, 0], want[0, 0], atol=1e-4)
+    assert np.abs(m0[0, 0, 0] - want[0, 0]).max() > 1e-3  # the model's own top mode was not the filter's
+    np.testing.assert_array_equal(handed[0, 0, 1:], m0[0, 0, 1:])
+    np.testing.assert_array_equal(handed[0, 1:], m0[0, 1:])
 
 
 def test_handoff_survives_the_checkpoint():
