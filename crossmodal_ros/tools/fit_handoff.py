@@ -8,7 +8,10 @@ The model runs once per split without a handoff (``predict_modes``: its top mode
 ``kalman_cv_adaptive`` path (what the model then publishes, ``SharedCrossModalModel.apply_handoff``).
 Per class every pair (short tracks handed off or not) x (noise threshold in :data:`GRID_M`) is
 scored by the class's mean top-mode FDE over 1, 2, 3 and 4 s; the fit takes the pair with the
-lowest mean of the splits' scores (ties: no short-track handoff, then the smaller threshold).
+lowest mean of the splits' scores (ties: no short-track handoff, then the smaller threshold), and
+keeps it only if its gain is outside the noise: the 95 % bootstrap interval of the paired
+difference (all splits' agents of the class, resampling recordings by name, so one scene at two
+noise levels is one unit) must lie below zero. Otherwise the class gets no handoff.
 With two splits it also cross-fits (fit on one, score on the other), so that a reader sees whether
 the settings carry over. Writes ``OUT.json`` / ``OUT.md`` (tables) and ``OUT.png`` (score against
 threshold per class and split); ``--write`` saves the checkpoint with the fitted entry.
@@ -51,6 +54,7 @@ def collect(model, data_dir: str, batch_size: int = 8, max_batches: int = 0, see
     from crossmodal_ros.data.dataset import TrajectoryDataset, collate_samples
     from crossmodal_ros.metrics.displacement import displacement_errors
     from crossmodal_ros.metrics.evaluation import eval_mask
+    from crossmodal_ros.tools.evaluate import IndexedDataset
 
     data = TrajectoryDataset(data_dir)
     dt_s, steps = data.inputs_config.dt_s, data.inputs_config.predicted_steps
@@ -58,8 +62,8 @@ def collect(model, data_dir: str, batch_size: int = 8, max_batches: int = 0, see
     saved, model.handoff = model.handoff, None
     generator = torch.Generator().manual_seed(seed)
     every = Handoff(np.full(len(AGENT_CLASSES), math.inf), np.ones(len(AGENT_CLASSES), bool))
-    out: dict[str, list] = {"class_id": [], "meas_std_m": [], "short": [], "top": [], "handed": []}
-    loader = DataLoader(data, batch_size=batch_size, shuffle=False, collate_fn=collate_samples)
+    out: dict[str, list] = {"class_id": [], "recording": [], "meas_std_m": [], "short": [], "top": [], "handed": []}
+    loader = DataLoader(IndexedDataset(data), batch_size=batch_size, shuffle=False, collate_fn=collate_samples)
     total = min(len(loader), max_batches) if max_batches else len(loader)
     try:
         for j, batch in enumerate(tqdm(loader, total=total, desc=Path(data_dir).name, unit="batch")):
@@ -78,6 +82,8 @@ def collect(model, data_dir: str, batch_size: int = 8, max_batches: int = 0, see
             top = modes[mask][:, 0].astype(np.float64)
             _, kcv = kinematic_handoff(past, valid, cls, dt_s, steps, meas_std, accel_psd, every)
             ids = class_rows(cls)
+            index = batch["sample_index"].numpy()[np.nonzero(mask)[0]]
+            out["recording"].append(np.array([str(data.samples[int(i)]["bag"]) for i in index]))
             out["class_id"].append(cls)
             out["meas_std_m"].append(history_meas_std_m(past, valid, dt_s, accel_psd[ids], meas_std[ids]))
             out["short"].append(observed_triples(valid).sum(axis=1) < ADAPTIVE_MIN_TRIPLES)
@@ -104,10 +110,28 @@ def objective(rows: dict, class_id: int, short_tracks: bool, threshold_m: float)
     return float(np.where(take[:, None], rows["handed"], rows["top"])[sel].mean())
 
 
-def fit(splits: dict[str, dict], grid: tuple[float, ...] = GRID_M) -> tuple[Handoff, dict]:
+def gain_interval(splits: dict[str, dict], class_id: int, short_tracks: bool, threshold_m: float,
+                  resamples: int = 9999) -> dict:
+    """The paired difference (handed off minus the model, FDE averaged over the horizons) over the
+    class's agents of every split, with its bootstrap interval over recordings (by name)."""
+    from crossmodal_ros.tools.compare import paired_difference
+
+    diffs, recs = [], []
+    for rows in splits.values():
+        sel = rows["class_id"] == class_id
+        take = taken(rows, class_id, short_tracks, threshold_m)
+        diffs.append(np.where(take, rows["handed"].mean(1) - rows["top"].mean(1), 0.0)[sel])
+        recs.append(rows["recording"][sel])
+    d, r = np.concatenate(diffs), np.concatenate(recs)
+    return paired_difference(d, np.zeros_like(d), r, resamples)
+
+
+def fit(splits: dict[str, dict], grid: tuple[float, ...] = GRID_M, require_interval: bool = True
+        ) -> tuple[Handoff, dict]:
     """Per class the (short tracks, threshold) pair minimising the mean over ``splits`` of
-    :func:`objective`. Returns ``(handoff, table {class: {"short": bool, split: [score per
-    grid], ...}})``; the table holds the row of the chosen ``short`` setting."""
+    :func:`objective`, kept when :func:`gain_interval` lies below zero (``require_interval``).
+    Returns ``(handoff, table {class: {"short": bool, "gain": interval dict, "kept": bool,
+    split: [score per grid], ...}})``; the table holds the row of the chosen ``short`` setting."""
     below, short, table = {}, {}, {}
     for name in FITTED_CLASSES:
         c = AGENT_CLASSES.index(name)
@@ -122,7 +146,13 @@ def fit(splits: dict[str, dict], grid: tuple[float, ...] = GRID_M) -> tuple[Hand
             if mean[i] < best[0] - 1e-12:
                 best = (float(mean[i]), with_short, float(grid[i]), per_split)
         _, short[name], below[name], per_split = best
-        table[name] = {"short": short[name], **per_split}
+        gain = None
+        if below[name] > 0 or short[name]:
+            gain = gain_interval(splits, c, short[name], below[name])
+            if require_interval and not (gain["ci_high"] is not None and gain["ci_high"] < 0):
+                below[name], short[name] = 0.0, False
+        table[name] = {"short": bool(best[1]), "best_m": float(best[2]), "gain": gain,
+                       "kept": bool(below[name] > 0 or short[name]), **per_split}
     return Handoff.from_classes(below, short), table
 
 
@@ -144,13 +174,15 @@ def score(rows: dict, handoff: Handoff) -> dict[str, dict]:
 
 def markdown(report: dict) -> str:
     lines = [f"# Kinematic handoff fit for `{report['checkpoint']}`", "",
-             "Objective: a class's mean top-mode FDE averaged over 1-4 s (m); fit = the threshold with the lowest "
-             "mean over the splits. `python -m crossmodal_ros.tools.fit_handoff`.", "",
+             "Objective: a class's mean top-mode FDE averaged over 1-4 s (m); fit = the setting with the lowest "
+             "mean over the splits, kept only if its gain's interval lies below zero. "
+             "`python -m crossmodal_ros.tools.fit_handoff`.", "",
              "| class | " + " | ".join(f"{t:g}" for t in report["grid_m"]) + " | fitted |",
              "|---|" + "---|" * (len(report["grid_m"]) + 1)]
+    skip = {"short", "best_m", "gain", "kept"}
     for name, per_split in report["objective"].items():
         for split, values in per_split.items():
-            if split == "short":
+            if split in skip:
                 continue
             label = f"{name}{' + short tracks' if per_split['short'] else ''} ({split})"
             lines.append(f"| {label} | " + " | ".join(f"{v:.3f}" for v in values)
@@ -165,6 +197,15 @@ def markdown(report: dict) -> str:
                 lines.append(f"| {split} | {name} | {r['agents']} | {r['handed_off']} | "
                              + " / ".join(f"{v:.3f}" for v in r["without"]) + " | "
                              + " / ".join(f"{v:.3f}" for v in r["with"]) + " |")
+    lines += ["", "Best setting per class and its gain over the model on all splits (mean FDE over 1-4 s, m; 95 % "
+              "bootstrap over recordings); kept only when the interval lies below zero:", "",
+              "| class | best setting | gain [95 %] | kept |", "|---|---|---|---|"]
+    for name, e in report["objective"].items():
+        g = e["gain"]
+        what = f"below {e['best_m']:g} m{', short tracks' if e['short'] else ''}"
+        gain = "-" if g is None else (f"{g['difference']:+.3f} [{g['ci_low']:+.3f}, {g['ci_high']:+.3f}]"
+                                      if g["ci_low"] is not None else f"{g['difference']:+.3f}")
+        lines.append(f"| {name} | {what if g is not None else 'none'} | {gain} | {'yes' if e['kept'] else 'no'} |")
     lines += ["", f"Fitted: {report['settings']}."]
     if "cross_settings" in report:
         lines += ["", "Cross-fit settings: " + " | ".join(f"from {s}: {t}" for s, t in report["cross_settings"].items())]
@@ -182,11 +223,12 @@ def plot(report: dict, path: Path) -> None:
     x = np.arange(len(report["grid_m"]))
     for ax, name in zip(np.atleast_1d(axes), names):
         for split, values in report["objective"][name].items():
-            if split != "short":
+            if split not in ("short", "best_m", "gain", "kept"):
                 ax.plot(x, values, marker="o", label=split)
-        ax.axvline(report["grid_m"].index(report["thresholds_m"][name]), color="k", ls=":", lw=1)
+        ax.axvline(report["grid_m"].index(report["objective"][name]["best_m"]), color="k", ls=":", lw=1)
         ax.set_xticks(x, [f"{t:g}" for t in report["grid_m"]], rotation=90, fontsize=7)
-        ax.set_title(name + (" + short tracks" if report["objective"][name]["short"] else ""))
+        e = report["objective"][name]
+        ax.set_title(name + (" + short tracks" if e["short"] else "") + ("" if e["kept"] else " (not kept)"), fontsize=9)
         ax.set_xlabel("threshold (m)")
     np.atleast_1d(axes)[0].set_ylabel("top-mode FDE, mean of 1-4 s (m)")
     np.atleast_1d(axes)[0].legend(fontsize=7)

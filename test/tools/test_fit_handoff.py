@@ -11,9 +11,10 @@ from crossmodal_ros.tools.fit_handoff import fit, objective, score
 CAR, PED = AGENT_CLASSES.index("car"), AGENT_CLASSES.index("pedestrian")
 
 
-def rows(class_id, meas_std_m, short, top, handed):
+def rows(class_id, meas_std_m, short, top, handed, recording=None):
     return {"class_id": np.array(class_id), "meas_std_m": np.array(meas_std_m, float), "short": np.array(short),
-            "top": np.array(top, float)[:, None].repeat(4, 1), "handed": np.array(handed, float)[:, None].repeat(4, 1)}
+            "top": np.array(top, float)[:, None].repeat(4, 1), "handed": np.array(handed, float)[:, None].repeat(4, 1),
+            "recording": np.array(recording or [f"r{i}" for i in range(len(class_id))])}
 
 
 # three pedestrians: clean (the filter wins), noisy (the model wins), short (the filter wins);
@@ -31,15 +32,29 @@ def test_objective_is_the_class_mean_with_the_handed_off_agents_replaced():
 
 
 def test_fit_takes_the_best_pair_per_class():
-    handoff, table = fit({"a": SPLIT}, grid=(0.0, 0.03, math.inf))
+    handoff, table = fit({"a": SPLIT}, grid=(0.0, 0.03, math.inf), require_interval=False)
     assert handoff.below_m[PED] == 0.03 and handoff.short_tracks[PED]
     assert handoff.below_m[CAR] == 0.0 and not handoff.short_tracks[CAR]
     assert table["pedestrian"]["short"] is True
 
 
 def test_score_reports_both_and_counts_the_handed_off():
-    handoff, _ = fit({"a": SPLIT}, grid=(0.0, 0.03, math.inf))
+    handoff, _ = fit({"a": SPLIT}, grid=(0.0, 0.03, math.inf), require_interval=False)
     got = score(SPLIT, handoff)
     assert got["pedestrian"]["handed_off"] == 2
     assert got["pedestrian"]["with"][0] == pytest.approx(2.5 / 3, abs=1e-4)
     assert got["all"]["without"][0] == pytest.approx(5.0 / 4)
+
+
+def test_a_gain_inside_the_noise_is_not_kept():
+    """Four recordings of one pedestrian each: the filter wins by 0.5 m on all four (kept), or on
+    two and loses by 0.4 m on the other two (a mean gain, but an interval across zero: dropped)."""
+    rec = ["a", "b", "c", "d"]
+    steady = rows([PED] * 4, [0.02] * 4, [False] * 4, top=[1.0] * 4, handed=[0.5, 0.5, 0.6, 0.4], recording=rec)
+    mixed = rows([PED] * 4, [0.02] * 4, [False] * 4, top=[1.0] * 4, handed=[0.3, 0.3, 1.4, 1.4], recording=rec)
+    kept, table = fit({"s": steady}, grid=(0.0, 0.03))
+    assert kept.below_m[PED] == 0.03 and table["pedestrian"]["kept"]
+    assert table["pedestrian"]["gain"]["ci_high"] < 0
+    dropped, table = fit({"m": mixed}, grid=(0.0, 0.03))
+    assert dropped.below_m[PED] == 0.0 and not table["pedestrian"]["kept"]
+    assert table["pedestrian"]["best_m"] == 0.03 and table["pedestrian"]["gain"]["difference"] < 0
