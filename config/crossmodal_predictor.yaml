@@ -44,3 +44,4 @@
     model:
       checkpoint: ""
       num_samples: 20
+      kinematic_handoff: true

@@ -9,13 +9,13 @@ models:
     card: crossmodal_tracks_env_v23.md
     variant: full
     config: config/train/tracks_env_v23_frozen.yaml
-    sha256: 61801bda02a5a3ed8d93d48ef6d95fab0641b23ddb0a853506e5e87dc16424fa
+    sha256: d12288575f170596532a4c6c7a954fc310db1c9ddd8816dc829e2d914d627b92
   crossmodal_tracks_v23:
     file: crossmodal_tracks_v23.pt
     card: crossmodal_tracks_v23.md
     variant: trajectory_only
     config: config/train/tracks_v23_scratch.yaml
-    sha256: 826a82e5e4c2282c740282cf7ea06aab686c516681cacade4cf7e0f4a659c1b7
+    sha256: 88418ec976e782a4430530ea66cf2899bee30ee62d93e44ee492570405d35eb7
   crossmodal_tracks_env:
     file: crossmodal_tracks_env.pt
     card: crossmodal_tracks_env.md

@@ -1,8 +1,8 @@
 """The kinematic handoff: agents the learned model serves worse than a filter get the filter's path.
 
 A learned model that adds a residual to a Kalman prior is far better than any filter for vehicles,
-and on the simulator's validation splits worse than the noise-adaptive Kalman filter for cyclists
-and for pedestrians seen for too short a time to estimate their noise
+and on the simulator's validation splits worse than the noise-adaptive Kalman filter for
+pedestrians seen for too short a time to estimate their noise or with very clean tracks
 (``docs/results/session14/selection_rule.md``, ``python -m crossmodal_ros.tools.fit_handoff``).
 The handoff keeps the model where it wins. Per class it has two settings:
 

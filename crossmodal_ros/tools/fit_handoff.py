@@ -287,7 +287,8 @@ def main(argv: list[str] | None = None) -> int:
     plot(report, out.with_suffix(".png"))
     LOG.info("handoff %s; wrote %s(.json, .md, .png)", report["settings"], out)
     if args.write:
-        ckpt[CHECKPOINT_KEY] = handoff_entry(handoff, f"{', '.join(args.data)}: mean top-mode FDE over 1-4 s")
+        ckpt[CHECKPOINT_KEY] = handoff_entry(handoff, f"{', '.join(args.data)}: mean top-mode FDE over 1-4 s, a class kept when "
+                                                        "its gain's 95 % interval over recordings is below zero")
         save_checkpoint(args.write, ckpt)
         LOG.info("wrote %s", args.write)
     return 0
