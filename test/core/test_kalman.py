@@ -201,3 +201,22 @@ def test_adaptive_cv_follows_a_clean_accelerating_track_more_closely():
     fixed, adaptive = (kalman_cv_forecast(past, np.ones((1, T_OBS), bool), np.array([0]), DT, STEPS, noise, floor_m)
                        for floor_m in (0.0, ADAPTIVE_MEAS_FLOOR_M))
     assert np.linalg.norm(adaptive[0, 0, -1] - end) < np.linalg.norm(fixed[0, 0, -1] - end) - 0.1
+
+
+def test_the_specialised_cv_filter_equals_the_generic_loop():
+    """Random tracks with gaps, single observations, empty agents and NaN positions: the same states
+    and last steps as ``filter_window`` with ``ConstantVelocityModel`` (to rounding)."""
+    from crossmodal_ros.core.kalman_cv import MODEL, filter_window_cv
+    from crossmodal_ros.core.kalman_filter import filter_window
+
+    rng = np.random.default_rng(1)
+    for trial in range(60):
+        a, t = int(rng.integers(1, 40)), int(rng.integers(1, 9))
+        xy = np.cumsum(rng.normal(size=(a, t, 2)) * rng.uniform(0.01, 3), axis=1)
+        valid = rng.random((a, t)) < rng.uniform(0.2, 1)
+        xy[rng.random((a, t)) < 0.05] = np.nan
+        r, q = rng.uniform(0.005, 0.5, a), rng.uniform(0.01, 5, a)
+        want, _, want_last = filter_window(MODEL, xy, valid, DT, r, q[:, None])
+        got, got_last = filter_window_cv(xy, valid, DT, r, q)
+        np.testing.assert_array_equal(got_last, want_last)
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
