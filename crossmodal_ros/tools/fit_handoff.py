@@ -28,10 +28,10 @@ from pathlib import Path
 
 import numpy as np
 
-from crossmodal_ros.core.handoff import CHECKPOINT_KEY, Handoff, handoff_entry
+from crossmodal_ros.core.handoff import CHECKPOINT_KEY, Handoff, handoff_entry, kinematic_handoff
 from crossmodal_ros.core.kalman_cv import ADAPTIVE_MIN_TRIPLES, history_meas_std_m
-from crossmodal_ros.core.second_differences import observed_triples
 from crossmodal_ros.core.kalman_noise import class_rows
+from crossmodal_ros.core.second_differences import observed_triples
 from crossmodal_ros.core.types import AGENT_CLASSES
 
 LOG = logging.getLogger("crossmodal_ros.tools.fit_handoff")
@@ -50,13 +50,14 @@ def collect(model, data_dir: str, batch_size: int = 8, max_batches: int = 0, see
     from torch.utils.data import DataLoader
     from tqdm import tqdm
 
-    from crossmodal_ros.core.handoff import kinematic_handoff
     from crossmodal_ros.data.dataset import TrajectoryDataset, collate_samples
+    from crossmodal_ros.inference.checkpoint import check_preprocessing
     from crossmodal_ros.metrics.displacement import displacement_errors
     from crossmodal_ros.metrics.evaluation import eval_mask
     from crossmodal_ros.tools.evaluate import IndexedDataset
 
     data = TrajectoryDataset(data_dir)
+    check_preprocessing(model.inputs_cfg, data.inputs_config)
     dt_s, steps = data.inputs_config.dt_s, data.inputs_config.predicted_steps
     meas_std, accel_psd = model.branches["bev"].kalman_noise
     saved, model.handoff = model.handoff, None

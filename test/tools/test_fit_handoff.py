@@ -58,3 +58,54 @@ def test_a_gain_inside_the_noise_is_not_kept():
     dropped, table = fit({"m": mixed}, grid=(0.0, 0.03))
     assert dropped.below_m[PED] == 0.0 and not table["pedestrian"]["kept"]
     assert table["pedestrian"]["best_m"] == 0.03 and table["pedestrian"]["gain"]["difference"] < 0
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    """Two copies of one tiny recording and two tiny checkpoints: one with a Kalman prior (the
+    handoff can run) and the plain ``TINY`` one (it cannot)."""
+    import dataclasses
+
+    import torch
+    from tiny_checkpoint import TINY, tiny_splits_and_checkpoint
+
+    from crossmodal_ros.core.model_inputs import InputsConfig
+    from crossmodal_ros.inference.checkpoint import make_checkpoint, save_checkpoint
+    from crossmodal_ros.networks.registry import build_model, resolve_model_config
+
+    root = tmp_path_factory.mktemp("handoff")
+    plain = tiny_splits_and_checkpoint(root, "val_a", "val_b", 8_000_130)
+    cfg = dataclasses.replace(TINY, prior="kalman_cv")
+    torch.manual_seed(0)
+    inputs = InputsConfig()
+    kalman = save_checkpoint(root / "k.pt", make_checkpoint(build_model(cfg, inputs), resolve_model_config(cfg, inputs),
+                                                           inputs))
+    return root, plain, kalman
+
+
+def test_the_command_writes_its_report_and_a_checkpoint_carrying_the_fit(tiny):
+    import json
+
+    from crossmodal_ros.core.handoff import handoff_from_checkpoint
+    from crossmodal_ros.inference.checkpoint import load_checkpoint
+    from crossmodal_ros.tools import fit_handoff
+
+    root, _, kalman = tiny
+    rc = fit_handoff.main(["--checkpoint", str(kalman), "--data", str(root / "val_a"), str(root / "val_b"),
+                           "--out", str(root / "fit"), "--write", str(root / "k_h.pt")])
+    assert rc == 0
+    report = json.loads((root / "fit.json").read_text())
+    assert set(report["objective"]) == {"car", "truck", "bus", "pedestrian", "cyclist"}
+    assert "cross" in report and (root / "fit.png").is_file() and (root / "fit.md").is_file()
+    written = load_checkpoint(root / "k_h.pt")
+    assert "val_a" in written["handoff"]["fitted_on"]
+    np.testing.assert_array_equal(handoff_from_checkpoint(written).below_m,
+                                  [report["thresholds_m"][n] for n in AGENT_CLASSES])
+
+
+def test_the_command_refuses_a_model_that_cannot_carry_a_handoff(tiny):
+    from crossmodal_ros.tools import fit_handoff
+
+    root, plain, _ = tiny
+    with pytest.raises(SystemExit, match="mode scorer and a Kalman prior"):
+        fit_handoff.main(["--checkpoint", str(plain), "--data", str(root / "val_a"), "--out", str(root / "x")])
