@@ -55,11 +55,14 @@ def _rows(cycles: list[CycleRecord]) -> dict[tuple[int, int], tuple[CycleRecord,
 
 
 def score_runs(runs: dict[str, list[CycleRecord]], truth, recording: str = "run", dt_s: float = 0.4, steps: int = 10,
-               k_modes: int = K_MODES, row_filter: RowFilter | None = None, view: str | None = None
-               ) -> tuple[dict, EvaluationRecords]:
+               k_modes: int = K_MODES, row_filter: RowFilter | None = None, view: str | None = None,
+               paths: dict | None = None) -> tuple[dict, EvaluationRecords]:
     """``runs``: method name -> its cycles (the first run's branches group the rows, or all rows go
     to one ``view`` when given). Returns ``(results, records)`` (see the module docstring);
-    ``records`` holds the per-agent rows."""
+    ``records`` holds the per-agent rows. ``paths``, when given, receives per view the rows'
+    ``stamp_ns``, ``track_id``, ``class_id``, the true future ``truth`` (A, steps, 2) and each
+    method's published most probable mode ``<method>`` (A, steps, 2), in the cycles' frame
+    (metres), so that a reader can see *how* a method is wrong, not only by how much."""
     names = list(runs)
     if not names:
         return {}, EvaluationRecords()
@@ -105,6 +108,10 @@ def score_runs(runs: dict[str, list[CycleRecord]], truth, recording: str = "run"
                 table.add(name, block, "minADE", a)
                 table.add(name, block, "minFDE", f)
             add_smoothness(table, name, "N=1", modes[:, 0])
+            if paths is not None:
+                paths.setdefault(branch, {"stamp_ns": table.meta_column("stamp_ns"),
+                                          "track_id": table.meta_column("track_id"),
+                                          "class_id": table.meta_column("class_id"), "truth": gt})[name] = modes[:, 0]
             score_modes(table, name, modes[:, :k_modes], probs[:, :k_modes], gt, dt_s, k_modes)
     results = results_from_errors(records)
     for (name, branch), counts in served.items():

@@ -79,7 +79,8 @@ def _cmd_av2_score(args) -> int:
                    f"(branches {sorted({c.branch for c in run.cycles})}); the '{name}' rows are that fallback, "
                    "not the model (a log without LiDAR sweeps runs motion_only)")
         LOG.warning("WARNING: %s", warning)
-    results_all, rec_all = score_runs(runs, truth, rec.name, dt_s, steps, view="bev")
+    paths: dict | None = {} if args.paths else None
+    results_all, rec_all = score_runs(runs, truth, rec.name, dt_s, steps, view="bev", paths=paths)
     results_moving, rec_moving = score_runs(runs, truth, rec.name, dt_s, steps, view="bev_moving",
                                             row_filter=moving_filter(truth, args.moving_min_m))
     results: dict = {"_meta": {"recording": str(rec), "moving_min_displacement_m": args.moving_min_m,
@@ -97,6 +98,8 @@ def _cmd_av2_score(args) -> int:
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)
     Path(args.json).write_text(json.dumps(results, indent=2, default=str))
     np.savez_compressed(Path(args.json).with_suffix(".npz"), **records.to_npz_arrays())
+    if paths:
+        np.savez_compressed(args.paths, **{k: v for k, v in paths["bev"].items()})
     md = results_to_markdown({k: v for k, v in results.items() if not k.startswith("_")})
     if warning:
         md = f"**WARNING: {warning}**\n\n" + md
@@ -192,6 +195,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", required=True)
     s.add_argument("--plot", default=None, help="PNG of one cycle's predictions over the true tracks")
     s.add_argument("--plot-time-s", type=float, default=6.0)
+    s.add_argument("--paths", default=None,
+                   help="also write an .npz of every scored row's true future and each method's most probable "
+                        "mode (odom, metres; stamp_ns, track_id, class_id, truth, <method>)")
     s.set_defaults(func=_cmd_av2_score)
     e = sub.add_parser("eth-ucy", help="ETH/UCY files -> TrajectoryDataset")
     e.add_argument("--data-root", default=None, help="default $CROSSMODAL_DATA_DIR/eth_ucy")

@@ -25,3 +25,18 @@ def test_no_warning_when_scoring_constant_velocity_alone(tiny_bag, tmp_path):
     assert main(["av2-score", str(tiny_bag.parent), "--json", str(out)]) == 0
     res = json.loads(out.read_text())
     assert res["_meta"]["warning"] is None and "constant_velocity" in res and "model" not in res
+
+
+def test_paths_hold_the_scored_rows_truth_and_each_methods_top_mode(tiny_bag, tmp_path):
+    import numpy as np
+
+    out, paths = tmp_path / "p.json", tmp_path / "paths.npz"
+    assert main(["av2-score", str(tiny_bag.parent), "--checkpoint", "kalman_cv", "--json", str(out),
+                 "--paths", str(paths)]) == 0
+    res = json.loads(out.read_text())
+    with np.load(paths) as p:
+        n = res["model"]["N=1"]["bev"]["count"]
+        assert p["truth"].shape == (n, 10, 2) and p["model"].shape == p["constant_velocity"].shape == (n, 10, 2)
+        assert len(p["stamp_ns"]) == len(p["track_id"]) == len(p["class_id"]) == n
+        fde = np.linalg.norm(p["constant_velocity"][:, -1] - p["truth"][:, -1], axis=1).mean()
+    assert abs(fde - res["constant_velocity"]["N=1"]["bev"]["minFDE"]["4s"]) < 1e-9  # the same rows
