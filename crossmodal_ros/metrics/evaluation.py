@@ -241,7 +241,10 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
 
     ``latent_scale`` multiplies the model's latent draws, ``mode_temperature`` calibrates its
     mode probabilities and ``mode_samples`` (0 = the largest N) sets the draws its modes come
-    from, as the node's ``model.latent_scale`` / ``model.mode_temperature`` / ``model.mode_samples`` do."""
+    from, as the node's ``model.latent_scale`` / ``model.mode_temperature`` / ``model.mode_samples`` do.
+    A model with a mode scorer is scored as the node publishes it: one ``predict_modes`` call per
+    batch (its samples are the ``N=n`` blocks, z = 0 first) and its kinematic handoff, if any, on
+    the modes (``apply_handoff``)."""
     generator = torch.Generator().manual_seed(seed)
     if baselines is None:
         baselines = {CONSTANT_VELOCITY: constant_velocity_method(dt_s)} if with_constant_velocity else {}
@@ -293,9 +296,8 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
                 if bev and largest is not None:
                     # the node's modes: the model's own (z = 0 + scored clusters) when it has a
                     # mode-probability head, else the clustered samples
-                    if getattr(model, "has_mode_scorer", lambda _: False)(view):
-                        _, mode_traj, mode_probs = published if published is not None else model.predict_modes(
-                            batch, view, max(samples), k_modes, generator, latent_scale, mode_samples)
+                    if published is not None:
+                        _, mode_traj, mode_probs = published
                         mode_traj = mode_traj[mask.numpy()]
                         mode_probs = probabilities_from_mass(mode_probs[mask.numpy()], mode_temperature)
                     else:

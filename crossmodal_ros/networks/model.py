@@ -333,8 +333,8 @@ class SharedCrossModalModel(nn.Module):
             self.fuse = nn.Linear(cfg.cond_dim * len(self.modalities), cfg.cond_dim)
         else:
             self.fuse = None
-        #: The kinematic handoff (``core.handoff``) :meth:`predict_modes` applies; ``None``: off.
-        #: Set from a checkpoint by ``model_from_checkpoint``; test time only.
+        #: The kinematic handoff (``core.handoff``) :meth:`apply_handoff` applies to the published
+        #: modes; ``None``: off. Set from a checkpoint by ``model_from_checkpoint``; test time only.
         self.handoff: Handoff | None = None
 
     @property
