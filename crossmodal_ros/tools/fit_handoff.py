@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from crossmodal_ros.core.handoff import CHECKPOINT_KEY, Handoff, handoff_entry, kinematic_handoff
+from crossmodal_ros.core.handoff import CHECKPOINT_KEY, Handoff, handed_off, handoff_entry, kinematic_handoff
 from crossmodal_ros.core.kalman_cv import ADAPTIVE_MIN_TRIPLES, history_meas_std_m
 from crossmodal_ros.core.kalman_noise import class_rows
 from crossmodal_ros.core.second_differences import observed_triples
@@ -96,9 +96,11 @@ def collect(model, data_dir: str, batch_size: int = 8, max_batches: int = 0, see
 
 
 def taken(rows: dict, class_id: int, short_tracks: bool, threshold_m: float) -> np.ndarray:
-    """(A,) bool: the agents of ``class_id`` handed off by ``(short_tracks, threshold_m)``."""
-    return (rows["class_id"] == class_id) & ((rows["meas_std_m"] < threshold_m) | math.isinf(threshold_m)
-                                             | (rows["short"] & short_tracks))
+    """(A,) bool: the agents of ``class_id`` that ``(short_tracks, threshold_m)`` hands off (the
+    node's rule, ``core.handoff.handed_off``; every collected row has a valid step)."""
+    name = AGENT_CLASSES[class_id]
+    one = Handoff.from_classes({name: threshold_m}, {name: short_tracks})
+    return handed_off(rows["meas_std_m"], rows["short"], rows["class_id"], np.ones(len(rows["class_id"]), bool), one)
 
 
 def objective(rows: dict, class_id: int, short_tracks: bool, threshold_m: float) -> float:
