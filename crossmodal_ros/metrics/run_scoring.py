@@ -61,8 +61,9 @@ def score_runs(runs: dict[str, list[CycleRecord]], truth, recording: str = "run"
     to one ``view`` when given). Returns ``(results, records)`` (see the module docstring);
     ``records`` holds the per-agent rows. ``paths``, when given, receives per view the rows'
     ``stamp_ns``, ``track_id``, ``class_id``, the true future ``truth`` (A, steps, 2) and each
-    method's published most probable mode ``<method>`` (A, steps, 2), in the cycles' frame
-    (metres), so that a reader can see *how* a method is wrong, not only by how much."""
+    method's published most probable mode ``<method>`` (A, steps, 2) and, where the cycles carry
+    samples, its first sample ``<method>/sample0`` (a learned model's z = 0 prediction), in the
+    cycles' frame (metres), so that a reader can see *how* a method is wrong, not only by how much."""
     names = list(runs)
     if not names:
         return {}, EvaluationRecords()
@@ -99,9 +100,10 @@ def score_runs(runs: dict[str, list[CycleRecord]], truth, recording: str = "run"
             probs = _stack([_probabilities(c, k) for c, k in cyc])
             has_samples = all(c.samples is not None for c, _ in cyc)
             blocks = {"N=1": modes[:, :1]}  # the published most probable mode
+            samples = None
             if has_samples:
-                draws = _stack([np.asarray(c.samples[k], dtype=np.float64)[:, :steps] for c, k in cyc])
-                blocks[f"N={draws.shape[1]}"] = draws
+                samples = _stack([np.asarray(c.samples[k], dtype=np.float64)[:, :steps] for c, k in cyc])
+                blocks[f"N={samples.shape[1]}"] = samples
             for block, draws in blocks.items():
                 ade, fde = displacement_errors(draws, gt, dt_s)
                 a, f, _ = best_of_n(nan_safe(ade), fde)
@@ -109,9 +111,12 @@ def score_runs(runs: dict[str, list[CycleRecord]], truth, recording: str = "run"
                 table.add(name, block, "minFDE", f)
             add_smoothness(table, name, "N=1", modes[:, 0])
             if paths is not None:
-                paths.setdefault(branch, {"stamp_ns": table.meta_column("stamp_ns"),
-                                          "track_id": table.meta_column("track_id"),
-                                          "class_id": table.meta_column("class_id"), "truth": gt})[name] = modes[:, 0]
+                out = paths.setdefault(branch, {"stamp_ns": table.meta_column("stamp_ns"),
+                                                "track_id": table.meta_column("track_id"),
+                                                "class_id": table.meta_column("class_id"), "truth": gt})
+                out[name] = modes[:, 0]
+                if samples is not None:  # a learned model's first sample is its z = 0 prediction
+                    out[f"{name}/sample0"] = samples[:, 0]
             score_modes(table, name, modes[:, :k_modes], probs[:, :k_modes], gt, dt_s, k_modes)
     results = results_from_errors(records)
     for (name, branch), counts in served.items():

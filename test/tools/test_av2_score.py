@@ -38,5 +38,6 @@ def test_paths_hold_the_scored_rows_truth_and_each_methods_top_mode(tiny_bag, tm
         n = res["model"]["N=1"]["bev"]["count"]
         assert p["truth"].shape == (n, 10, 2) and p["model"].shape == p["constant_velocity"].shape == (n, 10, 2)
         assert len(p["stamp_ns"]) == len(p["track_id"]) == len(p["class_id"]) == n
+        assert "model/sample0" not in p.files  # a kinematic "model" publishes no samples
         fde = np.linalg.norm(p["constant_velocity"][:, -1] - p["truth"][:, -1], axis=1).mean()
     assert abs(fde - res["constant_velocity"]["N=1"]["bev"]["minFDE"]["4s"]) < 1e-9  # the same rows
