@@ -193,5 +193,7 @@ def kalman_cv_prior(past_xy: np.ndarray, past_valid: np.ndarray, class_ids: np.n
     if adaptive_floor_m > 0:
         meas_std = history_meas_std_m(past_xy, past_valid, dt_s, accel_psd, meas_std, adaptive_floor_m)
     state, last = filter_window_cv(past_xy, past_valid, dt_s, meas_std, accel_psd)
-    future = forecast(MODEL, state, last, np.asarray(past_xy).shape[1], dt_s, steps)[:, 0]
+    # constant velocity from each agent's last valid step (``forecast`` without its generic propagate)
+    ahead_s = (np.asarray(past_xy).shape[1] - 1 - last)[:, None] * dt_s + dt_s * np.arange(1, steps + 1)[None, :]
+    future = state[:, None, :2] + state[:, None, 2:4] * ahead_s[..., None]
     return np.nan_to_num(future), np.where((last >= 0)[:, None], np.nan_to_num(state[:, 2:4]), 0.0)
