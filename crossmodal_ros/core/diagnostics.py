@@ -38,17 +38,12 @@ def _input_level(name: str, state: str) -> int:
     return LEVEL_WARN if state in (STALE, DEGRADED) else LEVEL_ERROR
 
 
-def _kinematic_agents(result) -> int:
-    """Agents of the cycle the model did not serve (beyond ``predict.max_agents``, a switched-off
-    class, or seen once with a tracker velocity): ``core.every_object``."""
-    pred = getattr(result, "predictions", None)
-    mask = getattr(pred, "kinematic", None)
-    return int(sum(bool(x) for x in mask)) if mask is not None else 0
-
-
-def _handed_off_agents(result) -> int:
-    """Agents of the cycle whose top mode is the kinematic handoff's filter path (``core.handoff``)."""
-    mask = getattr(getattr(result, "predictions", None), "handed_off", None)
+def _marked_agents(result, field: str) -> int:
+    """Agents of the cycle whose ``Predictions.<field>`` mask is set: ``kinematic`` = not served by
+    the model (beyond ``predict.max_agents``, a switched-off class, or seen once with a tracker
+    velocity; ``core.every_object``), ``handed_off`` = top mode from the kinematic handoff
+    (``core.handoff``)."""
+    mask = getattr(getattr(result, "predictions", None), field, None)
     return int(sum(bool(x) for x in mask)) if mask is not None else 0
 
 
@@ -66,8 +61,8 @@ def cycle_statuses(result, problems: dict, cycles: int, overruns: int, model_nam
             # a status-only result (tracks overdue) repeats the last cycle's branch at a sensor stamp
             "status_only": str(result.note == "no tracks: status only").lower(),
             "agents": str(result.num_agents), "cycles": str(cycles), "overruns": str(overruns),
-            "kinematic_agents": str(_kinematic_agents(result)),
-            "handed_off_agents": str(_handed_off_agents(result)),
+            "kinematic_agents": str(_marked_agents(result, "kinematic")),
+            "handed_off_agents": str(_marked_agents(result, "handed_off")),
             **{f"stage_{k}_ms": f"{v:.2f}" for k, v in result.stage_ms.items()},
         },
     )]
