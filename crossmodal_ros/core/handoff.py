@@ -27,12 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from crossmodal_ros.core.kalman_cv import (
-    ADAPTIVE_MEAS_FLOOR_M,
-    ADAPTIVE_MIN_TRIPLES,
-    history_meas_std_m,
-    kalman_cv_prior,
-)
+from crossmodal_ros.core.kalman_cv import ADAPTIVE_MIN_TRIPLES, cv_paths, history_meas_std_m
 from crossmodal_ros.core.kalman_noise import class_rows
 from crossmodal_ros.core.second_differences import observed_triples
 from crossmodal_ros.core.types import AGENT_CLASSES
@@ -105,6 +100,24 @@ def handed_off(meas_std_m: np.ndarray, short: np.ndarray, class_ids: np.ndarray,
     return np.asarray(any_valid, bool) & take
 
 
+def track_noise(past_xy_m: np.ndarray, past_valid: np.ndarray, class_ids: np.ndarray, dt_s: float,
+                meas_std_by_class: np.ndarray, accel_psd_by_class: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """What the handoff decides on: each agent's measurement-noise estimate (A,) m (the adaptive
+    filter's, :func:`history_meas_std_m` with ``ADAPTIVE_MEAS_FLOOR_M``, capped at its class's value)
+    and whether its history is too short for one (A,) bool."""
+    rows = class_rows(class_ids)
+    estimate = history_meas_std_m(past_xy_m, past_valid, dt_s, accel_psd_by_class[rows], meas_std_by_class[rows])
+    return estimate, observed_triples(past_valid).sum(axis=1) < ADAPTIVE_MIN_TRIPLES
+
+
+def adaptive_paths(past_xy_m: np.ndarray, past_valid: np.ndarray, class_ids: np.ndarray, dt_s: float, steps: int,
+                   meas_std_m: np.ndarray, accel_psd_by_class: np.ndarray) -> np.ndarray:
+    """The ``kalman_cv_adaptive`` forecast (A, steps, 2) given the agents' noise estimates (A,) from
+    :func:`track_noise` (0 for agents without a valid step)."""
+    future, _, _ = cv_paths(past_xy_m, past_valid, dt_s, steps, meas_std_m, accel_psd_by_class[class_rows(class_ids)])
+    return np.nan_to_num(future)
+
+
 def kinematic_handoff(past_xy_m: np.ndarray, past_valid: np.ndarray, class_ids: np.ndarray, dt_s: float,
                       steps: int, meas_std_by_class: np.ndarray, accel_psd_by_class: np.ndarray,
                       handoff: Handoff) -> tuple[np.ndarray, np.ndarray]:
@@ -116,14 +129,11 @@ def kinematic_handoff(past_xy_m: np.ndarray, past_valid: np.ndarray, class_ids: 
     at (j + 1) ``dt_s`` after the window's last step. Only the taken agents are filtered."""
     past = np.asarray(past_xy_m, np.float64)
     valid = np.asarray(past_valid, bool)
-    rows = class_rows(class_ids)
-    take = np.zeros(len(rows), bool)
+    ids = np.asarray(class_ids)
+    take = np.zeros(len(ids), bool)
     if handoff.active:
-        estimate = history_meas_std_m(past, valid, dt_s, accel_psd_by_class[rows], meas_std_by_class[rows])
-        short = observed_triples(valid).sum(axis=1) < ADAPTIVE_MIN_TRIPLES
-        take = handed_off(estimate, short, class_ids, valid.any(axis=1), handoff)
+        estimate, short = track_noise(past, valid, ids, dt_s, meas_std_by_class, accel_psd_by_class)
+        take = handed_off(estimate, short, ids, valid.any(axis=1), handoff)
     if not take.any():
         return take, np.zeros((0, steps, 2))
-    future, _ = kalman_cv_prior(past[take], valid[take], np.asarray(class_ids)[take], dt_s, steps,
-                                meas_std_by_class, accel_psd_by_class, ADAPTIVE_MEAS_FLOOR_M)
-    return take, future
+    return take, adaptive_paths(past[take], valid[take], ids[take], dt_s, steps, estimate[take], accel_psd_by_class)

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from crossmodal_ros.core.kalman_filter import forecast
 from crossmodal_ros.core.kalman_noise import CvNoiseByClass, class_rows, noise_table
 from crossmodal_ros.core.second_differences import observed_triples, second_differences
 
@@ -156,6 +155,17 @@ def history_meas_std_m(past_xy: np.ndarray, past_valid: np.ndarray, dt_s: float,
     return np.where(count >= min_triples, estimate, cap)
 
 
+def cv_paths(past_xy: np.ndarray, past_valid: np.ndarray, dt_s: float, steps: int, meas_std: np.ndarray,
+             accel_psd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Filter each agent (:func:`filter_window_cv`, per-agent noise (A,)) and extrapolate at constant
+    velocity from its last valid step: ``(future (A, steps, 2), state (A, 4), last_valid_step (A,))``;
+    step j of the future is at ``(j + 1) dt_s`` after the window's last step; NaN for agents without a
+    valid step."""
+    state, last = filter_window_cv(past_xy, past_valid, dt_s, meas_std, accel_psd)
+    ahead_s = (np.asarray(past_xy).shape[1] - 1 - last)[:, None] * dt_s + dt_s * np.arange(1, steps + 1)[None, :]
+    return state[:, None, :2] + state[:, None, 2:4] * ahead_s[..., None], state, last
+
+
 def kalman_cv_forecast(past_xy: np.ndarray, past_valid: np.ndarray, class_ids: np.ndarray, dt_s: float,
                        steps: int, noise: CvNoiseByClass, adaptive_floor_m: float = 0.0) -> np.ndarray:
     """(A, 1, steps, 2) float32 forecast in the frame and unit of ``past_xy`` (A, T_obs, 2);
@@ -165,8 +175,8 @@ def kalman_cv_forecast(past_xy: np.ndarray, past_valid: np.ndarray, class_ids: n
     meas_std, params = noise_table(noise, class_ids)
     if adaptive_floor_m > 0:
         meas_std = history_meas_std_m(past_xy, past_valid, dt_s, params[:, 0], meas_std, adaptive_floor_m)
-    state, last = filter_window_cv(past_xy, past_valid, dt_s, meas_std, params[:, 0])
-    return forecast(MODEL, state, last, np.asarray(past_xy).shape[1], dt_s, steps).astype(np.float32)
+    future, _, _ = cv_paths(past_xy, past_valid, dt_s, steps, meas_std, params[:, 0])
+    return future[:, None].astype(np.float32)
 
 
 def kalman_cv_state(past_xy: np.ndarray, past_valid: np.ndarray, class_ids: np.ndarray, dt_s: float,
@@ -192,8 +202,5 @@ def kalman_cv_prior(past_xy: np.ndarray, past_valid: np.ndarray, class_ids: np.n
     meas_std, accel_psd = meas_std_by_class[ids], accel_psd_by_class[ids]
     if adaptive_floor_m > 0:
         meas_std = history_meas_std_m(past_xy, past_valid, dt_s, accel_psd, meas_std, adaptive_floor_m)
-    state, last = filter_window_cv(past_xy, past_valid, dt_s, meas_std, accel_psd)
-    # constant velocity from each agent's last valid step (``forecast`` without its generic propagate)
-    ahead_s = (np.asarray(past_xy).shape[1] - 1 - last)[:, None] * dt_s + dt_s * np.arange(1, steps + 1)[None, :]
-    future = state[:, None, :2] + state[:, None, 2:4] * ahead_s[..., None]
+    future, state, last = cv_paths(past_xy, past_valid, dt_s, steps, meas_std, accel_psd)
     return np.nan_to_num(future), np.where((last >= 0)[:, None], np.nan_to_num(state[:, 2:4]), 0.0)

@@ -28,10 +28,14 @@ from pathlib import Path
 
 import numpy as np
 
-from crossmodal_ros.core.handoff import CHECKPOINT_KEY, Handoff, handed_off, handoff_entry, kinematic_handoff
-from crossmodal_ros.core.kalman_cv import ADAPTIVE_MIN_TRIPLES, history_meas_std_m
-from crossmodal_ros.core.kalman_noise import class_rows
-from crossmodal_ros.core.second_differences import observed_triples
+from crossmodal_ros.core.handoff import (
+    CHECKPOINT_KEY,
+    Handoff,
+    adaptive_paths,
+    handed_off,
+    handoff_entry,
+    track_noise,
+)
 from crossmodal_ros.core.types import AGENT_CLASSES
 
 LOG = logging.getLogger("crossmodal_ros.tools.fit_handoff")
@@ -62,7 +66,6 @@ def collect(model, data_dir: str, batch_size: int = 8, max_batches: int = 0, see
     meas_std, accel_psd = model.branches["bev"].kalman_noise
     saved, model.handoff = model.handoff, None
     generator = torch.Generator().manual_seed(seed)
-    every = Handoff(np.full(len(AGENT_CLASSES), math.inf), np.ones(len(AGENT_CLASSES), bool))
     out: dict[str, list] = {"class_id": [], "recording": [], "meas_std_m": [], "short": [], "top": [], "handed": []}
     loader = DataLoader(IndexedDataset(data), batch_size=batch_size, shuffle=False, collate_fn=collate_samples)
     total = min(len(loader), max_batches) if max_batches else len(loader)
@@ -81,13 +84,13 @@ def collect(model, data_dir: str, batch_size: int = 8, max_batches: int = 0, see
             cls = batch["class_ids"][mask].numpy()
             gt = batch["bev_future_m"][mask].double().numpy()
             top = modes[mask][:, 0].astype(np.float64)
-            _, kcv = kinematic_handoff(past, valid, cls, dt_s, steps, meas_std, accel_psd, every)
-            ids = class_rows(cls)
+            estimate, short = track_noise(past, valid, cls, dt_s, meas_std, accel_psd)
+            kcv = adaptive_paths(past, valid, cls, dt_s, steps, estimate, accel_psd)
             index = batch["sample_index"].numpy()[np.nonzero(mask)[0]]
             out["recording"].append(np.array([str(data.samples[int(i)]["bag"]) for i in index]))
             out["class_id"].append(cls)
-            out["meas_std_m"].append(history_meas_std_m(past, valid, dt_s, accel_psd[ids], meas_std[ids]))
-            out["short"].append(observed_triples(valid).sum(axis=1) < ADAPTIVE_MIN_TRIPLES)
+            out["meas_std_m"].append(estimate)
+            out["short"].append(short)
             out["top"].append(displacement_errors(top[:, None], gt, dt_s)[1][:, 0])
             out["handed"].append(displacement_errors(kcv[:, None], gt, dt_s)[1][:, 0])
     finally:

@@ -99,7 +99,7 @@ def _cmd_av2_score(args) -> int:
     Path(args.json).write_text(json.dumps(results, indent=2, default=str))
     np.savez_compressed(Path(args.json).with_suffix(".npz"), **records.to_npz_arrays())
     if paths:
-        np.savez_compressed(args.paths, **{k: v for k, v in paths["bev"].items()})
+        np.savez_compressed(args.paths, **paths["bev"])
     md = results_to_markdown({k: v for k, v in results.items() if not k.startswith("_")})
     if warning:
         md = f"**WARNING: {warning}**\n\n" + md
