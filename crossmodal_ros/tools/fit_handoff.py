@@ -164,9 +164,8 @@ def fit(splits: dict[str, dict], grid: tuple[float, ...] = GRID_M, require_inter
 
 def score(rows: dict, handoff: Handoff) -> dict[str, dict]:
     """Per class (and "all") the mean top-mode FDE (4 horizons) without and with ``handoff``."""
-    take = np.zeros(len(rows["class_id"]), bool)
-    for c, name in enumerate(AGENT_CLASSES):
-        take |= taken(rows, c, bool(handoff.short_tracks[c]), float(handoff.below_m[c]))
+    take = handed_off(rows["meas_std_m"], rows["short"], rows["class_id"], np.ones(len(rows["class_id"]), bool),
+                      handoff)
     served = np.where(take[:, None], rows["handed"], rows["top"])
     out = {}
     for name in ("all",) + FITTED_CLASSES:
