@@ -80,6 +80,8 @@ class GenerationConfig:
     keep_bag: bool = False
     #: per-agent tracker noise multiplier range (``TrackerConfig.noise_scale_range``; 1, 1: corpus v2)
     tracker_noise_scale: tuple[float, float] = (1.0, 1.0)
+    #: the parked cars are tracked agents too (``Scenario(parked_agents=True)``; False: corpora v2, v3)
+    parked_agents: bool = False
 
 
 def recording_name(seed: int) -> str:
@@ -113,7 +115,7 @@ def generate_recording_samples(seed: int, out_dir: str | Path, gen: GenerationCo
     t_wall, t_cpu = time.perf_counter(), time.process_time()
     tracker = TrackerConfig(noise_scale_range=tuple(float(v) for v in gen.tracker_noise_scale))
     sc = Scenario(seed, layout=gen.layout, num_agents=gen.num_agents, beams=gen.beams, camera=gen.camera,
-                  tracker=tracker)
+                  tracker=tracker, parked_agents=gen.parked_agents)
     n_frames = max(1, int(round(gen.duration_s / FRAME_DT_S)))
     frames = []  # pass 1: traffic and tracker only (cheap); the sensors need to know which frames
     log = GroundTruthLog()

@@ -29,6 +29,7 @@ frames before it were rendered (``sim.generation`` renders only the frames a dat
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 from dataclasses import dataclass, field
@@ -41,6 +42,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from crossmodal_ros.core.geometry import se3_from_xyz_rpy, wrap_angle
 from crossmodal_ros.core.input_kinds import CAMERA, CAMERA_INFO, DEFAULT_TOPICS, LIDAR, MESSAGE_TYPE, ODOMETRY, SEMANTIC, TRACKS
 from crossmodal_ros.core.stamps import NS_PER_S
+from crossmodal_ros.core.types import CLASS_ID
 from crossmodal_ros.data import bag_messages as msgs
 from crossmodal_ros.sim.agents import Traffic
 from crossmodal_ros.sim.boxes import BoxSet
@@ -49,13 +51,16 @@ from crossmodal_ros.sim.lane_graph import write_lane_graph
 from crossmodal_ros.sim.lidar import Lidar
 from crossmodal_ros.data.sensor_rig import BASE_FRAME, CAMERA_FRAME, LIDAR_FRAME, ODOM_FRAME, SensorRig
 from crossmodal_ros.sim.tracker import Tracker, TrackerConfig, TrackerOutput
-from crossmodal_ros.sim.world import LAYOUTS, build_world
+from crossmodal_ros.sim.world import CAR, LAYOUTS, PARKED_SHARE, PARKED_SHARE_TRACKED, build_world
 
 LOG = logging.getLogger(__name__)
 
 #: 2.0: lane changes, occlusion in the tracker, turn indicators and brake lights (RGB only),
 #: per-frame sensor noise generators, lane_graph.json; the no-op random draw at spawn removed.
 SIM_VERSION = "2.1"  # 2.1: core.geometry.wrap_angle for every angle wrap (differences ~1e-16 from 2.0)
+#: Agent ids of the parked cars when they are tracked (``Scenario(parked_agents=True)``); the
+#: traffic's ids count up from 0 and stay far below.
+PARKED_AGENT_ID_BASE = 1_000_000
 EPOCH_NS = 1_700_000_000 * NS_PER_S
 FRAME_DT_S = 0.1
 FRAME_DT_NS = 100_000_000
@@ -108,11 +113,33 @@ class FrameState:
     sensors: dict = field(default_factory=dict)  # "lidar": (pts, inten, ring), "camera": (rgb, label, depth)
 
 
+def parked_car_states(world) -> dict[str, np.ndarray]:
+    """The parked cars on the verges as agents that never move, in ``Traffic.agent_states``' layout
+    (odom, box centre on the ground), with ids from ``PARKED_AGENT_ID_BASE``. Their static boxes in
+    ``world.static_boxes`` take the same ids as ``source_id``, so the tracker's occlusion test does
+    not let a parked car hide itself. Real trackers report parked cars (in the two Argoverse 2 logs
+    about half the vehicles never move); without them every tracked vehicle in the simulator
+    moves, and a stationary neighbour means a queue at a junction."""
+    boxes = world.static_boxes
+    rows = np.nonzero(boxes.label == CAR)[0]
+    ids = PARKED_AGENT_ID_BASE + np.arange(len(rows), dtype=np.int64)
+    source = boxes.source_id.copy()
+    source[rows] = ids
+    world.static_boxes = dataclasses.replace(boxes, source_id=source)
+    half = boxes.half_extent_m[rows]
+    zero = np.zeros(len(rows))
+    return {"agent_id": ids, "class_id": np.full(len(rows), CLASS_ID["car"], np.int64),
+            "x_m": boxes.centre_m[rows, 0].copy(), "y_m": boxes.centre_m[rows, 1].copy(),
+            "yaw_rad": wrap_angle(boxes.yaw_rad[rows]), "vx_mps": zero, "vy_mps": zero.copy(),
+            "length_m": 2.0 * half[:, 0], "width_m": 2.0 * half[:, 1], "height_m": 2.0 * half[:, 2]}
+
+
 class Scenario:
     """World + traffic + sensors of one seed, stepped frame by frame (10 Hz)."""
 
     def __init__(self, seed: int, layout: str | None = None, num_agents: int | None = None, beams: int = 32,
-                 camera: bool = True, rig: SensorRig | None = None, tracker: TrackerConfig | None = None):
+                 camera: bool = True, rig: SensorRig | None = None, tracker: TrackerConfig | None = None,
+                 parked_agents: bool = False):
         ss = np.random.SeedSequence(int(seed))
         g_world, g_traffic, _, _, g_track, g_misc, g_bright = (np.random.default_rng(s) for s in ss.spawn(len(STREAMS)))
         self.seed = int(seed)
@@ -120,7 +147,8 @@ class Scenario:
         total = int(num_agents) if num_agents is not None else int(g_misc.integers(24, 41))
         self.counts = agent_counts(total, g_misc)
         self.rig = (rig or SensorRig()).with_beams(beams)
-        self.world = build_world(self.layout, g_world)
+        self.world = build_world(self.layout, g_world, PARKED_SHARE_TRACKED if parked_agents else PARKED_SHARE)
+        self.parked = parked_car_states(self.world) if parked_agents else None
         self.traffic = Traffic(self.world, g_traffic, self.counts)
         self.lidar = Lidar(self.rig)
         self.camera = CameraRenderer(self.rig.camera()) if camera else None
@@ -150,6 +178,8 @@ class Scenario:
         yaw_rate = 0.0 if self._prev_yaw is None else float(wrap_angle(yaw - self._prev_yaw)) / FRAME_DT_S
         self._prev_yaw = yaw
         states = tr.agent_states()
+        if self.parked is not None:
+            states = {k: np.concatenate([v, self.parked[k]]) for k, v in states.items()}
         boxes = BoxSet.concat([self.world.static_boxes, tr.boxes()])
         if self.camera is not None:
             self.brightness = float(np.clip(self.brightness + self.rng_brightness.normal(0.0, 0.01), 0.8, 1.2))
@@ -259,7 +289,8 @@ def write_sidecars(out_dir: Path, sc: Scenario, gt: dict[str, np.ndarray], durat
         "version": SIM_VERSION, "seed": int(sc.seed), "layout": sc.layout, "duration_s": float(duration_s),
         "frames": n_frames, "frame_dt_s": FRAME_DT_S, "epoch_ns": EPOCH_NS, "agent_counts": sc.counts,
         "lanes_per_direction": sc.world.lanes_per_direction, "beams": int(sc.rig.lidar_beams),
-        "camera": sc.camera is not None, "topics": {t: TOPIC_TYPES[t] for t in topics}, **(extra or {}),
+        "camera": sc.camera is not None, "parked_agents": len(sc.parked["agent_id"]) if sc.parked is not None else 0,
+        "topics": {t: TOPIC_TYPES[t] for t in topics}, **(extra or {}),
     }, indent=2))
     lg_path = write_lane_graph(sc.world, out_dir / "lane_graph.json")
     return RecordingPaths(out_dir=out_dir, bag_path=out_dir / "bag", ground_truth_path=gt_path,
@@ -286,14 +317,16 @@ class BagSink:
 
 
 def generate_recording(out_dir: Path, seed: int, duration_s: float, storage: str = "mcap", layout: str | None = None,
-                       num_agents: int | None = None, beams: int = 32, camera: bool = True) -> RecordingPaths:
-    """Simulate ``duration_s`` seconds of scenario ``seed`` and write it under ``out_dir``."""
+                       num_agents: int | None = None, beams: int = 32, camera: bool = True,
+                       parked_agents: bool = False) -> RecordingPaths:
+    """Simulate ``duration_s`` seconds of scenario ``seed`` and write it under ``out_dir``
+    (``parked_agents``: the parked cars are tracked agents too)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     bag_path = out_dir / "bag"
     if bag_path.exists():
         raise FileExistsError(f"{bag_path} exists; choose an empty output directory")
-    sc = Scenario(seed, layout=layout, num_agents=num_agents, beams=beams, camera=camera)
+    sc = Scenario(seed, layout=layout, num_agents=num_agents, beams=beams, camera=camera, parked_agents=parked_agents)
     n_frames = max(1, int(round(duration_s / FRAME_DT_S)))
     LOG.info("scenario seed=%d layout=%s counts=%s frames=%d", seed, sc.layout, sc.counts, n_frames)
     log = GroundTruthLog()

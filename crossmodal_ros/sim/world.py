@@ -198,8 +198,15 @@ def _band_polygon(path: Path, left_m: float, right_m: float) -> np.ndarray:
 CURB_RADIUS_M = 5.0
 
 
-def build_world(layout: str, rng: np.random.Generator) -> World:
-    """Build the static world for ``layout`` from ``rng`` (deterministic)."""
+#: Share of the verge slots that hold a parked car (the rest: trees, then poles); more with
+#: ``build_world(parked_share=PARKED_SHARE_TRACKED)``, the worlds whose parked cars are tracked.
+PARKED_SHARE = 0.35
+PARKED_SHARE_TRACKED = 0.7
+
+
+def build_world(layout: str, rng: np.random.Generator, parked_share: float = PARKED_SHARE) -> World:
+    """Build the static world for ``layout`` from ``rng`` (deterministic); ``parked_share`` of the
+    verge slots get a parked car."""
     if layout not in LAYOUTS:
         raise ValueError(f"unknown layout {layout!r}; choose from {LAYOUTS}")
     n = int(rng.choice([1, 2], p=[0.4, 0.6]))
@@ -215,7 +222,7 @@ def build_world(layout: str, rng: np.random.Generator) -> World:
     else:
         _road_walkways(walk, roads[0].centre, rng)
     raster = _ground_raster(roads, walk.crosswalks, n, J, rng)
-    boxes = _static_boxes(roads, raster, rng, hw, SIDEWALK_WIDTH_M, junction)
+    boxes = _static_boxes(roads, raster, rng, hw, SIDEWALK_WIDTH_M, junction, parked_share)
     return World(
         layout=layout, lanes_per_direction=n, lanes=lanes, walk_edges=walk.edges,
         walk_node_edges=walk.node_edges(), walk_node_exit=np.array(walk.node_exit, bool),
@@ -484,8 +491,10 @@ def _paint_ground(raster: GroundRaster, roads: list[_Road], crosswalks: list[Cro
 
 
 def _static_boxes(roads: list[_Road], raster: GroundRaster, rng: np.random.Generator, hw: float, sw: float,
-                  junction: bool) -> BoxSet:
+                  junction: bool, parked_share: float = PARKED_SHARE) -> BoxSet:
     centres, yaws, halves, labels, colours, refl = [], [], [], [], [], []
+    # trees keep their share of the slots that are not parked cars (0.65 exactly by default)
+    tree_below = 0.65 if parked_share == PARKED_SHARE else parked_share + 0.3 / 0.65 * (1.0 - parked_share)
 
     def footprint_free(cx, cy, yaw, hl, hwid, pad=0.5) -> bool:
         u = np.linspace(-hl - pad, hl + pad, 7)
@@ -543,13 +552,13 @@ def _static_boxes(roads: list[_Road], raster: GroundRaster, rng: np.random.Gener
                 (p,), (h,) = c.at([s])
                 nrm = np.array([-np.sin(h), np.cos(h)])
                 u = rng.random()
-                if u < 0.35:
+                if u < parked_share:
                     q = p + side * (hw + sw + 1.4) * nrm
                     if footprint_free(q[0], q[1], h, 2.3, 0.95, pad=0.2) and not overlaps(q[0], q[1], 2.5):
                         rgb = tuple(rng.uniform(30, 220, size=3))
                         add(q[0], q[1], 0.75, h, 2.3, 0.95, 0.75, CAR, rgb, 0.8, 2.5)
                     s += float(rng.uniform(5.5, 9.0))
-                elif u < 0.65:
+                elif u < tree_below:
                     q = p + side * (hw + sw + 1.6) * nrm
                     if footprint_free(q[0], q[1], h, 1.6, 1.6, pad=0.1) and not overlaps(q[0], q[1], 1.8):
                         add(q[0], q[1], 1.5, h, 0.2, 0.2, 1.5, VEGETATION, (90, 70, 50), 0.4, 0.3)

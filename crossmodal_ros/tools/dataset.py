@@ -76,6 +76,8 @@ def main(argv=None) -> int:
     g.add_argument("--tracker-noise-scale", type=float, nargs=2, default=(1.0, 1.0), metavar=("LOW", "HIGH"),
                    help="per-agent multiplier of the tracker's position/heading noise, log-uniform in "
                         "[LOW, HIGH] (default 1 1: the corpus-v2 tracker, 0.15 m)")
+    g.add_argument("--parked-agents", action="store_true",
+                   help="publish the parked cars as tracked agents too (as real trackers do; off: corpora v2, v3)")
     g.add_argument("--stride-s", type=float, default=0.4, help="time between extracted windows (s)")
     g.add_argument("--config", help="YAML InputsConfig")
     g.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key")
@@ -102,7 +104,8 @@ def main(argv=None) -> int:
             config = _config(args)
             gen = GenerationConfig(duration_s=args.duration_s, num_agents=args.agents, stride_s=args.stride_s,
                                    shard_size=args.shard_size, keep_bag=args.keep_bags,
-                                   tracker_noise_scale=tuple(args.tracker_noise_scale))
+                                   tracker_noise_scale=tuple(args.tracker_noise_scale),
+                                   parked_agents=args.parked_agents)
             seeds = split_seeds(args.split, args.recordings, args.seed_base)
             desc = generate_split(args.split, seeds, args.out, gen, config,
                                   tuple(m for m in args.modalities.split(",") if m), workers=args.workers,

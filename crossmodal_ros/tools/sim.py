@@ -32,6 +32,7 @@ def main(argv=None) -> int:
     ap.add_argument("--agents", type=int, default=None, help="number of agents (default: random 24-40)")
     ap.add_argument("--beams", type=int, choices=(32, 64), default=32)
     ap.add_argument("--no-camera", action="store_true", help="skip the camera topics")
+    ap.add_argument("--parked-agents", action="store_true", help="publish the parked cars as tracked agents too")
     ap.add_argument("--suite", type=int, default=None, help="write N recordings into OUT/<split>/<NNN>/")
     ap.add_argument("--split", choices=tuple(SPLIT_SEED_BASE), default="train")
     ap.add_argument("--preview", action="store_true", help="write preview PNGs of the scenario into OUT")
@@ -50,7 +51,8 @@ def main(argv=None) -> int:
     if a.preview:
         from crossmodal_ros.sim.preview import write_previews
         from crossmodal_ros.sim.recording import Scenario
-        sc = Scenario(a.seed, layout=a.layout, num_agents=a.agents, beams=a.beams, camera=not a.no_camera)
+        sc = Scenario(a.seed, layout=a.layout, num_agents=a.agents, beams=a.beams, camera=not a.no_camera,
+                      parked_agents=a.parked_agents)
         for p in write_previews(sc, a.out):
             print(p)
         return 0
@@ -60,11 +62,12 @@ def main(argv=None) -> int:
         for i in tqdm(range(a.suite), desc=f"sim {a.split}"):
             generate_recording(a.out / a.split / f"{i:03d}", seed=suite_seed(a.split, i), duration_s=a.duration_s,
                                storage=a.storage, layout=a.layout, num_agents=a.agents, beams=a.beams,
-                               camera=not a.no_camera)
+                               camera=not a.no_camera, parked_agents=a.parked_agents)
         print(a.out / a.split)
         return 0
     paths = generate_recording(a.out, seed=a.seed, duration_s=a.duration_s, storage=a.storage, layout=a.layout,
-                               num_agents=a.agents, beams=a.beams, camera=not a.no_camera)
+                               num_agents=a.agents, beams=a.beams, camera=not a.no_camera,
+                               parked_agents=a.parked_agents)
     print(paths.bag_path)
     return 0
 
