@@ -296,7 +296,7 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
                 if bev and largest is not None:
                     # the node's modes: the model's own (z = 0 + scored clusters) when it has a
                     # mode-probability head, else the clustered samples
-                    if published is not None:
+                    if published is not None and published[2] is not None:  # None: too few samples to score
                         _, mode_traj, mode_probs = published
                         mode_traj = mode_traj[mask.numpy()]
                         mode_probs = probabilities_from_mass(mode_probs[mask.numpy()], mode_temperature)
