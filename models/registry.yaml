@@ -1,9 +1,21 @@
 # Shipped checkpoints. The node loads `default` when model.checkpoint is empty and serves the
 # motion_only branch with `motion_only` (a registry model or a baseline name) when
 # model.motion_only is empty.
-default: crossmodal_tracks_env_v23
-motion_only: crossmodal_tracks_v23
+default: crossmodal_tracks_env_v4
+motion_only: crossmodal_tracks_v4
 models:
+  crossmodal_tracks_env_v4:
+    file: crossmodal_tracks_env_v4.pt
+    card: crossmodal_tracks_env_v4.md
+    variant: full
+    config: config/train/tracks_env_v4_frozen.yaml
+    sha256: 7e1525604e7d97646aac09cf23236f7900484e25262e558f7f282cbd15c8b634
+  crossmodal_tracks_v4:
+    file: crossmodal_tracks_v4.pt
+    card: crossmodal_tracks_v4.md
+    variant: trajectory_only
+    config: config/train/tracks_v4_finetune.yaml
+    sha256: b86d1bbdf69445dba88c5c2a14bc1b5558db568d9cc9e296dd66020156f5af06
   crossmodal_tracks_env_v23:
     file: crossmodal_tracks_env_v23.pt
     card: crossmodal_tracks_env_v23.md

@@ -81,9 +81,13 @@ def plot(files: dict, path: Path, far_m: float) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(files), figsize=(5.0 * len(files), 3.4), squeeze=False)
+    cols = min(2, len(files))
+    rows = -(-len(files) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(5.0 * cols, 3.4 * rows), squeeze=False)
     bins = np.linspace(-8, 8, 65)
-    for ax, (f, per) in zip(axes[0], files.items()):
+    for ax in axes.flat[len(files):]:
+        ax.set_visible(False)
+    for ax, (f, per) in zip(axes.flat, files.items()):
         for name, r in per.items():
             if name in KINEMATIC or name.startswith("kalman") or "/" in name:
                 continue  # the learned top modes against the truth; the kinematic paths stay in the table
@@ -93,7 +97,8 @@ def plot(files: dict, path: Path, far_m: float) -> None:
         ax.set_xlabel("sideways offset at the horizon (m, + left)")
         ax.set_title(f, fontsize=9)
         ax.legend(fontsize=7)
-    axes[0][0].set_ylabel("rows")
+    for row in axes:
+        row[0].set_ylabel("rows")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
