@@ -99,7 +99,8 @@ def test_npz_round_trip_and_adding_a_method_to_an_earlier_evaluation():
     np.testing.assert_allclose(results["constant_velocity"]["N=1"]["bev"]["minFDE"]["4s"], 0.25, atol=1e-5)
 
 
-def test_latent_scale_zero_scores_every_sample_as_the_z0_prediction():
+def _tiny_scorer_model():
+    """A small untrained full model with a mode scorer and one synthetic window for it."""
     from crossmodal_ros.core.model_inputs import InputsConfig
     from crossmodal_ros.networks.config import ModelConfig
     from crossmodal_ros.networks.registry import build_model
@@ -111,6 +112,11 @@ def test_latent_scale_zero_scores_every_sample_as_the_z0_prediction():
                 encoder_hidden=(16,), decoder_hidden=(16,))
     model = build_model(ModelConfig(variant="full", mode_scorer=True, **tiny), inputs).eval()
     b = synthetic_batch(inputs, batch_size=1, num_agents=3)
+    return model, b
+
+
+def test_latent_scale_zero_scores_every_sample_as_the_z0_prediction():
+    model, b = _tiny_scorer_model()
     table = evaluate(model, [b], ("bev",), (1, 5), DT, "m", with_constant_velocity=False,
                      latent_scale=0.0).tables["bev"]
     assert len(table.column(("m", "N=1", "minFDE"))) > 0
@@ -120,16 +126,6 @@ def test_latent_scale_zero_scores_every_sample_as_the_z0_prediction():
 
 def test_a_mode_scorer_model_with_one_sample_is_scored_on_its_z0_mode():
     """N = 1 draws too few samples for the scorer: the K block is the z = 0 path with probability 1."""
-    from crossmodal_ros.core.model_inputs import InputsConfig
-    from crossmodal_ros.networks.config import ModelConfig
-    from crossmodal_ros.networks.registry import build_model
-    from crossmodal_ros.training.synthetic_batch import synthetic_batch
-
-    torch.manual_seed(0)
-    inputs = InputsConfig()
-    tiny = dict(cnn_channels=(4, 4, 8, 16), node_dim=16, gnn_dim=16, cond_dim=16, latent_dim=4,
-                encoder_hidden=(16,), decoder_hidden=(16,))
-    model = build_model(ModelConfig(variant="full", mode_scorer=True, **tiny), inputs).eval()
-    b = synthetic_batch(inputs, batch_size=1, num_agents=3)
+    model, b = _tiny_scorer_model()
     table = evaluate(model, [b], ("bev",), (1,), DT, "m", with_constant_velocity=False).tables["bev"]
     np.testing.assert_allclose(table.column(("m", "top", "minFDE")), table.column(("m", "N=1", "minFDE")), atol=1e-5)
