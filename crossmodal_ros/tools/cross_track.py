@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from crossmodal_ros.core.types import AGENT_CLASSES
-from crossmodal_ros.metrics.cross_track import along_cross_m, heading_change_deg
+from crossmodal_ros.metrics.cross_track import along_cross_m, heading_change_deg, track_axes
 
 LOG = logging.getLogger("crossmodal_ros.tools.cross_track")
 
@@ -39,7 +39,7 @@ def straight_rows(paths: dict, class_name: str, dt_s: float, min_speed_mps: floa
     velocity (``dt_s`` per step), whose true path ends within ``max_turn_deg`` of its heading."""
     cv, truth = paths[REFERENCE], paths["truth"]
     speed = np.linalg.norm(cv[:, 1] - cv[:, 0], axis=1) / dt_s
-    origin = cv[:, 0] - (cv[:, 1] - cv[:, 0])
+    origin, _, _ = track_axes(cv)
     moving = np.linalg.norm(truth[:, -1] - origin, axis=1) >= 1.0
     keep = (paths["class_id"] == AGENT_CLASSES.index(class_name)) & moving & (speed >= min_speed_mps)
     return keep & (heading_change_deg(truth, cv) < max_turn_deg)
