@@ -108,6 +108,8 @@ class LearnedPredictor:
                 traj_window = out
                 if mode_probs is not None:
                     scored = (mode_out, mode_probs)
+                else:  # too few samples to score: the modes are clustered from the raw samples below
+                    handed_off = None
             else:
                 cam = frontal_camera(window.camera, self.inputs.frontal)
                 xy, ok = frontal_xy_from_px(out, cam)

@@ -132,3 +132,18 @@ def test_the_handed_off_agents_are_marked_and_get_the_filter_path(tmp_path):
     np.testing.assert_array_equal(got.handed_off, [False, True])
     want = baseline_predictor("kalman_cv_adaptive", inputs.predicted_steps).step(window, "lidar")
     np.testing.assert_allclose(got.trajectories[1, 0], want.trajectories[1, 0], atol=1e-3)
+
+
+def test_with_one_sample_no_agent_is_marked_handed_off(tmp_path):
+    """``model.num_samples`` 1 leaves the scorer out: the published mode is the raw sample, so the
+    handoff (which acts on the scored modes) is not applied and nothing may be counted as handed off."""
+    from crossmodal_ros.core.handoff import Handoff, handoff_entry
+    from crossmodal_ros.inference.learned_predictor import warm_up_window
+
+    tracks = _checkpoint(tmp_path / "tracks.pt", "trajectory_only", "tiny-tracks", mode_scorer=True,
+                         prior="kalman_cv")
+    ckpt = torch.load(tracks, weights_only=True)
+    ckpt["handoff"] = handoff_entry(Handoff.from_classes({"pedestrian": float("inf")}), "test")
+    save_checkpoint(tracks, ckpt)
+    predictor, _, inputs = load_predictor(ModelSelectionConfig(checkpoint=str(tracks), num_samples=1))
+    assert predictor.step(warm_up_window(inputs), "lidar").handed_off is None
