@@ -257,9 +257,9 @@ def main(argv: list[str] | None = None) -> int:
     import torch
 
     from crossmodal_ros.inference.checkpoint import (
+        inference_settings_of,
         load_checkpoint,
         model_from_checkpoint,
-        resolve_inference,
         save_checkpoint,
     )
 
@@ -268,7 +268,7 @@ def main(argv: list[str] | None = None) -> int:
     model = model_from_checkpoint(ckpt)
     if not model.supports_handoff():
         raise SystemExit(f"{args.checkpoint}: the handoff needs a mode scorer and a Kalman prior; this model lacks one")
-    settings, _ = resolve_inference(ckpt, 0.0, 0.0, 0.0)
+    settings = inference_settings_of(ckpt)
     splits = {}
     for d in args.data:
         label = "/".join(Path(d).parts[-2:])
