@@ -82,6 +82,9 @@ class GenerationConfig:
     tracker_noise_scale: tuple[float, float] = (1.0, 1.0)
     #: the parked cars are tracked agents too (``Scenario(parked_agents=True)``; False: corpora v2, v3)
     parked_agents: bool = False
+    #: the parked cars stand in a parking lane at the kerb (``Scenario(kerb_parking=True)``;
+    #: False: on the verge beyond the sidewalk, corpora v2-v4)
+    kerb_parking: bool = False
 
 
 def recording_name(seed: int) -> str:
@@ -115,7 +118,7 @@ def generate_recording_samples(seed: int, out_dir: str | Path, gen: GenerationCo
     t_wall, t_cpu = time.perf_counter(), time.process_time()
     tracker = TrackerConfig(noise_scale_range=tuple(float(v) for v in gen.tracker_noise_scale))
     sc = Scenario(seed, layout=gen.layout, num_agents=gen.num_agents, beams=gen.beams, camera=gen.camera,
-                  tracker=tracker, parked_agents=gen.parked_agents)
+                  tracker=tracker, parked_agents=gen.parked_agents, kerb_parking=gen.kerb_parking)
     n_frames = max(1, int(round(gen.duration_s / FRAME_DT_S)))
     frames = []  # pass 1: traffic and tracker only (cheap); the sensors need to know which frames
     log = GroundTruthLog()

@@ -51,7 +51,8 @@ from crossmodal_ros.sim.lane_graph import write_lane_graph
 from crossmodal_ros.sim.lidar import Lidar
 from crossmodal_ros.data.sensor_rig import BASE_FRAME, CAMERA_FRAME, LIDAR_FRAME, ODOM_FRAME, SensorRig
 from crossmodal_ros.sim.tracker import Tracker, TrackerConfig, TrackerOutput
-from crossmodal_ros.sim.world import CAR, LAYOUTS, PARKED_SHARE, PARKED_SHARE_TRACKED, build_world
+from crossmodal_ros.sim.world import (CAR, LAYOUTS, PARKED_SHARE, PARKED_SHARE_TRACKED, PARKING_LANE_WIDTH_M,
+                                      build_world)
 
 LOG = logging.getLogger(__name__)
 
@@ -139,7 +140,7 @@ class Scenario:
 
     def __init__(self, seed: int, layout: str | None = None, num_agents: int | None = None, beams: int = 32,
                  camera: bool = True, rig: SensorRig | None = None, tracker: TrackerConfig | None = None,
-                 parked_agents: bool = False):
+                 parked_agents: bool = False, kerb_parking: bool = False):
         ss = np.random.SeedSequence(int(seed))
         g_world, g_traffic, _, _, g_track, g_misc, g_bright = (np.random.default_rng(s) for s in ss.spawn(len(STREAMS)))
         self.seed = int(seed)
@@ -147,7 +148,9 @@ class Scenario:
         total = int(num_agents) if num_agents is not None else int(g_misc.integers(24, 41))
         self.counts = agent_counts(total, g_misc)
         self.rig = (rig or SensorRig()).with_beams(beams)
-        self.world = build_world(self.layout, g_world, PARKED_SHARE_TRACKED if parked_agents else PARKED_SHARE)
+        self.kerb_parking = bool(kerb_parking)
+        self.world = build_world(self.layout, g_world, PARKED_SHARE_TRACKED if parked_agents else PARKED_SHARE,
+                                 PARKING_LANE_WIDTH_M if kerb_parking else 0.0)
         self.parked = parked_car_states(self.world) if parked_agents else None
         self.traffic = Traffic(self.world, g_traffic, self.counts)
         self.lidar = Lidar(self.rig)
@@ -290,6 +293,7 @@ def write_sidecars(out_dir: Path, sc: Scenario, gt: dict[str, np.ndarray], durat
         "frames": n_frames, "frame_dt_s": FRAME_DT_S, "epoch_ns": EPOCH_NS, "agent_counts": sc.counts,
         "lanes_per_direction": sc.world.lanes_per_direction, "beams": int(sc.rig.lidar_beams),
         "camera": sc.camera is not None, "parked_agents": len(sc.parked["agent_id"]) if sc.parked is not None else 0,
+        **({"parking_lane_m": PARKING_LANE_WIDTH_M} if sc.kerb_parking else {}),
         "topics": {t: TOPIC_TYPES[t] for t in topics}, **(extra or {}),
     }, indent=2))
     lg_path = write_lane_graph(sc.world, out_dir / "lane_graph.json")
@@ -318,15 +322,17 @@ class BagSink:
 
 def generate_recording(out_dir: Path, seed: int, duration_s: float, storage: str = "mcap", layout: str | None = None,
                        num_agents: int | None = None, beams: int = 32, camera: bool = True,
-                       parked_agents: bool = False) -> RecordingPaths:
+                       parked_agents: bool = False, kerb_parking: bool = False) -> RecordingPaths:
     """Simulate ``duration_s`` seconds of scenario ``seed`` and write it under ``out_dir``
-    (``parked_agents``: the parked cars are tracked agents too)."""
+    (``parked_agents``: the parked cars are tracked agents too; ``kerb_parking``: they stand in a
+    parking lane at the kerb)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     bag_path = out_dir / "bag"
     if bag_path.exists():
         raise FileExistsError(f"{bag_path} exists; choose an empty output directory")
-    sc = Scenario(seed, layout=layout, num_agents=num_agents, beams=beams, camera=camera, parked_agents=parked_agents)
+    sc = Scenario(seed, layout=layout, num_agents=num_agents, beams=beams, camera=camera, parked_agents=parked_agents,
+                  kerb_parking=kerb_parking)
     n_frames = max(1, int(round(duration_s / FRAME_DT_S)))
     LOG.info("scenario seed=%d layout=%s counts=%s frames=%d", seed, sc.layout, sc.counts, n_frames)
     log = GroundTruthLog()

@@ -202,15 +202,22 @@ CURB_RADIUS_M = 5.0
 #: ``build_world(parked_share=PARKED_SHARE_TRACKED)``, the worlds whose parked cars are tracked.
 PARKED_SHARE = 0.35
 PARKED_SHARE_TRACKED = 0.7
+#: Width of the kerbside parking lane of ``build_world(parking_lane_m=...)``: real parked cars
+#: stand here, beside the outer traffic lane (in the two Argoverse 2 logs the median stationary
+#: vehicle is 2.6-4.0 m from a lane centre), not beyond the sidewalk.
+PARKING_LANE_WIDTH_M = 2.2
 
 
-def build_world(layout: str, rng: np.random.Generator, parked_share: float = PARKED_SHARE) -> World:
+def build_world(layout: str, rng: np.random.Generator, parked_share: float = PARKED_SHARE,
+                parking_lane_m: float = 0.0) -> World:
     """Build the static world for ``layout`` from ``rng`` (deterministic); ``parked_share`` of the
-    verge slots get a parked car."""
+    parking slots get a parked car. ``parking_lane_m`` > 0: every road has a parking lane that
+    wide between its outer traffic lane and the kerb, and the parked cars stand in it (0: on the
+    verge beyond the sidewalk, the corpus v2-v4 worlds)."""
     if layout not in LAYOUTS:
         raise ValueError(f"unknown layout {layout!r}; choose from {LAYOUTS}")
     n = int(rng.choice([1, 2], p=[0.4, 0.6]))
-    hw = n * LANE_WIDTH_M
+    hw = n * LANE_WIDTH_M + parking_lane_m  # the carriageway's half width, kerb to centreline
     junction = layout in ("four_way", "t_junction")
     J = hw + CURB_RADIUS_M if junction else 0.0
     roads = _roads_for_layout(layout, rng, J)
@@ -221,8 +228,9 @@ def build_world(layout: str, rng: np.random.Generator, parked_share: float = PAR
         _junction_walkways(walk, roads, J)
     else:
         _road_walkways(walk, roads[0].centre, rng)
-    raster = _ground_raster(roads, walk.crosswalks, n, J, rng)
-    boxes = _static_boxes(roads, raster, rng, hw, SIDEWALK_WIDTH_M, junction, parked_share)
+    raster = _ground_raster(roads, walk.crosswalks, n, J, rng, parking_lane_m)
+    boxes = _static_boxes(roads, raster, rng, hw, SIDEWALK_WIDTH_M, junction, parked_share, parking_lane_m,
+                          walk.crosswalks)
     return World(
         layout=layout, lanes_per_direction=n, lanes=lanes, walk_edges=walk.edges,
         walk_node_edges=walk.node_edges(), walk_node_exit=np.array(walk.node_exit, bool),
@@ -383,9 +391,9 @@ def _road_walkways(walk: _WalkGraph, c: Path, rng: np.random.Generator) -> None:
 
 
 def _ground_raster(roads: list[_Road], crosswalks: list[Crosswalk], n: int, J: float,
-                   rng: np.random.Generator) -> GroundRaster:
+                   rng: np.random.Generator, parking_lane_m: float = 0.0) -> GroundRaster:
     """The labelled, coloured ground raster with its walkable mask."""
-    hw, sw = n * LANE_WIDTH_M, SIDEWALK_WIDTH_M
+    hw, sw = n * LANE_WIDTH_M + parking_lane_m, SIDEWALK_WIDTH_M
     all_pts = np.concatenate([r.centre.xy_m for r in roads], axis=0)
     margin = 45.0
     x0, y0 = all_pts.min(axis=0) - margin
@@ -491,7 +499,8 @@ def _paint_ground(raster: GroundRaster, roads: list[_Road], crosswalks: list[Cro
 
 
 def _static_boxes(roads: list[_Road], raster: GroundRaster, rng: np.random.Generator, hw: float, sw: float,
-                  junction: bool, parked_share: float = PARKED_SHARE) -> BoxSet:
+                  junction: bool, parked_share: float = PARKED_SHARE, parking_lane_m: float = 0.0,
+                  crosswalks: tuple[Crosswalk, ...] | list[Crosswalk] = ()) -> BoxSet:
     centres, yaws, halves, labels, colours, refl = [], [], [], [], [], []
     # trees keep their share of the slots that are not parked cars (0.65 exactly by default)
     tree_below = 0.65 if parked_share == PARKED_SHARE else parked_share + 0.3 / 0.65 * (1.0 - parked_share)
@@ -504,6 +513,16 @@ def _static_boxes(roads: list[_Road], raster: GroundRaster, rng: np.random.Gener
         pts = np.stack([cx + c * uu - s * vv, cy + s * uu + c * vv], axis=-1)
         lab = raster.label_at(pts)
         return bool(np.all(lab == TERRAIN))
+
+    def parking_free(cx, cy, yaw) -> bool:
+        """A parking-lane car: on the carriageway and clear of the zebras (pedestrians cross there)."""
+        c, s = np.cos(yaw), np.sin(yaw)
+        uu, vv = np.meshgrid(np.linspace(-2.3, 2.3, 7), np.linspace(-0.95, 0.95, 3))
+        pts = np.stack([cx + c * uu - s * vv, cy + s * uu + c * vv], axis=-1)
+        # a zebra's centre is on the centreline: keep 4.5 m along the road (half a zebra + half a car)
+        far = float(np.hypot(hw - parking_lane_m / 2.0, 4.5))
+        clear = all(np.hypot(cx - cw.centre_m[0], cy - cw.centre_m[1]) > far for cw in crosswalks)
+        return clear and bool(np.all(raster.label_at(pts) == ROAD))
 
     occupied: list[tuple[float, float, float]] = []
 
@@ -552,7 +571,14 @@ def _static_boxes(roads: list[_Road], raster: GroundRaster, rng: np.random.Gener
                 (p,), (h,) = c.at([s])
                 nrm = np.array([-np.sin(h), np.cos(h)])
                 u = rng.random()
-                if u < parked_share:
+                if u < parked_share and parking_lane_m > 0.0:
+                    q = p + side * (hw - parking_lane_m / 2.0) * nrm
+                    yaw = h if side < 0 else h + np.pi  # with the traffic of its side
+                    if parking_free(q[0], q[1], yaw) and not overlaps(q[0], q[1], 2.5):
+                        rgb = tuple(rng.uniform(30, 220, size=3))
+                        add(q[0], q[1], 0.75, yaw, 2.3, 0.95, 0.75, CAR, rgb, 0.8, 2.5)
+                    s += float(rng.uniform(5.5, 9.0))
+                elif u < parked_share:
                     q = p + side * (hw + sw + 1.4) * nrm
                     if footprint_free(q[0], q[1], h, 2.3, 0.95, pad=0.2) and not overlaps(q[0], q[1], 2.5):
                         rgb = tuple(rng.uniform(30, 220, size=3))

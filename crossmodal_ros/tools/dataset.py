@@ -78,6 +78,9 @@ def main(argv=None) -> int:
                         "[LOW, HIGH] (default 1 1: the corpus-v2 tracker, 0.15 m)")
     g.add_argument("--parked-agents", action="store_true",
                    help="publish the parked cars as tracked agents too (as real trackers do; off: corpora v2, v3)")
+    g.add_argument("--kerb-parking", action="store_true",
+                   help="roads get a parking lane at the kerb and the parked cars stand in it, beside the traffic "
+                        "(off: on the verge beyond the sidewalk, corpora v2-v4)")
     g.add_argument("--stride-s", type=float, default=0.4, help="time between extracted windows (s)")
     g.add_argument("--config", help="YAML InputsConfig")
     g.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key")
@@ -105,7 +108,7 @@ def main(argv=None) -> int:
             gen = GenerationConfig(duration_s=args.duration_s, num_agents=args.agents, stride_s=args.stride_s,
                                    shard_size=args.shard_size, keep_bag=args.keep_bags,
                                    tracker_noise_scale=tuple(args.tracker_noise_scale),
-                                   parked_agents=args.parked_agents)
+                                   parked_agents=args.parked_agents, kerb_parking=args.kerb_parking)
             seeds = split_seeds(args.split, args.recordings, args.seed_base)
             desc = generate_split(args.split, seeds, args.out, gen, config,
                                   tuple(m for m in args.modalities.split(",") if m), workers=args.workers,

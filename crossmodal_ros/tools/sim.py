@@ -33,6 +33,7 @@ def main(argv=None) -> int:
     ap.add_argument("--beams", type=int, choices=(32, 64), default=32)
     ap.add_argument("--no-camera", action="store_true", help="skip the camera topics")
     ap.add_argument("--parked-agents", action="store_true", help="publish the parked cars as tracked agents too")
+    ap.add_argument("--kerb-parking", action="store_true", help="park the parked cars in a parking lane at the kerb")
     ap.add_argument("--suite", type=int, default=None, help="write N recordings into OUT/<split>/<NNN>/")
     ap.add_argument("--split", choices=tuple(SPLIT_SEED_BASE), default="train")
     ap.add_argument("--preview", action="store_true", help="write preview PNGs of the scenario into OUT")
@@ -52,7 +53,7 @@ def main(argv=None) -> int:
         from crossmodal_ros.sim.preview import write_previews
         from crossmodal_ros.sim.recording import Scenario
         sc = Scenario(a.seed, layout=a.layout, num_agents=a.agents, beams=a.beams, camera=not a.no_camera,
-                      parked_agents=a.parked_agents)
+                      parked_agents=a.parked_agents, kerb_parking=a.kerb_parking)
         for p in write_previews(sc, a.out):
             print(p)
         return 0
@@ -62,12 +63,12 @@ def main(argv=None) -> int:
         for i in tqdm(range(a.suite), desc=f"sim {a.split}"):
             generate_recording(a.out / a.split / f"{i:03d}", seed=suite_seed(a.split, i), duration_s=a.duration_s,
                                storage=a.storage, layout=a.layout, num_agents=a.agents, beams=a.beams,
-                               camera=not a.no_camera, parked_agents=a.parked_agents)
+                               camera=not a.no_camera, parked_agents=a.parked_agents, kerb_parking=a.kerb_parking)
         print(a.out / a.split)
         return 0
     paths = generate_recording(a.out, seed=a.seed, duration_s=a.duration_s, storage=a.storage, layout=a.layout,
                                num_agents=a.agents, beams=a.beams, camera=not a.no_camera,
-                               parked_agents=a.parked_agents)
+                               parked_agents=a.parked_agents, kerb_parking=a.kerb_parking)
     print(paths.bag_path)
     return 0
 
