@@ -230,6 +230,8 @@ def generate_split(split: str, seeds: list[int], out_dir: str | Path, gen: Gener
 
 def _check_resumable(out_dir: Path, generation: dict) -> None:
     """Refuse to resume a dataset generated with other settings (the parts would mix)."""
+    import dataclasses
+
     desc_path = out_dir / "dataset.json"
     if not desc_path.exists():
         return
@@ -237,6 +239,10 @@ def _check_resumable(out_dir: Path, generation: dict) -> None:
     old = json.loads(desc_path.read_text()).get("generation")
     if old is None:
         raise ValueError(f"{out_dir} holds a dataset that was not generated; choose another --out")
+    if isinstance(old.get("config"), dict):
+        # a setting added after the split was generated has a default that generates as before
+        defaults = json.loads(json.dumps(dataclasses.asdict(GenerationConfig())))
+        old["config"] = {**{k: v for k, v in defaults.items() if k not in old["config"]}, **old["config"]}
     for key in ("split", "sim_version", "config", "inputs_config"):
         if old.get(key) != json.loads(json.dumps(generation[key])):  # tuples read back as lists
             raise ValueError(f"{out_dir} was generated with another {key} ({old.get(key)} != {generation[key]}); "

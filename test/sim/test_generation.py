@@ -98,6 +98,23 @@ def test_resume_with_other_settings_is_refused(tmp_path):
                        workers=1, progress=False)
 
 
+def test_a_split_from_before_a_new_setting_resumes(tmp_path):
+    """corpora v2-v4 were written before ``parked_agents`` / ``kerb_parking`` existed: a missing
+    setting reads as its default, which generates as before."""
+    gen = GenerationConfig(duration_s=6.4, num_agents=6, camera=False)
+    generate_split("val", [8_000_104], tmp_path, gen, workers=1, progress=False)
+    desc_path = tmp_path / "dataset.json"
+    desc = json.loads(desc_path.read_text())
+    for key in ("parked_agents", "kerb_parking"):
+        del desc["generation"]["config"][key]
+    desc_path.write_text(json.dumps(desc))
+    out = generate_split("val", [8_000_104, 8_000_105], tmp_path, gen, workers=1, progress=False)
+    assert out["totals"]["bags"] == 2
+    with pytest.raises(ValueError, match="config"):  # but not when the split was made with it on
+        generate_split("val", [8_000_104], tmp_path, GenerationConfig(duration_s=6.4, num_agents=6, camera=False,
+                                                                      kerb_parking=True), workers=1, progress=False)
+
+
 def test_cli_generate_records_the_tracker_noise_scale(tmp_path):
     import json
 
