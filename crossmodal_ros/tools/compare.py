@@ -1,6 +1,6 @@
 """Paired comparison of two evaluations with a recording-level bootstrap: ``crossmodal-compare A.json B.json``.
 
-    crossmodal-compare A.json B.json [--metric minFDE --horizon 4s --by class]
+    crossmodal-compare A.json B.json [--metric minFDE --horizon 4s --by class] [--unit recording|track]
                        [--method-a M --method-b M] [--block-a N=1 --block-b N=1] [--json OUT --markdown OUT]
 
 Reads the per-agent errors saved beside each JSON (same path, ``.npz``: written by
@@ -8,7 +8,10 @@ Reads the per-agent errors saved beside each JSON (same path, ``.npz``: written 
 with those of method B in B.json by (recording, stamp, track id), and reports the mean of A - B
 over the paired agents with a 95 % interval from ``scipy.stats.bootstrap`` (BCa) that resamples
 whole recordings (windows of one recording overlap in time and share agents, so agents are
-not independent). Negative = A has the smaller error. ``A.json`` may equal ``B.json`` to compare
+not independent). With ``--unit track`` it resamples whole tracks instead (every window of one
+agent together): for a real log, which is one recording, that is the interval there is, and it is
+narrower than a recording-level one would be, since the agents of one log share its streets and
+its traffic. Negative = A has the smaller error. ``A.json`` may equal ``B.json`` to compare
 two methods of one evaluation.
 
 Metrics: ``minADE``, ``minFDE`` (block ``N=<n>``, default ``N=1``; or ``K=6``), ``MR`` and
@@ -36,6 +39,7 @@ from crossmodal_ros.metrics.history_jitter import bin_names, history_jitter_m, j
 
 BASELINE_NAMES = (*BASELINE_PREDICTORS, "lane_following")
 K_ONLY = {"MR": "miss", "brier_minFDE": "brier_minFDE"}
+UNITS = ("recording", "track")
 
 
 def row_key(recording: str, stamp_ns: int, track_id: int) -> str:
@@ -58,7 +62,7 @@ def load_rows(json_path: str | Path, method: str, block: str, metric: str, view:
         stamp, track, cls = data[f"{view}/stamp_ns"], data[f"{view}/track_id"], data[f"{view}/class_id"]
         values = np.asarray(data[key], dtype=np.float64)
     keys = [row_key(r, s, t) for r, s, t in zip(rec, stamp, track)]
-    return {"keys": np.asarray(keys), "values": values, "class_id": cls, "recording": rec}
+    return {"keys": np.asarray(keys), "values": values, "class_id": cls, "recording": rec, "track_id": track}
 
 
 def methods_in(json_path: str | Path) -> list[str]:
@@ -115,9 +119,12 @@ def dataset_jitter(data_dir: str | Path) -> dict[str, float]:
 
 def compare(a_json: str, b_json: str, method_a: str, method_b: str, metric: str, horizon: str, block_a: str,
             block_b: str, view: str = "bev", by_class: bool = False, resamples: int = 9999, seed: int = 0,
-            jitter: dict[str, float] | None = None) -> dict:
+            jitter: dict[str, float] | None = None, unit: str = "recording") -> dict:
     """The comparison (see the module docstring) as a dict, one entry per group ("all", classes
-    with ``by_class``, bins of the observed-track jitter with ``jitter`` from ``dataset_jitter``)."""
+    with ``by_class``, bins of the observed-track jitter with ``jitter`` from ``dataset_jitter``);
+    ``unit``: what the bootstrap resamples, ``recording`` or ``track`` (a recording's track)."""
+    if unit not in UNITS:
+        raise ValueError(f"unknown bootstrap unit {unit!r}; choose from {UNITS}")
     h = [horizon_label(t) for t in HORIZONS_S].index(horizon)
     ra = load_rows(a_json, method_a, block_a, metric, view)
     rb = load_rows(b_json, method_b, block_b, metric, view)
@@ -127,6 +134,8 @@ def compare(a_json: str, b_json: str, method_a: str, method_b: str, metric: str,
     va, vb = ra["values"][ia], rb["values"][ib]
     va, vb = (va[:, h], vb[:, h]) if va.ndim == 2 else (va, vb)
     rec, cls = ra["recording"][ia], ra["class_id"][ia]
+    if unit == "track":
+        rec = np.char.add(np.char.add(rec, "|"), ra["track_id"][ia].astype(str))
     groups = {"all": np.ones(len(common), bool)}
     if by_class:
         groups.update({c: cls == i for i, c in enumerate(AGENT_CLASSES) if (cls == i).any()})
@@ -137,7 +146,7 @@ def compare(a_json: str, b_json: str, method_a: str, method_b: str, metric: str,
            "b": {"json": str(b_json), "method": method_b, "block": block_b},
            "metric": metric, "horizon": horizon, "view": view, "paired_agents": len(common),
            "unpaired": {"a": int(len(ra["keys"]) - len(common)), "b": int(len(rb["keys"]) - len(common))},
-           "bootstrap": {"unit": "recording", "method": "BCa", "resamples": resamples, "seed": seed}, "groups": {}}
+           "bootstrap": {"unit": unit, "method": "BCa", "resamples": resamples, "seed": seed}, "groups": {}}
     for g, m in groups.items():
         out["groups"][g] = paired_difference(va[m], vb[m], rec[m], resamples, seed)
     return out
@@ -146,9 +155,10 @@ def compare(a_json: str, b_json: str, method_a: str, method_b: str, metric: str,
 def to_markdown(result: dict) -> str:
     a, b = result["a"], result["b"]
     la, lb = f"{a['method']} {a['block']}", f"{b['method']} {b['block']}"
+    units = {"recording": "recordings", "track": "tracks"}[result["bootstrap"]["unit"]]
     lines = [(f"{result['metric']}@{result['horizon']} ({result['view']}), A = {la} ({a['json']}), "
-              f"B = {lb} ({b['json']}); 95 % interval: bootstrap over recordings"), "",
-             "| agents | A | B | A - B | 95 % interval | recordings | paired agents |", "|---|---|---|---|---|---|---|"]
+              f"B = {lb} ({b['json']}); 95 % interval: bootstrap over {units}"), "",
+             f"| agents | A | B | A - B | 95 % interval | {units} | paired agents |", "|---|---|---|---|---|---|---|"]
 
     def f(v, d=3):
         return "-" if v is None else f"{v:.{d}f}"
@@ -174,6 +184,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--block-a", default=None, help="N=<n> or K=6 (default N=1; K=6 for MR/brier)")
     p.add_argument("--block-b", default=None)
     p.add_argument("--view", default="bev")
+    p.add_argument("--unit", default="recording", choices=UNITS,
+                   help="what the bootstrap resamples: whole recordings (default) or whole tracks (one real log)")
     p.add_argument("--resamples", type=int, default=9999)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", default=None, help="write the comparison JSON here")
@@ -189,7 +201,8 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError("--by jitter needs --data (the dataset the evaluations ran on)")
         result = compare(args.a_json, args.b_json, method_a, method_b, args.metric, args.horizon,
                          args.block_a or default_block, args.block_b or default_block, args.view, args.by == "class",
-                         args.resamples, args.seed, dataset_jitter(args.data) if args.by == "jitter" else None)
+                         args.resamples, args.seed, dataset_jitter(args.data) if args.by == "jitter" else None,
+                         args.unit)
     except (FileNotFoundError, KeyError, ValueError) as err:
         print(f"crossmodal-compare: {err}", file=sys.stderr)
         return 2

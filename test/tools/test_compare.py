@@ -79,3 +79,24 @@ def test_groups_by_jitter_bin_split_the_paired_agents(tmp_path):
     clean, noisy = res["groups"]["jitter [0, 0.05) m"], res["groups"]["jitter >= 0.35 m"]
     assert clean["agents"] + noisy["agents"] == n and noisy["agents"] == (n + 2) // 3
     assert set(res["groups"]) == {"all", "jitter [0, 0.05) m", "jitter >= 0.35 m"}
+
+
+def test_one_log_gets_an_interval_over_its_tracks(tmp_path):
+    """A real log is one recording: no recording-level interval, but one over its tracks, and the
+    table counts tracks."""
+    rng = np.random.default_rng(3)
+    tracks = np.repeat(np.arange(40), 15)
+    b = 3.0 + np.repeat(rng.normal(0, 1.0, 40), 15) + rng.normal(0, 0.3, tracks.size)
+    a = b - 0.4 + np.repeat(rng.normal(0, 0.2, 40), 15)
+    rec, stamps = np.full(tracks.size, "log"), np.tile(np.arange(15), 40)
+    f = write_eval(tmp_path / "e.json", {"model": a, "constant_velocity": b}, rec, stamps, tracks,
+                   np.zeros(tracks.size, int))
+    by_rec = compare(str(f), str(f), "model", "constant_velocity", "minFDE", "4s", "N=1", "N=1", resamples=999)
+    assert by_rec["groups"]["all"]["ci_low"] is None
+    by_track = compare(str(f), str(f), "model", "constant_velocity", "minFDE", "4s", "N=1", "N=1", resamples=999,
+                       unit="track")
+    r = by_track["groups"]["all"]
+    assert r["recordings"] == 40 and r["ci_low"] < -0.4 < r["ci_high"] < 0
+    out = tmp_path / "cmp.md"
+    assert main([str(f), str(f), "--unit", "track", "--resamples", "999", "--markdown", str(out)]) == 0
+    assert "| tracks |" in out.read_text() and "bootstrap over tracks" in out.read_text()
