@@ -2,8 +2,14 @@
 # motion_only branch with `motion_only` (a registry model or a baseline name) when
 # model.motion_only is empty.
 default: crossmodal_tracks_env_v4
-motion_only: crossmodal_tracks_v4
+motion_only: crossmodal_tracks_v5
 models:
+  crossmodal_tracks_v5:
+    file: crossmodal_tracks_v5.pt
+    card: crossmodal_tracks_v5.md
+    variant: trajectory_only
+    config: config/train/tracks_v5_finetune.yaml
+    sha256: ec6fd59beacb67a426e186be4647eb52c53461390b9064a4bf211d89ba3f2d97
   crossmodal_tracks_env_v4:
     file: crossmodal_tracks_env_v4.pt
     card: crossmodal_tracks_env_v4.md
