@@ -571,18 +571,17 @@ def _static_boxes(roads: list[_Road], raster: GroundRaster, rng: np.random.Gener
                 (p,), (h,) = c.at([s])
                 nrm = np.array([-np.sin(h), np.cos(h)])
                 u = rng.random()
-                if u < parked_share and parking_lane_m > 0.0:
-                    q = p + side * (hw - parking_lane_m / 2.0) * nrm
-                    yaw = h if side < 0 else h + np.pi  # with the traffic of its side
-                    if parking_free(q[0], q[1], yaw) and not overlaps(q[0], q[1], 2.5):
+                if u < parked_share:
+                    if parking_lane_m > 0.0:
+                        q = p + side * (hw - parking_lane_m / 2.0) * nrm
+                        yaw = h if side < 0 else h + np.pi  # with the traffic of its side
+                        free = parking_free(q[0], q[1], yaw)
+                    else:
+                        q, yaw = p + side * (hw + sw + 1.4) * nrm, h
+                        free = footprint_free(q[0], q[1], h, 2.3, 0.95, pad=0.2)
+                    if free and not overlaps(q[0], q[1], 2.5):
                         rgb = tuple(rng.uniform(30, 220, size=3))
                         add(q[0], q[1], 0.75, yaw, 2.3, 0.95, 0.75, CAR, rgb, 0.8, 2.5)
-                    s += float(rng.uniform(5.5, 9.0))
-                elif u < parked_share:
-                    q = p + side * (hw + sw + 1.4) * nrm
-                    if footprint_free(q[0], q[1], h, 2.3, 0.95, pad=0.2) and not overlaps(q[0], q[1], 2.5):
-                        rgb = tuple(rng.uniform(30, 220, size=3))
-                        add(q[0], q[1], 0.75, h, 2.3, 0.95, 0.75, CAR, rgb, 0.8, 2.5)
                     s += float(rng.uniform(5.5, 9.0))
                 elif u < tree_below:
                     q = p + side * (hw + sw + 1.6) * nrm
