@@ -1,9 +1,15 @@
 # Shipped checkpoints. The node loads `default` when model.checkpoint is empty and serves the
 # motion_only branch with `motion_only` (a registry model or a baseline name) when
 # model.motion_only is empty.
-default: crossmodal_tracks_env_v4
+default: crossmodal_tracks_env_v5
 motion_only: crossmodal_tracks_v5
 models:
+  crossmodal_tracks_env_v5:
+    file: crossmodal_tracks_env_v5.pt
+    card: crossmodal_tracks_env_v5.md
+    variant: full
+    config: config/train/tracks_env_v5_frozen.yaml
+    sha256: 8cf3cb06822fa264dccf505ae753561f0a2592d5e7ef2617c6e1b22fba228cb0
   crossmodal_tracks_v5:
     file: crossmodal_tracks_v5.pt
     card: crossmodal_tracks_v5.md
