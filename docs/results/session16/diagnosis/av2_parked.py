@@ -1,0 +1,34 @@
+"""Diagnosis: where AV2's never-moving vehicles stand relative to the vehicle lanes (city frame)."""
+import glob, json, sys
+import numpy as np
+from crossmodal_ros.data.av2 import Poses, load_tracks, CLASS_ID
+for log in sys.argv[1:]:
+    d = f"../shared/data/av2/sensor_logs/{log}"
+    poses = Poses.load(f"{d}/city_SE3_egovehicle.feather")
+    tr = load_tracks(f"{d}/annotations.feather", poses, np.zeros(3))
+    m = json.load(open(glob.glob(f"{d}/map/log_map_archive_*.json")[0]))
+    cl, hwid = [], []
+    for s in m["lane_segments"].values():
+        if s["lane_type"] != "VEHICLE":
+            continue
+        L = np.array([[p["x"], p["y"]] for p in s["left_lane_boundary"]]); R = np.array([[p["x"], p["y"]] for p in s["right_lane_boundary"]])
+        n = max(len(L), len(R), 10); t = np.linspace(0, 1, n)
+        def rs(P):
+            c = np.r_[0, np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))]; c /= c[-1]
+            return np.stack([np.interp(t, c, P[:, 0]), np.interp(t, c, P[:, 1])], -1)
+        Lr, Rr = rs(L), rs(R)
+        cl.append((Lr + Rr) / 2); hwid.append(np.linalg.norm(Lr - Rr, axis=1) / 2)
+    C = np.concatenate(cl); H = np.concatenate(hwid)
+    veh = [CLASS_ID[c] for c in ("car", "truck", "bus") if c in CLASS_ID]
+    rows = []
+    for tid in np.unique(tr.track_id):
+        i = np.flatnonzero(tr.track_id == tid)
+        if tr.class_id[i[0]] not in veh: continue
+        xy = np.stack([tr.x_m[i], tr.y_m[i]], -1)
+        moved = np.linalg.norm(xy - xy[0], axis=1).max()
+        p = xy.mean(0); dd = np.linalg.norm(C - p, axis=1); j = dd.argmin()
+        rows.append((moved, dd[j], dd[j] - H[j], np.linalg.norm(p - poses.T_city_ego[:, :2, 3], axis=1).min()))
+    r = np.array(rows); st = r[r[:, 0] < 1.0]; mv = r[r[:, 0] >= 1.0]
+    print(log[:8], "vehicles", len(r), "never moving", len(st))
+    for name, a in (("stationary", st), ("moving", mv)):
+        print(f"  {name}: dist to lane centre m: p10/50/90 {np.percentile(a[:,1],[10,50,90]).round(2)}; beyond lane edge (m) p10/50/90 {np.percentile(a[:,2],[10,50,90]).round(2)}; inside a lane {np.mean(a[:,2]<0):.2f}; min dist to ego path p50 {np.median(a[:,3]):.1f}")
