@@ -32,3 +32,46 @@ for log in sys.argv[1:]:
     print(log[:8], "vehicles", len(r), "never moving", len(st))
     for name, a in (("stationary", st), ("moving", mv)):
         print(f"  {name}: dist to lane centre m: p10/50/90 {np.percentile(a[:,1],[10,50,90]).round(2)}; beyond lane edge (m) p10/50/90 {np.percentile(a[:,2],[10,50,90]).round(2)}; inside a lane {np.mean(a[:,2]<0):.2f}; min dist to ego path p50 {np.median(a[:,3]):.1f}")
+
+# The never-moving vehicles inside a lane polygon: how far inside the lane's right boundary they
+# stand, and how wide that lane is (session 16: a wide curb lane with the parked cars at its kerb).
+from matplotlib.path import Path as MPath
+
+
+def dist_to_polyline(p, P):
+    best = 1e9
+    for a, b in zip(P[:-1], P[1:]):
+        ab = b - a; t = np.clip(np.dot(p - a, ab) / max(np.dot(ab, ab), 1e-9), 0, 1)
+        best = min(best, np.linalg.norm(p - (a + t * ab)))
+    return best
+
+
+for log in sys.argv[1:]:
+    d = f"../shared/data/av2/sensor_logs/{log}"
+    poses = Poses.load(f"{d}/city_SE3_egovehicle.feather")
+    tr = load_tracks(f"{d}/annotations.feather", poses, np.zeros(3))
+    m = json.load(open(glob.glob(f"{d}/map/log_map_archive_*.json")[0]))
+    polys = []
+    for s in m["lane_segments"].values():
+        if s["lane_type"] != "VEHICLE":
+            continue
+        L = np.array([[p["x"], p["y"]] for p in s["left_lane_boundary"]]); R = np.array([[p["x"], p["y"]] for p in s["right_lane_boundary"]])
+        polys.append((MPath(np.concatenate([L, R[::-1]])), L, R, s))
+    out = []
+    for tid in np.unique(tr.track_id):
+        i = np.flatnonzero(tr.track_id == tid)
+        if tr.class_id[i[0]] not in (0, 1, 2):
+            continue
+        xy = np.stack([tr.x_m[i], tr.y_m[i]], -1)
+        if np.linalg.norm(xy - xy[0], axis=1).max() >= 1.0:
+            continue
+        p = xy.mean(0)
+        for P, L, R, s in polys:
+            if P.contains_point(p):
+                dr, dl = dist_to_polyline(p, R), dist_to_polyline(p, L)
+                out.append((dr, dr + dl, s["right_neighbor_id"] is None, s["is_intersection"]))
+                break
+    a = np.array(out, dtype=float)
+    print(log[:8], "in a lane:", len(a), "rightmost lane:", int(a[:, 2].sum()), "in an intersection:", int(a[:, 3].sum()),
+          "centre from the right boundary p10/50/90", np.percentile(a[:, 0], [10, 50, 90]).round(2),
+          "lane width p50", np.median(a[:, 1]).round(2))
