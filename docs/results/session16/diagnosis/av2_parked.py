@@ -75,3 +75,29 @@ for log in sys.argv[1:]:
     print(log[:8], "in a lane:", len(a), "rightmost lane:", int(a[:, 2].sum()), "in an intersection:", int(a[:, 3].sum()),
           "centre from the right boundary p10/50/90", np.percentile(a[:, 0], [10, 50, 90]).round(2),
           "lane width p50", np.median(a[:, 1]).round(2))
+
+# How far sideways (centre to centre) moving vehicles pass the never-moving ones: within 2 m along
+# the mover's heading, the mover faster than 2 m/s, the closest approach per (mover, parked) pair.
+for log in sys.argv[1:]:
+    d = f"../shared/data/av2/sensor_logs/{log}"
+    poses = Poses.load(f"{d}/city_SE3_egovehicle.feather")
+    tr = load_tracks(f"{d}/annotations.feather", poses, np.zeros(3))
+    ids = np.unique(tr.track_id[np.isin(tr.class_id, (0, 1, 2))])
+    disp = {i: np.hypot(np.ptp(tr.x_m[tr.track_id == i]), np.ptp(tr.y_m[tr.track_id == i])) for i in ids}
+    spos = np.array([[tr.x_m[tr.track_id == i].mean(), tr.y_m[tr.track_id == i].mean()] for i in ids if disp[i] < 1.0])
+    passes = []
+    for m in (i for i in ids if disp[i] >= 10.0):
+        r = np.flatnonzero(tr.track_id == m)
+        r = r[np.argsort(tr.stamp_ns[r])]
+        xy, yaw = np.stack([tr.x_m[r], tr.y_m[r]], -1), tr.yaw_rad[r]
+        speed = np.r_[0, np.hypot(*np.diff(xy, axis=0).T)] / 0.1
+        for q in spos:
+            rel = q - xy
+            lon = rel[:, 0] * np.cos(yaw) + rel[:, 1] * np.sin(yaw)
+            lat = -rel[:, 0] * np.sin(yaw) + rel[:, 1] * np.cos(yaw)
+            k = (np.abs(lon) < 2.0) & (speed > 2.0)
+            if k.any():
+                passes.append(np.abs(lat[k]).min())
+    p = np.array(passes)
+    p = p[p < 6.0]
+    print(log[:8], "passes within 6 m sideways:", len(p), "centre-to-centre p10/25/50/75", np.percentile(p, [10, 25, 50, 75]).round(2))
