@@ -505,24 +505,24 @@ def _static_boxes(roads: list[_Road], raster: GroundRaster, rng: np.random.Gener
     # trees keep their share of the slots that are not parked cars (0.65 exactly by default)
     tree_below = 0.65 if parked_share == PARKED_SHARE else parked_share + 0.3 / 0.65 * (1.0 - parked_share)
 
-    def footprint_free(cx, cy, yaw, hl, hwid, pad=0.5) -> bool:
+    def footprint_free(cx, cy, yaw, hl, hwid, pad=0.5, on=TERRAIN) -> bool:
+        """Every sample of the (padded) box footprint has the ground label ``on``."""
         u = np.linspace(-hl - pad, hl + pad, 7)
         v = np.linspace(-hwid - pad, hwid + pad, 5)
         uu, vv = np.meshgrid(u, v)
         c, s = np.cos(yaw), np.sin(yaw)
         pts = np.stack([cx + c * uu - s * vv, cy + s * uu + c * vv], axis=-1)
         lab = raster.label_at(pts)
-        return bool(np.all(lab == TERRAIN))
+        return bool(np.all(lab == on))
+
+    # a zebra's centre is on the centreline: a parking-lane car keeps 4.5 m from it along the road
+    # (half a zebra + half a car), pedestrians cross there
+    zebra_clear_m = float(np.hypot(hw - parking_lane_m / 2.0, 4.5))
 
     def parking_free(cx, cy, yaw) -> bool:
-        """A parking-lane car: on the carriageway and clear of the zebras (pedestrians cross there)."""
-        c, s = np.cos(yaw), np.sin(yaw)
-        uu, vv = np.meshgrid(np.linspace(-2.3, 2.3, 7), np.linspace(-0.95, 0.95, 3))
-        pts = np.stack([cx + c * uu - s * vv, cy + s * uu + c * vv], axis=-1)
-        # a zebra's centre is on the centreline: keep 4.5 m along the road (half a zebra + half a car)
-        far = float(np.hypot(hw - parking_lane_m / 2.0, 4.5))
-        clear = all(np.hypot(cx - cw.centre_m[0], cy - cw.centre_m[1]) > far for cw in crosswalks)
-        return clear and bool(np.all(raster.label_at(pts) == ROAD))
+        """A parking-lane car: on the carriageway and clear of the zebras."""
+        clear = all(np.hypot(cx - cw.centre_m[0], cy - cw.centre_m[1]) > zebra_clear_m for cw in crosswalks)
+        return clear and footprint_free(cx, cy, yaw, 2.3, 0.95, pad=0.0, on=ROAD)
 
     occupied: list[tuple[float, float, float]] = []
 
