@@ -25,6 +25,7 @@ Resuming: a recording whose part file exists is skipped.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import shutil
 import time
@@ -178,7 +179,6 @@ def generate_split(split: str, seeds: list[int], out_dir: str | Path, gen: Gener
     """Generate one recording per seed into ``out_dir`` (``workers`` processes), skipping seeds
     whose part file exists, and (re)write ``dataset.json`` after every finished recording.
     Returns the dataset description."""
-    import dataclasses
     import multiprocessing as mp
 
     config = config or InputsConfig()
@@ -230,8 +230,6 @@ def generate_split(split: str, seeds: list[int], out_dir: str | Path, gen: Gener
 
 def _check_resumable(out_dir: Path, generation: dict) -> None:
     """Refuse to resume a dataset generated with other settings (the parts would mix)."""
-    import dataclasses
-
     desc_path = out_dir / "dataset.json"
     if not desc_path.exists():
         return
