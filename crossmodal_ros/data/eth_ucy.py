@@ -34,6 +34,11 @@ from crossmodal_ros.core.types import CLASS_ID
 from crossmodal_ros.core.windows import nearest_neighbors
 
 SCENES = ("eth", "hotel", "univ", "zara1", "zara2")
+#: The recordings of each scene (file stems before ``_train`` / ``_val``), as the standard split names them.
+SCENE_RECORDINGS = {"eth": ("biwi_eth",), "hotel": ("biwi_hotel",), "univ": ("students001", "students003"),
+                    "zara1": ("crowds_zara01",), "zara2": ("crowds_zara02",)}
+#: ``--split`` name of :func:`heldout_files`.
+HELDOUT_SPLIT = "heldout"
 DT_S = 0.4
 FLOW_LABEL = "none:eth_ucy"
 
@@ -167,6 +172,25 @@ def split_files(root: str | Path, scene: str, split: str) -> list[Path]:
     if not files:
         raise FileNotFoundError(f"no ETH/UCY files in {d}")
     return files
+
+
+def heldout_files(root: str | Path, scene: str) -> list[Path]:
+    """The held-out scene of fold ``scene``: its own recordings' ``_train`` and ``_val`` parts, which
+    the other folds train and validate on (``<root>/<other>/{train,val}/<recording>_{train,val}.txt``).
+
+    Together they are the whole scene, the frames a fold's ``test`` folder holds (e.g. eth: 3666 +
+    1826 lines of ``biwi_eth``); windows do not cross from one part to the other. Fold ``scene``'s
+    own ``train`` and ``val`` never contain them, so its model has not seen them."""
+    root = Path(root)
+    out = []
+    for rec in SCENE_RECORDINGS[scene]:
+        for part in ("train", "val"):
+            found = sorted(root.glob(f"*/{part}/{rec}_{part}.txt"))
+            found = [f for f in found if f.parts[-3] != scene]
+            if not found:
+                raise FileNotFoundError(f"no {rec}_{part}.txt in any other fold's {part} folder under {root}")
+            out.append(found[0])
+    return out
 
 
 def folder_files(folder: str | Path) -> list[Path]:

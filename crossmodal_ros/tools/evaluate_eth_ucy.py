@@ -2,6 +2,10 @@
 
     python -m crossmodal_ros.tools.evaluate_eth_ucy --checkpoint C.pt --split val --json out.json
     python -m crossmodal_ros.tools.evaluate_eth_ucy --checkpoint C.pt --split-dir DIR --json out.json
+    python -m crossmodal_ros.tools.evaluate_eth_ucy --checkpoint models/eth_ucy_8_12_{scene}.pt --split heldout ...
+
+``--split heldout`` scores each fold on its own held-out scene: that scene's recordings, which
+only the *other* folds' ``train``/``val`` folders hold (``data.eth_ucy.heldout_files``).
 
 ``--checkpoint`` may contain ``{scene}`` (one model per leave-one-out fold: each scene's folder,
 or each ``--split-dir NAME=DIR``, is scored by the checkpoint of its name, e.g.
@@ -244,9 +248,11 @@ def plot_window(checkpoint: str, files: list[Path], out_png: str, obs: int, pred
 
 def main(argv: list[str] | None = None) -> int:
     from crossmodal_ros.data.eth_ucy import (
+        HELDOUT_SPLIT,
         SCENES,
         default_data_root,
         folder_files,
+        heldout_files,
         split_files,
     )
 
@@ -254,7 +260,8 @@ def main(argv: list[str] | None = None) -> int:
                                 description=__doc__.splitlines()[0])
     p.add_argument("--checkpoint", help="checkpoint (may contain {scene}); none = constant velocity only")
     p.add_argument("--data-root", default=None, help="ETH/UCY root (default $CROSSMODAL_DATA_DIR/eth_ucy)")
-    p.add_argument("--split", default="val", help="split folder of every scene (default val)")
+    p.add_argument("--split", default="val", help="split folder of every scene (default val); 'heldout' = each fold's own scene, "
+                                                      "from the other folds' folders (its whole recordings)")
     p.add_argument("--scenes", nargs="*", default=list(SCENES))
     p.add_argument("--split-dir", action="append", default=[],
                    help="score this folder of *.txt files instead (repeatable; name = folder name, or NAME=DIR)")
@@ -281,7 +288,8 @@ def main(argv: list[str] | None = None) -> int:
             sets[name or Path(d).name] = folder_files(d)
     else:
         root = Path(args.data_root) if args.data_root else default_data_root()
-        sets = {s: split_files(root, s, args.split) for s in args.scenes}
+        sets = {s: heldout_files(root, s) if args.split == HELDOUT_SPLIT else split_files(root, s, args.split)
+                for s in args.scenes}
     checkpoints: dict[str, str] = {}
     if args.checkpoint:
         from crossmodal_ros.inference.checkpoint import load_checkpoint

@@ -193,3 +193,34 @@ def test_scene_checkpoint_pattern_names_missing_fold(tmp_path):
     with pytest.raises(SystemExit, match="NAME=DIR"):
         ev.main(["--checkpoint", str(tmp_path / "m_{scene}.pt"), "--split-dir", str(folder),
                  "--json", str(tmp_path / "res.json")])
+
+
+def test_heldout_files_are_the_scene_own_recordings_from_other_folds(tmp_path):
+    """Fold univ's held-out scene = students001/003's ``_train`` and ``_val`` parts, found in another
+    fold's folders; the fold's own folders (which never hold them) are not searched."""
+    for fold in ("eth", "univ"):
+        for part in ("train", "val"):
+            for rec in ("students001", "students003", "biwi_hotel"):
+                if fold == "univ" and rec.startswith("students"):
+                    continue  # a fold never holds its own scene
+                write_file(tmp_path / fold / part / f"{rec}_{part}.txt", tiny_rows())
+    files = eth_ucy.heldout_files(tmp_path, "univ")
+    assert [(f.parts[-3], f.name) for f in files] == [
+        ("eth", "students001_train.txt"), ("eth", "students001_val.txt"),
+        ("eth", "students003_train.txt"), ("eth", "students003_val.txt")]
+
+
+def test_heldout_files_missing_part_names_it(tmp_path):
+    write_file(tmp_path / "hotel" / "train" / "biwi_eth_train.txt", tiny_rows())
+    with pytest.raises(FileNotFoundError, match="biwi_eth_val.txt"):
+        eth_ucy.heldout_files(tmp_path, "eth")
+
+
+@real
+def test_real_heldout_scene_is_the_whole_recording():
+    """eth's held-out scene: biwi_eth's two parts, 3666 + 1826 lines, none in fold eth's folders."""
+    files = eth_ucy.heldout_files(ETH, "eth")
+    assert [f.name for f in files] == ["biwi_eth_train.txt", "biwi_eth_val.txt"]
+    assert [len(eth_ucy.read_file(f)) for f in files] == [3666, 1826]
+    own = {f.name for part in ("train", "val") for f in (ETH / "eth" / part).glob("*.txt")}
+    assert not own & {f.name for f in files}
