@@ -113,14 +113,20 @@ def _sq_dist(X: np.ndarray, C: np.ndarray, xx: np.ndarray) -> np.ndarray:
     return np.maximum(d, 0.0)
 
 
-def _kmeans(X: np.ndarray, K: int, iterations: int) -> tuple[np.ndarray, np.ndarray]:
+def _kmeans(X: np.ndarray, K: int, iterations: int, fixed: np.ndarray | None = None
+            ) -> tuple[np.ndarray, np.ndarray]:
     """Batched Lloyd k-means from a deterministic farthest-point start. (A, N, D) ->
-    centres (A, K, D), assignment (A, N). A cluster that empties keeps its last centre."""
+    centres (A, K, D), assignment (A, N). A cluster that empties keeps its last centre.
+    ``fixed`` (A, D): centre 0 is this point and never moves (it is not one of the samples);
+    the other K - 1 start farthest-point from it and move as usual."""
     A, _, D = X.shape
     rows = np.arange(A)
-    first = np.argmin(((X - X.mean(axis=1, keepdims=True)) ** 2).sum(-1), axis=1)
     centres = np.empty((A, K, D))
-    centres[:, 0] = X[rows, first]
+    if fixed is None:
+        first = np.argmin(((X - X.mean(axis=1, keepdims=True)) ** 2).sum(-1), axis=1)
+        centres[:, 0] = X[rows, first]
+    else:
+        centres[:, 0] = fixed
     nearest = ((X - centres[:, :1]) ** 2).sum(-1)  # (A, N) squared distance to the nearest centre
     for k in range(1, K):
         pick = np.argmax(nearest, axis=1)
@@ -128,14 +134,47 @@ def _kmeans(X: np.ndarray, K: int, iterations: int) -> tuple[np.ndarray, np.ndar
         nearest = np.minimum(nearest, ((X - centres[:, k:k + 1]) ** 2).sum(-1))
     xx = (X * X).sum(-1)
     eye = np.eye(K)
+
+    def update(assign: np.ndarray, previous: np.ndarray) -> np.ndarray:
+        c = _means(X, assign, previous, eye)
+        if fixed is not None:
+            c[:, 0] = fixed
+        return c
+
     assign = np.argmin(_sq_dist(X, centres, xx), axis=2)
     for _ in range(iterations):
-        centres = _means(X, assign, centres, eye)
+        centres = update(assign, centres)
         new = np.argmin(_sq_dist(X, centres, xx), axis=2)
         if np.array_equal(new, assign):
             return centres, assign
         assign = new
-    return _means(X, assign, centres, eye), assign
+    return update(assign, centres), assign
+
+
+def centres_around(samples: np.ndarray, fixed: np.ndarray, num_centres: int,
+                   iterations: int = DEFAULT_ITERATIONS) -> np.ndarray:
+    """``num_centres`` k-means centres of ``samples`` (A, N, T, 2) around a ``fixed`` path (A, T, 2)
+    that counts as one more centre and never moves -> (A, min(num_centres, N), T, 2) float32.
+
+    Every sample belongs to its nearest centre, the fixed one included, so the free centres
+    spread over the rest of the distribution instead of settling next to the fixed path (the
+    mode candidates around z = 0, ``SharedCrossModalModel.mode_candidates``). Farthest-point
+    start from the fixed path, then ``iterations`` Lloyd steps. An agent with a non-finite
+    sample or fixed path gets NaN centres."""
+    samples = np.asarray(samples)
+    A, N, T, _ = samples.shape
+    K = min(int(num_centres), N)
+    if A == 0 or N == 0 or K < 1:
+        return np.zeros((A, max(K, 0), T, 2), np.float32)
+    X = samples.reshape(A, N, T * 2).astype(np.float64)
+    f = np.asarray(fixed).reshape(A, T * 2).astype(np.float64)
+    finite = np.isfinite(X).all(axis=(1, 2)) & np.isfinite(f).all(axis=1)
+    X = np.where(finite[:, None, None], X, 0.0)
+    f = np.where(finite[:, None], f, 0.0)
+    centres, _ = _kmeans(X, K + 1, iterations, fixed=f)
+    out = centres[:, 1:].reshape(A, K, T, 2).astype(np.float32)
+    out[~finite] = np.nan
+    return out
 
 
 def _means(X: np.ndarray, assign: np.ndarray, previous: np.ndarray, eye: np.ndarray) -> np.ndarray:

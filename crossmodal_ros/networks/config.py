@@ -75,10 +75,16 @@ class ModelConfig:
     # Mode-probability head (networks/cvae.py ModeScorer): scores candidate trajectories given
     # c_m; the node's mode probabilities are its softmax over the published modes.
     mode_scorer: bool = False
+    # The candidates the head ranks (SharedCrossModalModel.mode_candidates): z = 0 and the
+    # centres of a k-means over the other draws. "free": an ordinary k-means (one centre usually
+    # lands next to z = 0); "around_z0": z = 0 is a fixed centre of the k-means, so the others
+    # cover the rest of the distribution. A head is fitted for one of them (tools/refit_scorer.py).
+    mode_centres: str = "free"
 
 
 PRIORS: tuple[str, ...] = ("constant_velocity", "least_squares", "kalman_cv")
 DECODER_BASES: tuple[str, ...] = ("steps", "polynomial")
+MODE_CENTRES: tuple[str, ...] = ("free", "around_z0")
 
 
 def validate_model_config(cfg: ModelConfig) -> ModelConfig:
@@ -87,6 +93,8 @@ def validate_model_config(cfg: ModelConfig) -> ModelConfig:
         raise ValueError(f"model.prior must be one of {PRIORS}, got {cfg.prior!r}")
     if cfg.decoder_basis not in DECODER_BASES:
         raise ValueError(f"model.decoder_basis must be one of {DECODER_BASES}, got {cfg.decoder_basis!r}")
+    if cfg.mode_centres not in MODE_CENTRES:
+        raise ValueError(f"model.mode_centres must be one of {MODE_CENTRES}, got {cfg.mode_centres!r}")
     if cfg.prior_fit_steps < 2:
         raise ValueError(f"model.prior_fit_steps must be >= 2, got {cfg.prior_fit_steps}")
     if cfg.prior == "kalman_cv" and not (

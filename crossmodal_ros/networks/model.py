@@ -38,7 +38,7 @@ from crossmodal_ros.core.frontal import frontal_target_in_range
 from crossmodal_ros.core.handoff import Handoff, kinematic_handoff
 from crossmodal_ros.core.kalman_cv import kalman_cv_prior
 from crossmodal_ros.core.model_inputs import InputsConfig, ModelInputs
-from crossmodal_ros.core.modes import select_modes
+from crossmodal_ros.core.modes import centres_around, select_modes
 from crossmodal_ros.networks.cvae import ModeScorer, PosteriorEncoder, TrajectoryDecoder
 from crossmodal_ros.networks.encoders import ExternalEncoder, bev_metres_to_raster_px, frontal_px_to_raster_px
 from crossmodal_ros.networks.gnn import GraphTargetGNN
@@ -530,7 +530,9 @@ class SharedCrossModalModel(nn.Module):
         absolute positions in the modality's frame and units. Sample 0 is z = 0, the others
         prior draws times ``latent_scale``; the candidates are z = 0 and ``num_modes - 1``
         k-means centres of the other draws (``mode_samples`` draws, 0 = ``num_samples``, of
-        which the first ``num_samples`` are the samples); ``num_modes`` 1: z = 0 alone.
+        which the first ``num_samples`` are the samples; ``ModelConfig.mode_centres`` "around_z0":
+        a k-means in which z = 0 is a fixed centre, ``core.modes.centres_around``); ``num_modes`` 1:
+        z = 0 alone.
         The scorer's refit (``training/scorer_refit.py``) learns on exactly these."""
         b, k = c.shape[:2]
         steps = self.inputs_cfg.predicted_steps
@@ -543,8 +545,12 @@ class SharedCrossModalModel(nn.Module):
         samples = drawn[:, :, :num_samples]
         if num_modes < 2 or mode_samples < 2:
             return samples, drawn[:, :, :1]
-        clusters = select_modes(drawn[:, :, 1:mode_samples].reshape(b * k, mode_samples - 1, steps, 2), num_modes - 1)
-        return samples, np.concatenate([drawn[:, :, :1], clusters.trajectories.reshape(b, k, -1, steps, 2)], axis=2)
+        others = drawn[:, :, 1:mode_samples].reshape(b * k, mode_samples - 1, steps, 2)
+        if self.cfg.mode_centres == "around_z0":
+            centres = centres_around(others, drawn[:, :, 0].reshape(b * k, steps, 2), num_modes - 1)
+        else:
+            centres = select_modes(others, num_modes - 1).trajectories
+        return samples, np.concatenate([drawn[:, :, :1], centres.reshape(b, k, -1, steps, 2)], axis=2)
 
     def predict_window_modes(self, inputs: ModelInputs, modality: str, num_samples: int, num_modes: int,
                              generator: torch.Generator | None = None, latent_scale: float = 1.0,

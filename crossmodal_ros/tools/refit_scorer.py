@@ -1,5 +1,5 @@
 """Refit a checkpoint's mode-probability head on its test-time candidates:
-``python -m crossmodal_ros.tools.refit_scorer --checkpoint C --train-data TRAIN --val-data VAL --out OUT.pt``.
+``python -m crossmodal_ros.tools.refit_scorer --checkpoint C --train-data TRAIN [TRAIN2 ...] --val-data VAL --out OUT.pt``.
 
 The rest of the model is frozen (``training/scorer_refit.py``): the head is fine-tuned on z = 0
 and the k-means centres it ranks in the node, picked on ``--val-data`` by cross-entropy (never
@@ -55,7 +55,8 @@ def plot(report: dict, path: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="crossmodal_ros.tools.refit_scorer", description=__doc__.splitlines()[0])
     p.add_argument("--checkpoint", required=True)
-    p.add_argument("--train-data", required=True, help="dataset the head is fitted on (the training split)")
+    p.add_argument("--train-data", required=True, nargs="+",
+                   help="dataset(s) the head is fitted on (training splits)")
     p.add_argument("--val-data", required=True, help="dataset that picks the epoch (validation; never test)")
     p.add_argument("--out", type=Path, required=True, help="OUT.pt (+ OUT.json, OUT.md, OUT.png)")
     p.add_argument("--modality", default="bev", help="the branch whose head is refitted")
@@ -86,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
         save_checkpoint,
     )
     from crossmodal_ros.tools.train import variant_fields
-    from crossmodal_ros.training.scorer_refit import collect_examples, refit_scorer
+    from crossmodal_ros.training.scorer_refit import collect_examples, concat_examples, refit_scorer
 
     torch.set_num_threads(args.threads)
     ckpt = load_checkpoint(args.checkpoint)
@@ -114,7 +115,9 @@ def main(argv: list[str] | None = None) -> int:
 
     # training windows as training saw them (label channels dropped at the recipe's rate); the
     # validation windows as crossmodal-eval scores them
-    train = examples(args.train_data, args.draw_sets, float(train_cfg.get("semantic_dropout", 0.0)), "train targets")
+    train = concat_examples([examples(d, args.draw_sets, float(train_cfg.get("semantic_dropout", 0.0)),
+                                      f"train targets ({Path(d).parent.name}/{Path(d).name})")
+                             for d in args.train_data])
     val = examples(args.val_data, 1, 0.0, "validation targets")
     scorer = model.branches[args.modality].scorer
     bar = tqdm(total=args.epochs, desc="refit", unit="epoch")
@@ -128,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
     prefix = f"branches.{args.modality}.scorer."
     for k, v in result.state_dict.items():
         ckpt["state_dict"][prefix + k] = v.detach().clone()
-    report = {"checkpoint": args.checkpoint, "train_data": args.train_data, "val_data": args.val_data,
+    report = {"checkpoint": args.checkpoint, "train_data": ", ".join(args.train_data), "val_data": args.val_data,
               "modality": args.modality, "num_samples": args.num_samples, "num_modes": args.num_modes,
               "mode_draws": mode_draws, "latent_scale": stored["latent_scale"], "draw_sets": args.draw_sets,
               "epochs": args.epochs, "lr": args.lr, "batch_size": args.batch_size, "seed": args.seed,

@@ -50,6 +50,12 @@ class ScorerExamples:
         return int(self.cond.shape[0])
 
 
+def concat_examples(parts: list[ScorerExamples]) -> ScorerExamples:
+    """Several splits' examples as one (same candidate count and draw sets)."""
+    return ScorerExamples(*(torch.cat([getattr(e, f) for e in parts]) for f in
+                            ("cond", "candidates", "best", "weight", "class_id")))
+
+
 @torch.no_grad()
 def collect_examples(model, batches: Iterable[dict[str, torch.Tensor]], modality: str, num_samples: int,
                      num_modes: int, draw_sets: int, generator: torch.Generator, latent_scale: float = 1.0,
