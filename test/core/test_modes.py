@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from crossmodal_ros.core.modes import probabilities_from_mass, select_modes, single_mode
+from crossmodal_ros.core.modes import centres_around, probabilities_from_mass, select_modes, single_mode
 
 
 def straight(end_x: float, end_y: float, steps: int = 10) -> np.ndarray:
@@ -107,3 +107,30 @@ def test_fuzz_probabilities_sorted_in_unit_interval_summing_to_one(a, n, k, seed
     assert np.all(np.diff(m.probabilities, axis=1) <= 1e-6)
     assert np.all((m.assignment >= 0) & (m.assignment < min(k, n)))
     assert np.allclose(m.mass.sum(axis=1), 1.0, atol=1e-5)
+
+
+def test_centres_around_a_fixed_path_leave_its_region_to_it():
+    """Fixed path at the origin; two samples near it, two near (10, 0.5): the one free centre is
+    the mean of the far pair (the near pair belongs to the fixed centre), where an ordinary
+    two-means would also put a centre at the near pair's mean instead of the fixed path."""
+    samples = np.array([[[[0.1, 0.0]], [[-0.1, 0.0]], [[10.0, 0.0]], [[10.0, 1.0]]]])  # (1, 4, T=1, 2)
+    out = centres_around(samples, np.zeros((1, 1, 2)), 1)
+    assert out.shape == (1, 1, 1, 2) and out.dtype == np.float32
+    np.testing.assert_allclose(out[0, 0, 0], [10.0, 0.5])
+
+
+def test_centres_around_start_farthest_from_the_fixed_path_and_stay_off_it():
+    """Three groups on a line (x = 0, 5, 20, fixed path at x = 0): two free centres take the
+    groups at 5 and 20; none sits on the fixed one's group."""
+    xs = [0.0, 0.2, 5.0, 5.2, 20.0, 20.2]
+    samples = np.array([[[[x, 0.0]] for x in xs]])
+    out = centres_around(samples, np.zeros((1, 1, 2)), 2)
+    np.testing.assert_allclose(sorted(out[0, :, 0, 0]), [5.1, 20.1], atol=1e-6)
+
+
+def test_centres_around_caps_at_the_sample_count_and_nans_a_bad_agent():
+    samples = np.stack([np.stack([straight(10.0, 0.0), straight(0.0, 10.0)]),
+                        np.stack([straight(10.0, 0.0), np.full((10, 2), np.nan)])])  # (2, 2, 10, 2)
+    out = centres_around(samples, np.zeros((2, 10, 2)), 5)
+    assert out.shape == (2, 2, 10, 2)
+    assert np.isfinite(out[0]).all() and np.isnan(out[1]).all()

@@ -243,3 +243,30 @@ def test_handoff_survives_the_checkpoint():
     assert model_from_checkpoint(ckpt).handoff is None
     ckpt["handoff"] = handoff_entry(Handoff.from_classes({"pedestrian": math.inf, "car": 0.05}), "test")
     np.testing.assert_array_equal(model_from_checkpoint(ckpt).handoff.below_m, [0.05, 0, 0, math.inf, 0, 0])
+
+
+def test_mode_centres_around_z0_are_z0_and_centres_around_it_of_the_same_draws():
+    """``mode_centres: around_z0``: the same draws as "free"; candidate 0 is still z = 0, the others
+    are ``core.modes.centres_around`` of the other draws with z = 0 fixed."""
+    from crossmodal_ros.core.modes import centres_around
+
+    torch.manual_seed(0)
+    free = build_model(smooth_cfg(), INPUTS).eval()
+    around = build_model(smooth_cfg(mode_centres="around_z0"), INPUTS).eval()
+    around.load_state_dict(free.state_dict())
+    batch = synthetic_batch(INPUTS, batch_size=1, num_agents=3, with_targets=False)
+    with torch.no_grad():
+        c, last, _, frame = around.conditions(batch, ("bev",))["bev"]
+        samples, cands = around.mode_candidates(c, last, frame, "bev", 12, 4, torch.Generator().manual_seed(3))
+        free_samples, _ = free.mode_candidates(c, last, frame, "bev", 12, 4, torch.Generator().manual_seed(3))
+    np.testing.assert_array_equal(samples, free_samples)
+    np.testing.assert_allclose(cands[:, :, 0], samples[:, :, 0])
+    expected = centres_around(samples[0, :, 1:], samples[0, :, 0], 3)
+    np.testing.assert_allclose(cands[0, :, 1:], expected, atol=1e-6)
+
+
+def test_mode_centres_must_be_known():
+    from crossmodal_ros.networks.config import validate_model_config
+
+    with pytest.raises(ValueError, match="mode_centres"):
+        validate_model_config(smooth_cfg(mode_centres="nearest"))
