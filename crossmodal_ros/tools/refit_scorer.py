@@ -23,7 +23,8 @@ def to_markdown(report: dict) -> str:
     lines = [f"## Mode-head refit of `{report['checkpoint']}`", "",
              f"{report['train_targets']} training targets x {report['draw_sets']} draw sets from `{report['train_data']}`, "
              f"{report['val_targets']} validation targets from `{report['val_data']}`; candidates: z = 0 and "
-             f"{report['num_modes'] - 1} k-means centres of {report['mode_draws'] - 1} draws (latent scale "
+             f"{report['num_modes'] - 1} k-means centres of {report['mode_draws'] - 1} draws (`mode_centres` "
+             f"{report.get('mode_centres', 'free')}, latent scale "
              f"{report['latent_scale']:g}). Kept: epoch {report['best_epoch']}.", "",
              "| epoch | train cross-entropy | validation cross-entropy |", "|---|---|---|"]
     for row in report["history"]:
@@ -133,7 +134,8 @@ def main(argv: list[str] | None = None) -> int:
         ckpt["state_dict"][prefix + k] = v.detach().clone()
     report = {"checkpoint": args.checkpoint, "train_data": ", ".join(args.train_data), "val_data": args.val_data,
               "modality": args.modality, "num_samples": args.num_samples, "num_modes": args.num_modes,
-              "mode_draws": mode_draws, "latent_scale": stored["latent_scale"], "draw_sets": args.draw_sets,
+              "mode_draws": mode_draws, "mode_centres": model.cfg.mode_centres, "latent_scale": stored["latent_scale"],
+              "draw_sets": args.draw_sets,
               "epochs": args.epochs, "lr": args.lr, "batch_size": args.batch_size, "seed": args.seed,
               "train_targets": len(train), "val_targets": len(val), "best_epoch": result.best_epoch,
               "history": result.history}

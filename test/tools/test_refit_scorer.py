@@ -49,3 +49,16 @@ def test_refit_replaces_only_the_head_and_drops_the_old_temperature(splits):
     assert after["scorer_refit"]["best_epoch"] == report["best_epoch"]
     assert after["scorer_refit"]["val_ce_after"] <= after["scorer_refit"]["val_ce_before"]
     assert "mode_temperature" not in after["inference"] and inference_settings_of(after)["mode_temperature"] == 1.0
+
+
+def test_several_training_splits_are_fitted_on_together(splits):
+    root, path = splits
+    one, two = root / "one.pt", root / "two.pt"
+    common = ["--val-data", str(root / "val"), "--num-samples", "8", "--epochs", "1", "--batch-size", "32"]
+    assert refit_scorer.main(["--checkpoint", str(path), "--train-data", str(root / "train"), "--out", str(one),
+                              *common]) == 0
+    assert refit_scorer.main(["--checkpoint", str(path), "--train-data", str(root / "train"), str(root / "train"),
+                              "--out", str(two), *common]) == 0
+    r1, r2 = load_checkpoint(one)["scorer_refit"], load_checkpoint(two)["scorer_refit"]
+    assert r2["train_targets"] == 2 * r1["train_targets"]
+    assert r2["train_data"] == f"{root / 'train'}, {root / 'train'}" and r1["mode_centres"] == "free"
