@@ -15,7 +15,8 @@ its traffic. Negative = A has the smaller error. ``A.json`` may equal ``B.json``
 two methods of one evaluation.
 
 Metrics: ``minADE``, ``minFDE`` (block ``N=<n>``, default ``N=1``; or ``K=6``), ``MR`` and
-``brier_minFDE`` (block ``K=6``). Markdown and JSON out.
+``brier_minFDE`` (block ``K=6``). ``--horizon final``: the last stored horizon, e.g. the 4.8 s of
+``evaluate_eth_ucy``, whose files hold only that one. Markdown and JSON out.
 
 Groups: "all", and with ``--by class`` each class, with ``--by jitter --data D`` each bin of the
 agents' observed-track jitter (``metrics.history_jitter``, read from the dataset D the
@@ -36,6 +37,9 @@ from crossmodal_ros.core.predictor import BASELINE_PREDICTORS
 from crossmodal_ros.core.types import AGENT_CLASSES
 from crossmodal_ros.metrics.displacement import HORIZONS_S, horizon_label
 from crossmodal_ros.metrics.history_jitter import bin_names, history_jitter_m, jitter_bin_labels
+
+#: ``--horizon`` for the last stored horizon.
+FINAL = "final"
 
 BASELINE_NAMES = (*BASELINE_PREDICTORS, "lane_following")
 K_ONLY = {"MR": "miss", "brier_minFDE": "brier_minFDE"}
@@ -125,7 +129,7 @@ def compare(a_json: str, b_json: str, method_a: str, method_b: str, metric: str,
     ``unit``: what the bootstrap resamples, ``recording`` or ``track`` (a recording's track)."""
     if unit not in UNITS:
         raise ValueError(f"unknown bootstrap unit {unit!r}; choose from {UNITS}")
-    h = [horizon_label(t) for t in HORIZONS_S].index(horizon)
+    h = -1 if horizon == FINAL else [horizon_label(t) for t in HORIZONS_S].index(horizon)
     ra = load_rows(a_json, method_a, block_a, metric, view)
     rb = load_rows(b_json, method_b, block_b, metric, view)
     common, ia, ib = np.intersect1d(ra["keys"], rb["keys"], return_indices=True)
@@ -175,7 +179,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("a_json")
     p.add_argument("b_json")
     p.add_argument("--metric", default="minFDE", choices=["minADE", "minFDE", "MR", "brier_minFDE"])
-    p.add_argument("--horizon", default="4s", choices=[horizon_label(t) for t in HORIZONS_S])
+    p.add_argument("--horizon", default="4s", choices=[horizon_label(t) for t in HORIZONS_S] + [FINAL],
+                   help="final = the last horizon stored (ETH/UCY: its 4.8 s)")
     p.add_argument("--by", default=None, choices=["class", "jitter"],
                    help="also per class, or per bin of the observed tracks' jitter (needs --data)")
     p.add_argument("--data", default=None, help="the dataset both evaluations ran on (for --by jitter)")

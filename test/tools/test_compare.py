@@ -100,3 +100,19 @@ def test_one_log_gets_an_interval_over_its_tracks(tmp_path):
     out = tmp_path / "cmp.md"
     assert main([str(f), str(f), "--unit", "track", "--resamples", "999", "--markdown", str(out)]) == 0
     assert "| tracks |" in out.read_text() and "bootstrap over tracks" in out.read_text()
+
+
+def test_final_horizon_is_the_last_stored_one(tmp_path):
+    """``--horizon final``: the last column of 2-D errors; 1-D errors (ETH/UCY's one horizon) as they are."""
+    rec = np.repeat(["r0", "r1", "r2"], 4)
+    n = rec.size
+    a = tmp_path / "a.json"
+    write_eval(a, {"model": np.ones(n), "base": np.zeros(n)}, rec, np.arange(n), np.zeros(n, int), np.zeros(n, int))
+    arrays = dict(np.load(a.with_suffix(".npz")))
+    arrays["bev/model/N=1/minFDE"][:, -1] = 5.0  # only the last horizon differs
+    np.savez(a.with_suffix(".npz"), **arrays)
+    assert compare(str(a), str(a), "model", "base", "minFDE", "final", "N=1", "N=1")["groups"]["all"]["difference"] == 5.0
+    assert compare(str(a), str(a), "model", "base", "minFDE", "1s", "N=1", "N=1")["groups"]["all"]["difference"] == 1.0
+    arrays = {k: (v[:, -1] if v.ndim == 2 else v) for k, v in arrays.items()}
+    np.savez(a.with_suffix(".npz"), **arrays)
+    assert compare(str(a), str(a), "model", "base", "minFDE", "final", "N=1", "N=1")["groups"]["all"]["difference"] == 5.0
