@@ -101,34 +101,34 @@ models:
     config: config/train/compact.yaml
     sha256: 2f5f50710548719cb3eaf424c91bf5f15c37654f16492e7ea7935e99acc703fc
   # ETH/UCY pedestrians, trajectory_only, 8 obs / 12 pred at 0.4 s: one model per
-  # leave-one-scene-out fold, trained on <scene>/train only (card: eth_ucy_8_12.md)
+  # leave-one-scene-out fold, trained on <scene>/train only, 3 000 steps (session 17; card: eth_ucy_8_12.md)
   eth_ucy_8_12_eth:
     file: eth_ucy_8_12_eth.pt
     card: eth_ucy_8_12.md
     variant: trajectory_only
-    config: config/train/eth_ucy_fold.yaml
-    sha256: 0bc79d8b21f76be64002372f3402e6071d234ef1bafeb67cd858331ac33c8b59
+    config: config/train/eth_ucy_fold_v2.yaml
+    sha256: 0ef6d4fa3df8b1b47558e2ff7f9c56b388d1244802539851f952887e7efdb85b
   eth_ucy_8_12_hotel:
     file: eth_ucy_8_12_hotel.pt
     card: eth_ucy_8_12.md
     variant: trajectory_only
-    config: config/train/eth_ucy_fold.yaml
-    sha256: bb1f01e1b31243101bc2c6f8e31148c188bf5b8b1f3089c46d2845daf7c1bccb
+    config: config/train/eth_ucy_fold_v2.yaml
+    sha256: a7aea0d7b332c94bb31d5cd0a6ce4ca80e49320e8e14ce2af53792d70aebe9ac
   eth_ucy_8_12_univ:
     file: eth_ucy_8_12_univ.pt
     card: eth_ucy_8_12.md
     variant: trajectory_only
-    config: config/train/eth_ucy_fold.yaml
-    sha256: 03b13cbb437bdff2223ba89e174c201d4c7633af06e140e3657c1b97ea1b44b9
+    config: config/train/eth_ucy_fold_v2.yaml
+    sha256: 59091f1d43a01254b8a21f49aa723ac18af513fc7e9e661f024df407970aece1
   eth_ucy_8_12_zara1:
     file: eth_ucy_8_12_zara1.pt
     card: eth_ucy_8_12.md
     variant: trajectory_only
-    config: config/train/eth_ucy_fold.yaml
-    sha256: 955b2753acdf069aafad448d19ae2295430530e2fd01bd0fd21cdb12cfd411b2
+    config: config/train/eth_ucy_fold_v2.yaml
+    sha256: dc8b0508bbd4ba9ab2aeb4168c452e6b0bcef4777173de3f7414c547e367741a
   eth_ucy_8_12_zara2:
     file: eth_ucy_8_12_zara2.pt
     card: eth_ucy_8_12.md
     variant: trajectory_only
-    config: config/train/eth_ucy_fold.yaml
-    sha256: 2ac0b1cd290590a1e9853c6af4c7f747a225526c184f9076607e66c9fa0923fe
+    config: config/train/eth_ucy_fold_v2.yaml
+    sha256: 465996fa3be5e26dd7ff5ac4806c769b000fac0b1a8dd6c5ac9cee66430ff51a
