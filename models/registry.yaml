@@ -9,13 +9,13 @@ models:
     card: crossmodal_tracks_env_v5.md
     variant: full
     config: config/train/tracks_env_v5_frozen.yaml
-    sha256: 8cf3cb06822fa264dccf505ae753561f0a2592d5e7ef2617c6e1b22fba228cb0
+    sha256: 9155ea49be41785daa86f14dcbbda80470d1e87468d415cbb217854c32cefbd7
   crossmodal_tracks_v5:
     file: crossmodal_tracks_v5.pt
     card: crossmodal_tracks_v5.md
     variant: trajectory_only
     config: config/train/tracks_v5_finetune.yaml
-    sha256: ec6fd59beacb67a426e186be4647eb52c53461390b9064a4bf211d89ba3f2d97
+    sha256: 70820fdb62382a67211da6a886acf6275e11cdb50331fa2f93b5a3e31b6de49d
   crossmodal_tracks_env_v4:
     file: crossmodal_tracks_env_v4.pt
     card: crossmodal_tracks_env_v4.md
