@@ -224,3 +224,15 @@ def test_real_heldout_scene_is_the_whole_recording():
     assert [len(eth_ucy.read_file(f)) for f in files] == [3666, 1826]
     own = {f.name for part in ("train", "val") for f in (ETH / "eth" / part).glob("*.txt")}
     assert not own & {f.name for f in files}
+
+
+def test_cli_split_heldout_scores_each_fold_on_its_own_scene(tmp_path):
+    """``--split heldout``: scene eth is scored on biwi_eth's parts from another fold's folders."""
+    for part in ("train", "val"):
+        write_file(tmp_path / "hotel" / part / f"biwi_eth_{part}.txt", tiny_rows())
+    out = tmp_path / "res.json"
+    ev.main(["--data-root", str(tmp_path), "--split", "heldout", "--scenes", "eth", "--obs", "2", "--pred", "2",
+             "--json", str(out)])
+    res = json.loads(out.read_text())
+    assert [Path(f).name for f in res["_meta"]["sets"]["eth"]] == ["biwi_eth_train.txt", "biwi_eth_val.txt"]
+    assert res["constant_velocity"]["N=20"]["bev"]["eth"]["minFDE"]["0.8s"] == 0.0  # ped 1 walks straight
