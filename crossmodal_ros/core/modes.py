@@ -186,6 +186,14 @@ def _means(X: np.ndarray, assign: np.ndarray, previous: np.ndarray, eye: np.ndar
     return np.where(counts[:, :, None] > 0, sums / np.maximum(counts, 1.0)[:, :, None], previous)
 
 
+def with_top_mode(modes: Modes, rows: np.ndarray, paths: np.ndarray) -> Modes:
+    """``modes`` with mode 0 of the agents in ``rows`` (A,) bool replaced by ``paths`` (A, T, 2)
+    (e.g. the kinematic handoff's path); the probabilities and the other modes stay."""
+    traj = modes.trajectories.copy()
+    traj[rows, 0] = paths[rows]
+    return Modes(trajectories=traj, probabilities=modes.probabilities, assignment=modes.assignment, mass=modes.mass)
+
+
 def single_mode(trajectories: np.ndarray) -> Modes:
     """One trajectory per agent (a kinematic baseline): (A, 1, T, 2) -> K = 1, probability 1."""
     trajectories = np.asarray(trajectories, dtype=np.float32)

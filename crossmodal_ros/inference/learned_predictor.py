@@ -24,7 +24,14 @@ from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
 from crossmodal_ros.core.frontal import frontal_camera, frontal_xy_from_px
 from crossmodal_ros.core.inputs import build_model_inputs
 from crossmodal_ros.core.model_inputs import InputsConfig
-from crossmodal_ros.core.modes import DEFAULT_NUM_MODES, Modes, mode_means, probabilities_from_mass, select_modes
+from crossmodal_ros.core.modes import (
+    DEFAULT_NUM_MODES,
+    Modes,
+    mode_means,
+    probabilities_from_mass,
+    select_modes,
+    with_top_mode,
+)
 from crossmodal_ros.core.predictor import CONSTANT_VELOCITY, Predictor, current_positions, to_output_frame
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import BRANCH_LIDAR, BRANCH_MOTION_ONLY, BRANCH_RGB, Predictions, Window
@@ -86,6 +93,7 @@ class LearnedPredictor:
         backend = self.backend_name(branch) if modality is not None else CONSTANT_VELOCITY
         frontal_px = None
         scored = None  # (modes, probabilities) from the model's mode-probability head
+        handoff_paths = None  # (K, T, 2): the handoff's top paths where the head could not score
         if modality is None or a.num_agents == 0:
             traj_window = cv
             backend = CONSTANT_VELOCITY if modality is None else backend
@@ -108,8 +116,9 @@ class LearnedPredictor:
                 traj_window = out
                 if mode_probs is not None:
                     scored = (mode_out, mode_probs)
-                else:  # too few samples to score: the modes are clustered from the raw samples below
-                    handed_off = None
+                else:  # too few samples to score: the modes are clustered from the raw samples below,
+                    # and a handed-off agent's top mode is still the filter's path (mode_out's first)
+                    handoff_paths = None if mode_out is None else mode_out[:, 0]
             else:
                 cam = frontal_camera(window.camera, self.inputs.frontal)
                 xy, ok = frontal_xy_from_px(out, cam)
@@ -137,6 +146,8 @@ class LearnedPredictor:
             modes = select_modes(traj_window, self.num_modes, self.mode_temperature)
             if frontal_px is not None:  # the pixel modes: the same clusters, averaged in the image
                 frontal_px = mode_means(frontal_px, modes.assignment, modes.num_modes)
+            if handed_off is not None and handed_off.any():
+                modes = with_top_mode(modes, handed_off, handoff_paths)
         stage["modes"] = (time.perf_counter() - t0) * 1e3
         samples = to_output_frame(traj_window, window) if traj_window.shape[1] > 1 else None
         return Predictions(

@@ -33,7 +33,7 @@ import torch
 from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
 from crossmodal_ros.core.frontal import frontal_target_in_range
 from crossmodal_ros.core.model_inputs import InputsConfig
-from crossmodal_ros.core.modes import probabilities_from_mass, select_modes
+from crossmodal_ros.core.modes import probabilities_from_mass, select_modes, with_top_mode
 from crossmodal_ros.core.types import AGENT_CLASSES
 from crossmodal_ros.metrics.displacement import best_of_n, displacement_errors
 from crossmodal_ros.metrics.forecasting import K_MODES, forecasting_errors
@@ -279,7 +279,7 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
                     # any) on its modes; N = n scores the first n samples (0: z = 0)
                     drawn, modes_raw, probs = model.predict_modes(batch, view, max(samples), k_modes, generator,
                                                                   latent_scale, mode_samples)
-                    published = (drawn, model.apply_handoff(batch, view, modes_raw)[0], probs)
+                    published = (drawn, *model.apply_handoff(batch, view, modes_raw), probs)
                 for n in sorted(samples):
                     if published is not None:
                         pred = published[0][mask.numpy()][:, :n]
@@ -296,12 +296,15 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
                 if bev and largest is not None:
                     # the node's modes: the model's own (z = 0 + scored clusters) when it has a
                     # mode-probability head, else the clustered samples
-                    if published is not None and published[2] is not None:  # None: too few samples to score
-                        _, mode_traj, mode_probs = published
+                    if published is not None and published[3] is not None:  # None: too few samples to score
+                        _, mode_traj, _, mode_probs = published
                         mode_traj = mode_traj[mask.numpy()]
                         mode_probs = probabilities_from_mass(mode_probs[mask.numpy()], mode_temperature)
                     else:
                         modes = select_modes(largest, k_modes, mode_temperature)
+                        if published is not None:  # as the node: the handoff still sets the top mode
+                            m = mask.numpy()
+                            modes = with_top_mode(modes, published[2][m], published[1][m][:, 0])
                         mode_traj, mode_probs = modes.trajectories, modes.probabilities
                     score_modes(table, method, mode_traj.astype(np.float64), mode_probs, gt, dt_s, k_modes)
             for name, run in baselines.items():

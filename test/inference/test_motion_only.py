@@ -134,10 +134,14 @@ def test_the_handed_off_agents_are_marked_and_get_the_filter_path(tmp_path):
     np.testing.assert_allclose(got.trajectories[1, 0], want.trajectories[1, 0], atol=1e-3)
 
 
-def test_with_one_sample_no_agent_is_marked_handed_off(tmp_path):
-    """``model.num_samples`` 1 leaves the scorer out: the published mode is the raw sample, so the
-    handoff (which acts on the scored modes) is not applied and nothing may be counted as handed off."""
+def test_with_one_sample_the_handed_off_agent_still_gets_the_filter_path(tmp_path):
+    """``model.num_samples`` 1 leaves the scorer out (one mode, the z = 0 sample), but the handoff
+    still sets a handed-off agent's published path, as with the scored modes: the single path a
+    planner gets for a pedestrian is the filter's, and only the handed-off agent is marked."""
+    import numpy as np
+
     from crossmodal_ros.core.handoff import Handoff, handoff_entry
+    from crossmodal_ros.core.predictor import baseline_predictor
     from crossmodal_ros.inference.learned_predictor import warm_up_window
 
     tracks = _checkpoint(tmp_path / "tracks.pt", "trajectory_only", "tiny-tracks", mode_scorer=True,
@@ -146,4 +150,14 @@ def test_with_one_sample_no_agent_is_marked_handed_off(tmp_path):
     ckpt["handoff"] = handoff_entry(Handoff.from_classes({"pedestrian": float("inf")}), "test")
     save_checkpoint(tracks, ckpt)
     predictor, _, inputs = load_predictor(ModelSelectionConfig(checkpoint=str(tracks), num_samples=1))
-    assert predictor.step(warm_up_window(inputs), "lidar").handed_off is None
+    window = warm_up_window(inputs)  # a car (class 0) and a pedestrian (class 3)
+    got = predictor.step(window, "lidar")
+    assert got.trajectories.shape[1] == 1 and got.samples is None
+    np.testing.assert_array_equal(got.handed_off, [False, True])
+    want = baseline_predictor("kalman_cv_adaptive", inputs.predicted_steps).step(window, "lidar")
+    np.testing.assert_allclose(got.trajectories[1, 0], want.trajectories[1, 0], atol=1e-3)
+    unhanded, _, _ = load_predictor(ModelSelectionConfig(checkpoint=str(tracks), num_samples=1,
+                                                         kinematic_handoff=False))
+    plain = unhanded.step(window, "lidar")
+    np.testing.assert_allclose(got.trajectories[0], plain.trajectories[0], atol=1e-6)  # the car: the model's
+    assert plain.handed_off is None

@@ -99,7 +99,7 @@ def test_npz_round_trip_and_adding_a_method_to_an_earlier_evaluation():
     np.testing.assert_allclose(results["constant_velocity"]["N=1"]["bev"]["minFDE"]["4s"], 0.25, atol=1e-5)
 
 
-def _tiny_scorer_model():
+def _tiny_scorer_model(**over):
     """A small untrained full model with a mode scorer and one synthetic window for it."""
     from crossmodal_ros.core.model_inputs import InputsConfig
     from crossmodal_ros.networks.config import ModelConfig
@@ -110,7 +110,7 @@ def _tiny_scorer_model():
     inputs = InputsConfig()
     tiny = dict(cnn_channels=(4, 4, 8, 16), node_dim=16, gnn_dim=16, cond_dim=16, latent_dim=4,
                 encoder_hidden=(16,), decoder_hidden=(16,))
-    model = build_model(ModelConfig(variant="full", mode_scorer=True, **tiny), inputs).eval()
+    model = build_model(ModelConfig(variant="full", mode_scorer=True, **tiny, **over), inputs).eval()
     b = synthetic_batch(inputs, batch_size=1, num_agents=3)
     return model, b
 
@@ -129,3 +129,24 @@ def test_a_mode_scorer_model_with_one_sample_is_scored_on_its_z0_mode():
     model, b = _tiny_scorer_model()
     table = evaluate(model, [b], ("bev",), (1,), DT, "m", with_constant_velocity=False).tables["bev"]
     np.testing.assert_allclose(table.column(("m", "top", "minFDE")), table.column(("m", "N=1", "minFDE")), atol=1e-5)
+
+
+def test_with_one_sample_the_handoff_still_sets_the_top_mode_as_the_node_does():
+    """N = 1 and a handoff for every agent: the top mode is the handoff's path (as
+    ``LearnedPredictor`` publishes it); the N = 1 block stays the raw z = 0 sample."""
+    from crossmodal_ros.core.handoff import Handoff
+    from crossmodal_ros.core.types import AGENT_CLASSES
+    from crossmodal_ros.metrics.evaluation import eval_mask
+
+    model, b = _tiny_scorer_model(prior="kalman_cv")
+    plain = evaluate(model, [b], ("bev",), (1,), DT, "m", with_constant_velocity=False).tables["bev"]
+    model.handoff = Handoff.from_classes({c: float("inf") for c in AGENT_CLASSES})
+    table = evaluate(model, [b], ("bev",), (1,), DT, "m", with_constant_velocity=False).tables["bev"]
+    np.testing.assert_allclose(table.column(("m", "N=1", "minFDE")), plain.column(("m", "N=1", "minFDE")), atol=1e-6)
+    _, modes, probs = model.predict_modes(b, "bev", 1, 6)
+    handed, take = model.apply_handoff(b, "bev", modes)
+    mask = eval_mask(b, "bev", model.inputs_cfg).numpy()
+    assert probs is None and take[mask].all()
+    want = np.linalg.norm(handed[mask][:, 0, -1] - b["bev_future_m"].numpy()[mask][:, -1], axis=-1)
+    np.testing.assert_allclose(table.column(("m", "top", "minFDE"))[:, -1], want, atol=1e-4)
+    assert not np.allclose(want, plain.column(("m", "top", "minFDE"))[:, -1], atol=1e-3)
