@@ -273,16 +273,16 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
                 add_smoothness(table, GROUND_TRUTH, "future", gt)
             if model is not None:
                 largest = None
-                published = None
+                drawn = None  # with a mode scorer: the published samples, modes, handed-off agents, probabilities
                 if bev and getattr(model, "has_mode_scorer", lambda _: False)(view):
                     # what the node publishes: one predict_modes call, the kinematic handoff (if
                     # any) on its modes; N = n scores the first n samples (0: z = 0)
                     drawn, modes_raw, probs = model.predict_modes(batch, view, max(samples), k_modes, generator,
                                                                   latent_scale, mode_samples)
-                    published = (drawn, *model.apply_handoff(batch, view, modes_raw), probs)
+                    handed_modes, handed_off = model.apply_handoff(batch, view, modes_raw)
                 for n in sorted(samples):
-                    if published is not None:
-                        pred = published[0][mask.numpy()][:, :n]
+                    if drawn is not None:
+                        pred = drawn[mask.numpy()][:, :n]
                     else:
                         pos, _ = model.predict(batch, view, n, generator=generator, latent_scale=latent_scale)
                         pred = pos[mask].numpy()
@@ -296,15 +296,14 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
                 if bev and largest is not None:
                     # the node's modes: the model's own (z = 0 + scored clusters) when it has a
                     # mode-probability head, else the clustered samples
-                    if published is not None and published[3] is not None:  # None: too few samples to score
-                        _, mode_traj, _, mode_probs = published
-                        mode_traj = mode_traj[mask.numpy()]
-                        mode_probs = probabilities_from_mass(mode_probs[mask.numpy()], mode_temperature)
+                    m = mask.numpy()
+                    if drawn is not None and probs is not None:  # None: too few samples to score
+                        mode_traj = handed_modes[m]
+                        mode_probs = probabilities_from_mass(probs[m], mode_temperature)
                     else:
                         modes = select_modes(largest, k_modes, mode_temperature)
-                        if published is not None:  # as the node: the handoff still sets the top mode
-                            m = mask.numpy()
-                            modes = with_top_mode(modes, published[2][m], published[1][m][:, 0])
+                        if drawn is not None and handed_off[m].any():  # as the node: the handoff sets the top mode
+                            modes = with_top_mode(modes, handed_off[m], handed_modes[m][:, 0])
                         mode_traj, mode_probs = modes.trajectories, modes.probabilities
                     score_modes(table, method, mode_traj.astype(np.float64), mode_probs, gt, dt_s, k_modes)
             for name, run in baselines.items():

@@ -24,7 +24,7 @@ def to_markdown(report: dict) -> str:
              f"{report['train_targets']} training targets x {report['draw_sets']} draw sets from `{report['train_data']}`, "
              f"{report['val_targets']} validation targets from `{report['val_data']}`; candidates: z = 0 and "
              f"{report['num_modes'] - 1} k-means centres of {report['mode_draws'] - 1} draws (`mode_centres` "
-             f"{report.get('mode_centres', 'free')}, latent scale "
+             f"{report['mode_centres']}, latent scale "
              f"{report['latent_scale']:g}). Kept: epoch {report['best_epoch']}.", "",
              "| epoch | train cross-entropy | validation cross-entropy |", "|---|---|---|"]
     for row in report["history"]:

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import copy
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Iterable
 
 import torch
@@ -52,8 +52,7 @@ class ScorerExamples:
 
 def concat_examples(parts: list[ScorerExamples]) -> ScorerExamples:
     """Several splits' examples as one (same candidate count and draw sets)."""
-    return ScorerExamples(*(torch.cat([getattr(e, f) for e in parts]) for f in
-                            ("cond", "candidates", "best", "weight", "class_id")))
+    return ScorerExamples(**{f.name: torch.cat([getattr(e, f.name) for e in parts]) for f in fields(ScorerExamples)})
 
 
 @torch.no_grad()
