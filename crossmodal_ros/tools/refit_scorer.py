@@ -25,7 +25,9 @@ def to_markdown(report: dict) -> str:
              f"{report['val_targets']} validation targets from `{report['val_data']}`; candidates: z = 0 and "
              f"{report['num_modes'] - 1} k-means centres of {report['mode_draws'] - 1} draws (`mode_centres` "
              f"{report['mode_centres']}, latent scale "
-             f"{report['latent_scale']:g}). Kept: epoch {report['best_epoch']}.", "",
+             f"{report['latent_scale']:g}). Target: "
+             + (f"softmax(-FDE / {report['target_temperature_m']:g} m)" if report["target_temperature_m"] > 0
+                else "the closest candidate") + f". Kept: epoch {report['best_epoch']}.", "",
              "| epoch | train cross-entropy | validation cross-entropy |", "|---|---|---|"]
     for row in report["history"]:
         mark = " (kept)" if row["epoch"] == report["best_epoch"] else ""
@@ -64,6 +66,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--num-samples", type=int, default=20, help="published samples N (the node's model.num_samples)")
     p.add_argument("--num-modes", type=int, default=6)
     p.add_argument("--draw-sets", type=int, default=4, help="independent candidate sets per training target")
+    p.add_argument("--target-temperature-m", type=float, default=0.0,
+                   help="soften the head's target to softmax(-FDE / T) over the candidates (metres; 0: the "
+                        "closest candidate, as training). Larger T moves the most probable mode towards the "
+                        "candidate of least expected error")
     p.add_argument("--epochs", type=int, default=20)
     p.add_argument("--lr", type=float, default=1e-3)
     p.add_argument("--batch-size", type=int, default=512, help="targets per optimiser step")
@@ -127,7 +133,11 @@ def main(argv: list[str] | None = None) -> int:
         bar.update(1)
         bar.set_postfix(train=f"{row['train_ce']:.4f}", val=f"{row['val_ce']:.4f}")
 
-    result = refit_scorer(scorer, train, val, args.epochs, args.lr, args.batch_size, generator, progress)
+    # the shuffle draws from its own generator: refits of the same examples with other settings
+    # (say, another target temperature) differ only by that setting
+    shuffle = torch.Generator().manual_seed(args.seed + 1)
+    result = refit_scorer(scorer, train, val, args.epochs, args.lr, args.batch_size, shuffle, progress,
+                          args.target_temperature_m)
     bar.close()
     prefix = f"branches.{args.modality}.scorer."
     for k, v in result.state_dict.items():
@@ -135,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
     report = {"checkpoint": args.checkpoint, "train_data": ", ".join(args.train_data), "val_data": args.val_data,
               "modality": args.modality, "num_samples": args.num_samples, "num_modes": args.num_modes,
               "mode_draws": mode_draws, "mode_centres": model.cfg.mode_centres, "latent_scale": stored["latent_scale"],
-              "draw_sets": args.draw_sets,
+              "draw_sets": args.draw_sets, "target_temperature_m": args.target_temperature_m,
               "epochs": args.epochs, "lr": args.lr, "batch_size": args.batch_size, "seed": args.seed,
               "train_targets": len(train), "val_targets": len(val), "best_epoch": result.best_epoch,
               "history": result.history}

@@ -26,7 +26,7 @@ def test_candidate_sets_share_z0_and_differ_in_their_draws(splits):
     model = model_from_checkpoint(path)
     loader = DataLoader(TrajectoryDataset(str(root / "train")), batch_size=4, collate_fn=collate_samples)
     ex = collect_examples(model, [next(iter(loader))], "bev", 8, 4, 3, torch.Generator().manual_seed(0))
-    assert ex.candidates.shape[1:] == (3, 4, 10, 2) and ex.best.shape == (len(ex), 3)
+    assert ex.candidates.shape[1:] == (3, 4, 10, 2) and ex.errors.shape == (len(ex), 3, 4)
     assert torch.equal(ex.candidates[:, 0, 0], ex.candidates[:, 1, 0])  # z = 0 in every set
     assert not torch.allclose(ex.candidates[:, 0, 1:], ex.candidates[:, 1, 1:])
     assert int(ex.best.min()) >= 0 and int(ex.best.max()) < 4
@@ -62,3 +62,13 @@ def test_several_training_splits_are_fitted_on_together(splits):
     r1, r2 = load_checkpoint(one)["scorer_refit"], load_checkpoint(two)["scorer_refit"]
     assert r2["train_targets"] == 2 * r1["train_targets"]
     assert r2["train_data"] == f"{root / 'train'}, {root / 'train'}" and r1["mode_centres"] == "free"
+
+
+def test_a_soft_target_temperature_is_recorded_in_the_checkpoint_and_the_table(splits):
+    root, path = splits
+    out = root / "soft.pt"
+    assert refit_scorer.main(["--checkpoint", str(path), "--train-data", str(root / "train"), "--val-data",
+                              str(root / "val"), "--out", str(out), "--num-samples", "8", "--epochs", "1",
+                              "--batch-size", "32", "--target-temperature-m", "1.5"]) == 0
+    assert load_checkpoint(out)["scorer_refit"]["target_temperature_m"] == 1.5
+    assert "softmax(-FDE / 1.5 m)" in (root / "soft.md").read_text()
