@@ -194,6 +194,26 @@ def with_top_mode(modes: Modes, rows: np.ndarray, paths: np.ndarray) -> Modes:
     return Modes(trajectories=traj, probabilities=modes.probabilities, assignment=modes.assignment, mass=modes.mass)
 
 
+def published_modes(samples: np.ndarray, num_modes: int, temperature: float = 1.0,
+                    scored: tuple[np.ndarray, np.ndarray] | None = None, handed_off: np.ndarray | None = None,
+                    handoff_paths: np.ndarray | None = None) -> Modes:
+    """The modes a view publishes (the node and ``crossmodal-eval`` both go through here).
+
+    ``scored``: the mode-probability head's modes (A, K, T, 2) and softmax (A, K), most probable
+    first, the kinematic handoff already applied; their probabilities get ``temperature``. Without
+    it (no head, or too few samples to score), ``num_modes`` k-means modes of ``samples``
+    (A, N, T, 2), and the agents in ``handed_off`` (A,) bool get their ``handoff_paths`` (A, T, 2)
+    row as the top mode. Same frame and units as the inputs."""
+    if scored is not None:
+        trajectories, mass = scored
+        return Modes(trajectories=trajectories, probabilities=probabilities_from_mass(mass, temperature),
+                     assignment=np.zeros(samples.shape[:2], np.int64), mass=mass)
+    modes = select_modes(samples, num_modes, temperature)
+    if handed_off is not None and handed_off.any():
+        modes = with_top_mode(modes, handed_off, handoff_paths)
+    return modes
+
+
 def single_mode(trajectories: np.ndarray) -> Modes:
     """One trajectory per agent (a kinematic baseline): (A, 1, T, 2) -> K = 1, probability 1."""
     trajectories = np.asarray(trajectories, dtype=np.float32)

@@ -24,14 +24,7 @@ from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
 from crossmodal_ros.core.frontal import frontal_camera, frontal_xy_from_px
 from crossmodal_ros.core.inputs import build_model_inputs
 from crossmodal_ros.core.model_inputs import InputsConfig
-from crossmodal_ros.core.modes import (
-    DEFAULT_NUM_MODES,
-    Modes,
-    mode_means,
-    probabilities_from_mass,
-    select_modes,
-    with_top_mode,
-)
+from crossmodal_ros.core.modes import DEFAULT_NUM_MODES, mode_means, published_modes
 from crossmodal_ros.core.predictor import CONSTANT_VELOCITY, Predictor, current_positions, to_output_frame
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import BRANCH_LIDAR, BRANCH_MOTION_ONLY, BRANCH_RGB, Predictions, Window
@@ -138,16 +131,9 @@ class LearnedPredictor:
                     scored = (mode_xy, probs)
                     frontal_px = np.where(usable[:, None, None, None], mode_out, np.nan).astype(np.float32)
         t0 = time.perf_counter()
-        if scored is not None:
-            probs = probabilities_from_mass(scored[1], self.mode_temperature)
-            modes = Modes(trajectories=scored[0], probabilities=probs,
-                          assignment=np.zeros(traj_window.shape[:2], np.int64), mass=scored[1])
-        else:
-            modes = select_modes(traj_window, self.num_modes, self.mode_temperature)
-            if frontal_px is not None:  # the pixel modes: the same clusters, averaged in the image
-                frontal_px = mode_means(frontal_px, modes.assignment, modes.num_modes)
-            if handed_off is not None and handed_off.any():
-                modes = with_top_mode(modes, handed_off, handoff_paths)
+        modes = published_modes(traj_window, self.num_modes, self.mode_temperature, scored, handed_off, handoff_paths)
+        if scored is None and frontal_px is not None:  # the pixel modes: the same clusters, averaged in the image
+            frontal_px = mode_means(frontal_px, modes.assignment, modes.num_modes)
         stage["modes"] = (time.perf_counter() - t0) * 1e3
         samples = to_output_frame(traj_window, window) if traj_window.shape[1] > 1 else None
         return Predictions(

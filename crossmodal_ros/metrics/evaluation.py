@@ -33,7 +33,7 @@ import torch
 from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
 from crossmodal_ros.core.frontal import frontal_target_in_range
 from crossmodal_ros.core.model_inputs import InputsConfig
-from crossmodal_ros.core.modes import probabilities_from_mass, select_modes, with_top_mode
+from crossmodal_ros.core.modes import published_modes
 from crossmodal_ros.core.types import AGENT_CLASSES
 from crossmodal_ros.metrics.displacement import best_of_n, displacement_errors
 from crossmodal_ros.metrics.forecasting import K_MODES, forecasting_errors
@@ -297,15 +297,12 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
                     # the node's modes: the model's own (z = 0 + scored clusters) when it has a
                     # mode-probability head, else the clustered samples
                     m = mask.numpy()
-                    if drawn is not None and probs is not None:  # None: too few samples to score
-                        mode_traj = handed_modes[m]
-                        mode_probs = probabilities_from_mass(probs[m], mode_temperature)
-                    else:
-                        modes = select_modes(largest, k_modes, mode_temperature)
-                        if drawn is not None and handed_off[m].any():  # as the node: the handoff sets the top mode
-                            modes = with_top_mode(modes, handed_off[m], handed_modes[m][:, 0])
-                        mode_traj, mode_probs = modes.trajectories, modes.probabilities
-                    score_modes(table, method, mode_traj.astype(np.float64), mode_probs, gt, dt_s, k_modes)
+                    scored = (handed_modes[m], probs[m]) if drawn is not None and probs is not None else None
+                    modes = published_modes(largest, k_modes, mode_temperature, scored,
+                                            handed_off[m] if drawn is not None else None,
+                                            handed_modes[m][:, 0] if drawn is not None else None)
+                    score_modes(table, method, modes.trajectories.astype(np.float64), modes.probabilities, gt, dt_s,
+                                k_modes)
             for name, run in baselines.items():
                 if not bev and name in bev_only_baselines:
                     continue

@@ -5,7 +5,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from crossmodal_ros.core.modes import centres_around, probabilities_from_mass, select_modes, single_mode
+from crossmodal_ros.core.modes import (
+    centres_around,
+    probabilities_from_mass,
+    published_modes,
+    select_modes,
+    single_mode,
+)
 
 
 def straight(end_x: float, end_y: float, steps: int = 10) -> np.ndarray:
@@ -134,3 +140,25 @@ def test_centres_around_caps_at_the_sample_count_and_nans_a_bad_agent():
     out = centres_around(samples, np.zeros((2, 10, 2)), 5)
     assert out.shape == (2, 2, 10, 2)
     assert np.isfinite(out[0]).all() and np.isnan(out[1]).all()
+
+
+def test_published_modes_are_the_heads_when_it_scored_them_with_the_temperature_on_its_softmax():
+    samples = np.zeros((1, 4, 3, 2), np.float32)
+    head_modes = np.arange(2 * 3 * 2, dtype=np.float32).reshape(1, 2, 3, 2)
+    softmax = np.array([[0.8, 0.2]], np.float32)
+    modes = published_modes(samples, 6, 0.5, scored=(head_modes, softmax))
+    assert np.array_equal(modes.trajectories, head_modes)
+    assert np.allclose(modes.probabilities, [[0.64 / 0.68, 0.04 / 0.68]])
+
+
+def test_published_modes_without_a_score_cluster_the_samples_and_give_handed_off_agents_the_filter_path():
+    rng = np.random.default_rng(0)
+    samples = rng.normal(size=(3, 20, 10, 2)).astype(np.float32)
+    paths = np.full((3, 10, 2), 7.0, np.float32)
+    taken = np.array([False, True, False])
+    plain = select_modes(samples, 6)
+    modes = published_modes(samples, 6, 1.0, handed_off=taken, handoff_paths=paths)
+    assert np.array_equal(modes.trajectories[1, 0], paths[1])
+    assert np.array_equal(modes.trajectories[[0, 2]], plain.trajectories[[0, 2]])
+    assert np.array_equal(modes.trajectories[1, 1:], plain.trajectories[1, 1:])
+    assert np.array_equal(modes.probabilities, plain.probabilities)
