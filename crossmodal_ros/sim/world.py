@@ -206,6 +206,9 @@ PARKED_SHARE_TRACKED = 0.7
 #: stand here, beside the outer traffic lane (in the two Argoverse 2 logs the median stationary
 #: vehicle is 2.6-4.0 m from a lane centre), not beyond the sidewalk.
 PARKING_LANE_WIDTH_M = 2.2
+#: A parked car's half length and half width (its box's footprint, metres).
+PARKED_CAR_HALF_LENGTH_M = 2.3
+PARKED_CAR_HALF_WIDTH_M = 0.95
 
 
 def build_world(layout: str, rng: np.random.Generator, parked_share: float = PARKED_SHARE,
@@ -522,7 +525,7 @@ def _static_boxes(roads: list[_Road], raster: GroundRaster, rng: np.random.Gener
     def parking_free(cx, cy, yaw) -> bool:
         """A parking-lane car: on the carriageway and clear of the zebras."""
         clear = all(np.hypot(cx - cw.centre_m[0], cy - cw.centre_m[1]) > zebra_clear_m for cw in crosswalks)
-        return clear and footprint_free(cx, cy, yaw, 2.3, 0.95, pad=0.0, on=ROAD)
+        return clear and footprint_free(cx, cy, yaw, PARKED_CAR_HALF_LENGTH_M, PARKED_CAR_HALF_WIDTH_M, pad=0.0, on=ROAD)
 
     occupied: list[tuple[float, float, float]] = []
 
@@ -578,10 +581,10 @@ def _static_boxes(roads: list[_Road], raster: GroundRaster, rng: np.random.Gener
                         free = parking_free(q[0], q[1], yaw)
                     else:
                         q, yaw = p + side * (hw + sw + 1.4) * nrm, h
-                        free = footprint_free(q[0], q[1], h, 2.3, 0.95, pad=0.2)
+                        free = footprint_free(q[0], q[1], h, PARKED_CAR_HALF_LENGTH_M, PARKED_CAR_HALF_WIDTH_M, pad=0.2)
                     if free and not overlaps(q[0], q[1], 2.5):
                         rgb = tuple(rng.uniform(30, 220, size=3))
-                        add(q[0], q[1], 0.75, yaw, 2.3, 0.95, 0.75, CAR, rgb, 0.8, 2.5)
+                        add(q[0], q[1], 0.75, yaw, PARKED_CAR_HALF_LENGTH_M, PARKED_CAR_HALF_WIDTH_M, 0.75, CAR, rgb, 0.8, 2.5)
                     s += float(rng.uniform(5.5, 9.0))
                 elif u < tree_below:
                     q = p + side * (hw + sw + 1.6) * nrm
