@@ -1,68 +1,8 @@
 # Default-model candidate, class-weighted: kalman.yaml fine-tuned from its run's weights at step
 # 2 000 (runs/kalman/last.pt) with every loss term weighted per class as kalman_tracks_cw.yaml
 # (train split's Kalman-CV FDE@4s of "all" over the class's).
-model: the paper's architecture at CPU-node sizes (docs/model.md) with the
-# changes that make its predictions smooth and beat the kinematic baselines (docs/model.md,
-# "Session 3"): a least-squares kinematic prior, agent-centric frames, a polynomial decoder,
-# a lighter KL weight and semantic-channel dropout.
-model:
-  variant: full
-  modalities: [bev, frontal]
-  bev_static_channels: 0
-  frontal_static_channels: 0
-  cnn_channels: [8, 16, 32, 64]
-  cnn_kernel: 5
-  cnn_strides: [3, 3, 2, 2]
-  cnn_input_pool: 2
-  node_dim: 64
-  node_mlp_layers: 2
-  gnn_dim: 64
-  gnn_mlp_layers: 3
-  gnn_rounds: 2
-  cond_dim: 64
-  latent_dim: 16
-  encoder_hidden: [128, 128, 128]
-  decoder_hidden: [128, 128, 128]
-  bev_scale_m: 10.0
-  frontal_scale_px: 20.0
-  flow_scale_px: 4.0
-  cv_residual: true
-  prior: kalman_cv
-  prior_fit_steps: 5
-  agent_frame: true
-  agent_frame_min_speed_mps: 0.5
-  decoder_basis: polynomial
-  decoder_poly_degree: 4
-  mode_scorer: true
+base: ablation_base.yaml
 train:
-  seed: 0
-  train_data: datasets/corpus_v2/train
-  val_data: datasets/corpus_v2/val
   out_dir: runs/kalman_cw
-  epochs: 20
-  max_steps: 0
   max_minutes: 55.0
-  batch_size: 8
-  lr: 0.0005
-  weight_decay: 0.0
-  grad_clip: 5.0
-  num_workers: 1
-  torch_threads: 0
-  val_every_steps: 500
-  val_max_batches: 0
-  log_every_steps: 50
-  resume: true
   init_from: runs/kalman_warm_last.pt
-  train_samples: 10
-  kl_weight: 1.0
-  recon_weight: 1.0
-  diversity_weight: 10.0
-  sigma_g: 0.02
-  zero_z_weight: 1.0
-  cross_weight: 1.0
-  modality_weights: [1.0, 0.2]
-  val_samples: 10
-  semantic_dropout: 0.5
-  mode_candidates: 6
-  mode_score_weight: 1.0
-  class_loss_weights: [0.70, 0.87, 0.93, 2.64, 1.11, 1.0]

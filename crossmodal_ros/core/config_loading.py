@@ -96,8 +96,36 @@ def apply_overrides(data: dict, overrides: list[str] | None) -> dict:
     return data
 
 
-def load_yaml_config(cls: type[C], path: str | Path, overrides: list[str] | None = None) -> C:
-    """Load ``cls`` from a YAML file, then apply ``key.sub=value`` overrides (YAML-parsed values)."""
+#: The key naming the YAML file a config file extends (a path relative to the file).
+BASE_KEY = "base"
+
+
+def deep_merge(base: dict, over: dict) -> dict:
+    """``base`` with ``over``'s values set into it, nested dicts merged key by key (a new dict)."""
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def read_yaml_tree(path: str | Path, _seen: tuple[Path, ...] = ()) -> dict:
+    """The nested dict of a YAML config file. A file with a top-level ``base: OTHER.yaml`` (relative
+    to the file) is that file's tree with this file's values set into it, nested sections merged
+    key by key; bases may have bases. A cycle raises ``ConfigError``."""
+    path = Path(path).resolve()
+    if path in _seen:
+        raise ConfigError(f"{BASE_KEY!r} cycle: {' -> '.join(str(p) for p in (*_seen, path))}")
     with open(path) as fh:
         data = yaml.safe_load(fh) or {}
-    return config_from_dict(cls, apply_overrides(data, overrides), where=str(path))
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: a config file holds a mapping, not {type(data).__name__}")
+    base = data.pop(BASE_KEY, None)
+    if base is None:
+        return data
+    return deep_merge(read_yaml_tree(path.parent / str(base), (*_seen, path)), data)
+
+
+def load_yaml_config(cls: type[C], path: str | Path, overrides: list[str] | None = None) -> C:
+    """Load ``cls`` from a YAML file (:func:`read_yaml_tree`: a ``base:`` file first), then apply
+    ``key.sub=value`` overrides (YAML-parsed values)."""
+    return config_from_dict(cls, apply_overrides(read_yaml_tree(path), overrides), where=str(path))

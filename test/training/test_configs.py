@@ -1,4 +1,5 @@
-"""Every shipped training config loads; all but the paper config build."""
+"""Every shipped training config loads (most extend another through ``base:``); the ablation
+arms but the paper config build."""
 
 from pathlib import Path
 
@@ -19,6 +20,12 @@ def test_config_loads(name):
     assert cfg.train.epochs == 1
     if name != "paper":  # the paper's decoder has billions of parameters
         build_model(cfg.model, InputsConfig())
+
+
+def test_every_recipe_resolves_with_its_bases_to_a_run_folder_of_its_own():
+    # a recipe that inherited its base's out_dir would resume the base's run (train.resume)
+    out_dirs = [load_experiment_config(p).train.out_dir for p in sorted(CONFIG_DIR.glob("*.yaml"))]
+    assert len(out_dirs) > 30 and len(set(out_dirs)) == len(out_dirs)
 
 
 def test_unknown_key_rejected(tmp_path):
