@@ -56,11 +56,6 @@ class ScorerExamples:
     def __len__(self) -> int:
         return int(self.cond.shape[0])
 
-    @property
-    def best(self) -> torch.Tensor:
-        """(A, R) int64: the candidate closest to the truth in each draw set."""
-        return self.errors.argmin(-1)
-
 
 def concat_examples(parts: list[ScorerExamples]) -> ScorerExamples:
     """Several splits' examples as one (same candidate count and draw sets)."""

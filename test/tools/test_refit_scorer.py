@@ -29,7 +29,8 @@ def test_candidate_sets_share_z0_and_differ_in_their_draws(splits):
     assert ex.candidates.shape[1:] == (3, 4, 10, 2) and ex.errors.shape == (len(ex), 3, 4)
     assert torch.equal(ex.candidates[:, 0, 0], ex.candidates[:, 1, 0])  # z = 0 in every set
     assert not torch.allclose(ex.candidates[:, 0, 1:], ex.candidates[:, 1, 1:])
-    assert int(ex.best.min()) >= 0 and int(ex.best.max()) < 4
+    assert bool(torch.isfinite(ex.errors).all()) and float(ex.errors.min()) >= 0.0
+    assert torch.equal(ex.errors[:, 0, 0], ex.errors[:, 1, 0])  # z = 0 scores the same in every set
 
 
 def test_refit_replaces_only_the_head_and_drops_the_old_temperature(splits):
