@@ -1,8 +1,9 @@
 """The learned shared cross-modal model behind the ``Predictor`` interface.
 
 ``lidar`` runs the top-down (bev) encoder and decoder only; ``rgb`` runs the frontal encoder and
-decoder and back-projects the pixel trajectories to the ground plane of the window frame;
-``motion_only`` is served by the ``motion_only`` predictor (a tracks-only model or the best
+decoder and back-projects the pixel trajectories to the ground plane of the window frame (agents the
+camera does not serve, out of view or with a mode above the horizon, get the ``motion_only``
+predictor's forecast; constant velocity without one); ``motion_only`` is served by the ``motion_only`` predictor (a tracks-only model or the best
 kinematic baseline; constant velocity when none is given). A tracks-only (``trajectory_only``)
 checkpoint serves every branch from the tracks alone. One batched forward pass per window.
 
@@ -87,6 +88,7 @@ class LearnedPredictor:
         frontal_px = None
         scored = None  # (modes, probabilities) from the model's mode-probability head
         handoff_paths = None  # (K, T, 2): the handoff's top paths where the head could not score
+        unserved = None  # rgb: (A,) bool, the agents the camera branch could not serve
         if modality is None or a.num_agents == 0:
             traj_window = cv
             backend = CONSTANT_VELOCITY if modality is None else backend
@@ -130,19 +132,51 @@ class LearnedPredictor:
                     probs = np.where(usable[:, None], mode_probs, np.eye(1, k, dtype=np.float32))
                     scored = (mode_xy, probs)
                     frontal_px = np.where(usable[:, None, None, None], mode_out, np.nan).astype(np.float32)
+                unserved = ~usable
         t0 = time.perf_counter()
         modes = published_modes(traj_window, self.num_modes, self.mode_temperature, scored, handed_off, handoff_paths)
         if scored is None and frontal_px is not None:  # the pixel modes: the same clusters, averaged in the image
             frontal_px = mode_means(frontal_px, modes.assignment, modes.num_modes)
         stage["modes"] = (time.perf_counter() - t0) * 1e3
         samples = to_output_frame(traj_window, window) if traj_window.shape[1] > 1 else None
+        trajectories, probabilities = to_output_frame(modes.trajectories, window), modes.probabilities
+        if unserved is not None and unserved.any() and self.motion_only is not None:
+            t0 = time.perf_counter()
+            # the whole window, so that the tracks model sees every neighbour
+            other = self.motion_only.step(window, BRANCH_MOTION_ONLY)
+            trajectories, probabilities, samples = rows_from(other, unserved, trajectories, probabilities, samples)
+            if other.handed_off is not None:
+                handed_off = (np.zeros(a.num_agents, bool) if handed_off is None else handed_off) | (
+                    other.handed_off & unserved)
+            stage["motion_only"] = (time.perf_counter() - t0) * 1e3
         return Predictions(
             stamp_ns=window.stamp_ns, frame_id=window.odom_frame_id, track_ids=a.track_ids, class_ids=a.class_ids,
-            trajectories=to_output_frame(modes.trajectories, window), scores=modes.probabilities, branch=branch,
+            trajectories=trajectories, scores=probabilities, branch=branch,
             backend=backend, dt_s=window.dt_s, frontal_px=frontal_px, current_xy=current_positions(window),
-            stage_ms=stage, probabilities=modes.probabilities, samples=samples,
+            stage_ms=stage, probabilities=probabilities, samples=samples,
             handed_off=handed_off if handed_off is not None and handed_off.any() else None,
         )
+
+
+def rows_from(other: Predictions, rows: np.ndarray, trajectories: np.ndarray, probabilities: np.ndarray,
+              samples: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """``trajectories`` (A, K, T, 2), ``probabilities`` (A, K) and ``samples`` (A, N, T, 2) or None,
+    with the agents in ``rows`` (A,) bool taken from ``other`` (the same agents, the same frame).
+    Its modes fill the first slots (renormalised if it has more than K); slots beyond its modes
+    repeat its top path with probability 0; a sample count that differs from N gives its top path
+    as every sample."""
+    k = min(trajectories.shape[1], other.trajectories.shape[1])
+    traj, prob = trajectories.copy(), probabilities.copy()
+    traj[rows] = other.trajectories[rows, :1]
+    traj[rows, :k] = other.trajectories[rows, :k]
+    taken = other.probabilities[rows, :k]
+    prob[rows] = 0.0
+    prob[rows, :k] = taken / np.maximum(taken.sum(axis=1, keepdims=True), 1e-12)
+    if samples is not None:
+        samples = samples.copy()
+        same = other.samples is not None and other.samples.shape[1] == samples.shape[1]
+        samples[rows] = other.samples[rows] if same else other.trajectories[rows, :1]
+    return traj, prob, samples
 
 
 def warm_up_window(inputs: InputsConfig) -> Window:

@@ -161,3 +161,51 @@ def test_with_one_sample_the_handed_off_agent_still_gets_the_filter_path(tmp_pat
     plain = unhanded.step(window, "lidar")
     np.testing.assert_allclose(got.trajectories[0], plain.trajectories[0], atol=1e-6)  # the car: the model's
     assert plain.handed_off is None
+
+
+def _window_with_an_agent_behind():
+    """The warm-up window (two agents ahead of the camera) and a third, a car 10-14 m behind the
+    ego speeding up away from it: the frontal camera cannot see it, and its filtered forecast
+    differs from constant velocity."""
+    import dataclasses
+
+    import numpy as np
+
+    from crossmodal_ros.core.windows import nearest_neighbors
+
+    window = warm_up_window(InputsConfig())
+    a = window.agents
+    T = a.past_xy_m.shape[1]
+    behind = np.stack([-10.0 - np.linspace(0.0, 2.0, T) ** 2, np.full(T, 0.5)], axis=1)[None]
+    past = np.concatenate([a.past_xy_m, behind])
+    agents = dataclasses.replace(
+        a, track_ids=np.append(a.track_ids, 3), class_ids=np.append(a.class_ids, 0), past_xy_m=past,
+        past_yaw_rad=np.concatenate([a.past_yaw_rad, np.full((1, T), np.pi)]),
+        past_valid=np.concatenate([a.past_valid, np.ones((1, T), bool)]),
+        extent_m=np.concatenate([a.extent_m, [[4.0, 1.8, 1.5]]]), z_m=np.append(a.z_m, 0.75),
+        neighbor_idx=nearest_neighbors(past[:, -1], a.neighbor_idx.shape[1]))
+    return dataclasses.replace(window, agents=agents)
+
+
+@pytest.mark.parametrize("motion_only", ["kalman_cv", "tracks"])
+def test_agents_the_camera_does_not_see_get_the_motion_only_forecast_on_rgb(checkpoints, motion_only):
+    import numpy as np
+
+    from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
+    from crossmodal_ros.core.types import BRANCH_RGB
+
+    spec = str(checkpoints["tracks"]) if motion_only == "tracks" else motion_only
+    select = ModelSelectionConfig(checkpoint=str(checkpoints["full"]), motion_only=spec)
+    window = _window_with_an_agent_behind()
+    rgb = load_predictor(select)[0].step(window, BRANCH_RGB)
+    # a second node with the same seed: its motion-only predictor draws what the first one's did
+    alone = load_predictor(select)[0].inner.motion_only.step(window, BRANCH_MOTION_ONLY)
+    assert rgb.backend == "tiny-full:frontal"
+    k = min(rgb.trajectories.shape[1], alone.trajectories.shape[1])
+    np.testing.assert_allclose(rgb.trajectories[2, :k], alone.trajectories[2, :k], atol=1e-5)
+    np.testing.assert_allclose(rgb.probabilities[2, :k], alone.probabilities[2, :k], atol=1e-5)
+    assert rgb.probabilities[2, k:].sum() == 0.0
+    assert np.isnan(rgb.frontal_px[2]).all()  # the camera branch did not serve it
+    a = window.agents
+    cv = constant_velocity_forecast(a.past_xy_m[2:], a.past_valid[2:], window.dt_s, rgb.trajectories.shape[2])
+    assert not np.allclose(rgb.trajectories[2, 0], cv[0, 0], atol=0.05)  # what it got before
