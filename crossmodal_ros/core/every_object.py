@@ -93,6 +93,10 @@ class EveryObjectPredictor:
         if main.handed_off is not None:
             handed_off = np.zeros(A, bool)
             handed_off[rows] = main.handed_off
+        motion_only = None
+        if main.motion_only is not None:
+            motion_only = np.zeros(A, bool)
+            motion_only[rows] = main.motion_only
         samples = None
         if main.samples is not None:
             samples = np.repeat(traj[:, :1], main.samples.shape[1], axis=1)
@@ -105,6 +109,8 @@ class EveryObjectPredictor:
             kinematic[idx] = True
             if handed_off is not None:
                 handed_off[idx] = False
+            if motion_only is not None:
+                motion_only[idx] = False
             if samples is not None:
                 samples[idx] = one_path[:, None]
             if frontal is not None:
@@ -126,4 +132,4 @@ class EveryObjectPredictor:
             stamp_ns=window.stamp_ns, frame_id=window.odom_frame_id, track_ids=a.track_ids, class_ids=a.class_ids,
             trajectories=traj, scores=probs, branch=branch, backend=main.backend, dt_s=window.dt_s,
             frontal_px=frontal, current_xy=now_xy, stage_ms=stage, probabilities=probs, samples=samples,
-            kinematic=kinematic, handed_off=handed_off)
+            kinematic=kinematic, handed_off=handed_off, motion_only=motion_only)

@@ -185,6 +185,9 @@ class Predictions:
     agents served by a kinematic predictor instead of the model (beyond ``max_agents``, a
     skipped class, or the whole branch); ``None`` = none. ``handed_off`` (A,) bool marks agents
     whose most probable mode is the kinematic handoff's filter path (``core.handoff``); ``None`` = none.
+    ``motion_only`` (A,) bool marks agents of an rgb cycle that the camera branch could not serve
+    (out of its view, or a pixel path above the horizon) and that got the ``motion_only``
+    predictor's forecast instead; ``None`` = none.
     """
 
     stamp_ns: int
@@ -203,6 +206,7 @@ class Predictions:
     samples: np.ndarray | None = None
     kinematic: np.ndarray | None = None
     handed_off: np.ndarray | None = None
+    motion_only: np.ndarray | None = None
 
     def __post_init__(self):
         if self.probabilities is None:  # older callers give scores only: normalise them per agent

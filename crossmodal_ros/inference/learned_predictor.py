@@ -140,7 +140,9 @@ class LearnedPredictor:
         stage["modes"] = (time.perf_counter() - t0) * 1e3
         samples = to_output_frame(traj_window, window) if traj_window.shape[1] > 1 else None
         trajectories, probabilities = to_output_frame(modes.trajectories, window), modes.probabilities
+        served_by_motion_only = None
         if unserved is not None and unserved.any() and self.motion_only is not None:
+            served_by_motion_only = unserved
             t0 = time.perf_counter()
             # the whole window, so that the tracks model sees every neighbour
             other = self.motion_only.step(window, BRANCH_MOTION_ONLY)
@@ -155,6 +157,7 @@ class LearnedPredictor:
             backend=backend, dt_s=window.dt_s, frontal_px=frontal_px, current_xy=current_positions(window),
             stage_ms=stage, probabilities=probabilities, samples=samples,
             handed_off=handed_off if handed_off is not None and handed_off.any() else None,
+            motion_only=served_by_motion_only,
         )
 
 

@@ -78,3 +78,16 @@ def test_nothing_to_split_passes_the_predictions_through():
     inner, p = predictor(max_agents=8)
     w = window([5.0, 6.0], ["car", "car"])
     assert p.step(w, "lidar").kinematic is None and inner.seen == [[10, 11]]
+
+
+def test_the_models_motion_only_marks_follow_its_agents_and_kinematic_agents_have_none():
+    import dataclasses
+
+    class CameraMissesAll(ThreeModes):
+        def step(self, w, branch):
+            out = super().step(w, branch)
+            return dataclasses.replace(out, motion_only=np.ones(w.agents.num_agents, bool))
+
+    p = EveryObjectPredictor(CameraMissesAll(), ConstantVelocityPredictor(10), 2, class_ids_of(("car",)))
+    out = p.step(window([30.0, 5.0, -8.0, 50.0], ["car"] * 4), "rgb")
+    assert out.motion_only.tolist() == [False, True, True, False]

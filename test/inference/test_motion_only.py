@@ -205,7 +205,7 @@ def test_agents_the_camera_does_not_see_get_the_motion_only_forecast_on_rgb(chec
     np.testing.assert_allclose(rgb.trajectories[2, :k], alone.trajectories[2, :k], atol=1e-5)
     np.testing.assert_allclose(rgb.probabilities[2, :k], alone.probabilities[2, :k], atol=1e-5)
     assert rgb.probabilities[2, k:].sum() == 0.0
-    assert np.isnan(rgb.frontal_px[2]).all()  # the camera branch did not serve it
+    assert np.isnan(rgb.frontal_px[2]).all() and bool(rgb.motion_only[2])  # the camera branch did not serve it
     a = window.agents
     cv = constant_velocity_forecast(a.past_xy_m[2:], a.past_valid[2:], window.dt_s, rgb.trajectories.shape[2])
     assert not np.allclose(rgb.trajectories[2, 0], cv[0, 0], atol=0.05)  # what it got before
