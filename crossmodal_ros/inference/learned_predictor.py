@@ -3,8 +3,9 @@
 ``lidar`` runs the top-down (bev) encoder and decoder only; ``rgb`` runs the frontal encoder and
 decoder and back-projects the pixel trajectories to the ground plane of the window frame (agents the
 camera does not serve, out of view or with a mode above the horizon, get the ``motion_only``
-predictor's forecast; constant velocity without one); ``motion_only`` is served by the ``motion_only`` predictor (a tracks-only model or the best
-kinematic baseline; constant velocity when none is given). A tracks-only (``trajectory_only``)
+predictor's forecast; constant velocity without one); ``motion_only`` is served by the
+``motion_only`` predictor (a tracks-only model or the best kinematic baseline; constant velocity
+when none is given). A tracks-only (``trajectory_only``)
 checkpoint serves every branch from the tracks alone. One batched forward pass per window.
 
 Modes: with a mode-probability head the model publishes z = 0 and scored cluster centres

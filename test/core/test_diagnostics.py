@@ -1,5 +1,7 @@
 """core/diagnostics: status names from the node's name, recent problems only, per-input reception."""
 
+import pytest
+
 from crossmodal_ros.core.branch import BranchDecision
 from crossmodal_ros.core.diagnostics import LEVEL_OK, LEVEL_WARN, cycle_statuses
 from crossmodal_ros.core.engine import CycleResult, Problem
@@ -52,27 +54,17 @@ def test_a_status_only_result_says_so():
         "status_only"] == "false"
 
 
-def test_branch_status_counts_the_handed_off_agents():
+@pytest.mark.parametrize("field", ["handed_off", "motion_only"])
+def test_branch_status_counts_the_marked_agents(field):
+    # handed_off: top mode from the kinematic handoff; motion_only: on rgb, out of the camera's reach
     import numpy as np
 
     from crossmodal_ros.core.types import Predictions
 
     r = result_at(3.0)
-    assert by_name(cycle_statuses(r, {}, 1, 0, "m"))["crossmodal_predictor: branch"].values["handed_off_agents"] == "0"
+    key = f"{field}_agents"
+    assert by_name(cycle_statuses(r, {}, 1, 0, "m"))["crossmodal_predictor: branch"].values[key] == "0"
     r.predictions = Predictions(stamp_ns=0, frame_id="odom", track_ids=np.arange(3), class_ids=np.zeros(3, np.int64),
                                 trajectories=np.zeros((3, 1, 10, 2), np.float32), scores=np.ones((3, 1), np.float32),
-                                branch="lidar", backend="m", handed_off=np.array([True, False, True]))
-    assert by_name(cycle_statuses(r, {}, 1, 0, "m"))["crossmodal_predictor: branch"].values["handed_off_agents"] == "2"
-
-
-def test_branch_status_counts_the_agents_the_camera_branch_left_to_motion_only():
-    import numpy as np
-
-    from crossmodal_ros.core.types import Predictions
-
-    r = result_at(3.0)
-    assert by_name(cycle_statuses(r, {}, 1, 0, "m"))["crossmodal_predictor: branch"].values["motion_only_agents"] == "0"
-    r.predictions = Predictions(stamp_ns=0, frame_id="odom", track_ids=np.arange(3), class_ids=np.zeros(3, np.int64),
-                                trajectories=np.zeros((3, 1, 10, 2), np.float32), scores=np.ones((3, 1), np.float32),
-                                branch="rgb", backend="m", motion_only=np.array([False, True, True]))
-    assert by_name(cycle_statuses(r, {}, 1, 0, "m"))["crossmodal_predictor: branch"].values["motion_only_agents"] == "2"
+                                branch="lidar", backend="m", **{field: np.array([True, False, True])})
+    assert by_name(cycle_statuses(r, {}, 1, 0, "m"))["crossmodal_predictor: branch"].values[key] == "2"
