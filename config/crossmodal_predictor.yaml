@@ -29,6 +29,7 @@
     branch:
       hysteresis_s: 1.0
       min_dwell_s: 1.5
+      rgb: true
     markers:
       lifetime_s: 0.5
       line_width_m: 0.2

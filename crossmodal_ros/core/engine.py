@@ -476,12 +476,16 @@ class PredictionEngine:
         health = self._snapshot(self.health.evaluate(now_ns))
         lidar_ok = health[LIDAR].state in USABLE
         camera_ok = health[CAMERA].state in USABLE and self.pipeline.camera_info is not None
+        rgb_on = self.config.branch.rgb
         reasons = []
         if not lidar_ok:
             reasons.append(f"lidar {health[LIDAR].state}: {health[LIDAR].reason}")
-        if not lidar_ok and not camera_ok:
+        if not lidar_ok and not rgb_on:
+            reasons.append("rgb branch off (branch.rgb false)")
+        elif not lidar_ok and not camera_ok:
             cam_reason = health[CAMERA].reason or "no CameraInfo yet"
             reasons.append(f"camera {health[CAMERA].state}: {cam_reason}")
+        camera_ok = camera_ok and rgb_on
         decision = self.selector.update(now_ns, lidar_ok, camera_ok, "; ".join(reasons))
         t_window = self.clock()
         window = self.pipeline.window(now_ns)

@@ -60,6 +60,7 @@ class HealthConfig:
 class BranchConfig:
     hysteresis_s: float = 1.0
     min_dwell_s: float = 1.5
+    rgb: bool = True
 
 
 @dataclass(frozen=True)
@@ -159,6 +160,8 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
     "branch.hysteresis_s": "Seconds a higher branch's inputs must stay healthy before switching back up.",
     "branch.min_dwell_s": "No switch up sooner than this many seconds after the previous switch (down-switches "
                           "are never delayed).",
+    "branch.rgb": "Serve the rgb (camera) branch when the LiDAR is lost. false: go straight to motion_only (the "
+                  "tracks-only model by default), which beat the shipped camera branch on session 18's replays.",
     "markers.lifetime_s": "Marker lifetime, seconds (0 = forever).",
     "markers.line_width_m": "LINE_STRIP width, metres.",
     "markers.height_m": "Height of the drawn trajectories above the ground, metres.",

@@ -88,3 +88,15 @@ def test_a_remap_of_no_input_is_refused(tiny_bag, tmp_path, caplog):
     assert main([str(tiny_bag), "--out", str(tmp_path / "o"), "--checkpoint", "constant_velocity",
                  "--remap", "/sensing/lidar/point:=/my/points"]) == 2
     assert "/sensing/lidar/point: not an input of the node" in caplog.text
+
+
+def test_with_the_rgb_branch_off_a_lidar_outage_goes_to_motion_only(tiny_bag, tmp_path):
+    params = tmp_path / "params.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    branch:\n      rgb: false\n")
+    summary_path = tmp_path / "summary.json"
+    assert main([str(tiny_bag), "--out", str(tmp_path / "pred"), "--mute", f"{DEFAULT_TOPICS['lidar']}@2-3.5",
+                 "--summary-json", str(summary_path), "--checkpoint", "constant_velocity",
+                 "--params-file", str(params)]) == 0
+    s = json.loads(summary_path.read_text())
+    assert [b for _, b in s["branch_timeline"]] == ["lidar", "motion_only", "lidar"]
+    assert s["silent_cycles"] == 0
