@@ -89,14 +89,15 @@ class EveryObjectPredictor:
         if main.frontal_px is not None:
             frontal = np.full((A, K, T, 2), np.nan, np.float32)
             frontal[rows] = main.frontal_px
-        handed_off = None
-        if main.handed_off is not None:
-            handed_off = np.zeros(A, bool)
-            handed_off[rows] = main.handed_off
-        motion_only = None
-        if main.motion_only is not None:
-            motion_only = np.zeros(A, bool)
-            motion_only[rows] = main.motion_only
+
+        def spread(mask: np.ndarray | None) -> np.ndarray | None:  # the model's (n,) mask on all A agents
+            if mask is None:
+                return None
+            out = np.zeros(A, bool)
+            out[rows] = mask
+            return out
+
+        handed_off, motion_only = spread(main.handed_off), spread(main.motion_only)
         samples = None
         if main.samples is not None:
             samples = np.repeat(traj[:, :1], main.samples.shape[1], axis=1)
@@ -107,10 +108,9 @@ class EveryObjectPredictor:
             probs[idx] = 0.0
             probs[idx, 0] = 1.0
             kinematic[idx] = True
-            if handed_off is not None:
-                handed_off[idx] = False
-            if motion_only is not None:
-                motion_only[idx] = False
+            for mask in (handed_off, motion_only):  # a kinematic path is neither
+                if mask is not None:
+                    mask[idx] = False
             if samples is not None:
                 samples[idx] = one_path[:, None]
             if frontal is not None:

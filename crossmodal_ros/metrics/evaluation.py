@@ -297,10 +297,12 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
                     # the node's modes: the model's own (z = 0 + scored clusters) when it has a
                     # mode-probability head, else the clustered samples
                     m = mask.numpy()
-                    scored = (handed_modes[m], probs[m]) if drawn is not None and probs is not None else None
-                    modes = published_modes(largest, k_modes, mode_temperature, scored,
-                                            handed_off[m] if drawn is not None else None,
-                                            handed_modes[m][:, 0] if drawn is not None else None)
+                    scored = taken = paths = None
+                    if drawn is not None:
+                        taken, paths = handed_off[m], handed_modes[m][:, 0]
+                        if probs is not None:  # None: too few samples to score
+                            scored = (handed_modes[m], probs[m])
+                    modes = published_modes(largest, k_modes, mode_temperature, scored, taken, paths)
                     score_modes(table, method, modes.trajectories.astype(np.float64), modes.probabilities, gt, dt_s,
                                 k_modes)
             for name, run in baselines.items():
