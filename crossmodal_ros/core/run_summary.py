@@ -25,7 +25,8 @@ from crossmodal_ros.core.stamps import NS_PER_S
 class CycleRecord:
     """One cycle as observed: ``trajectories`` (A, K, T, 2) published modes in the output frame (may
     be None), ``probabilities`` (A, K) (None: equal), ``samples`` (A, N, T, 2) the model's raw
-    draws when known, ``class_ids`` (A,) the tracker's classes."""
+    draws when known, ``class_ids`` (A,) the tracker's classes, ``motion_only`` (A,) the agents the
+    branch's own network did not serve (``Predictions.motion_only``; None: it served them all)."""
 
     stamp_ns: int
     branch: str
@@ -36,6 +37,7 @@ class CycleRecord:
     class_ids: np.ndarray | None = None
     probabilities: np.ndarray | None = None
     samples: np.ndarray | None = None
+    motion_only: np.ndarray | None = None
 
 
 def branch_timeline(cycles: list[CycleRecord], start_ns: int) -> list[list]:

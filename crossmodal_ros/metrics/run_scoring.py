@@ -6,7 +6,10 @@ model and each baseline on the same cycles) are scored on the same rows: the (st
 pairs that every run predicted and whose true future is complete. Rows are grouped by the
 branch the *first* run was on at that cycle (``lidar``, ``rgb``, ``motion_only``), which plays
 the part of the view in ``metrics.evaluation``'s layout, so the result is
-``results[method][block][branch]`` with the usual cells (``per_class`` included) and
+``results[method][block][branch]`` with the usual cells (``per_class`` included). Where the first
+run's cycles say which agents their branch's own network did not serve (``CycleRecord.motion_only``:
+an rgb cycle hands the agents the camera cannot see to the ``motion_only`` predictor), the others
+are also scored as the view ``<branch>_own`` (``rgb_own``). The blocks are
 
 - ``N=1``: the published most probable mode (mode 0) of every method; ``N=<n>``: best of the
   run's ``samples`` (its N raw draws, best by ADE at 4 s as the paper) when the cycles carry them;
@@ -42,6 +45,12 @@ from crossmodal_ros.metrics.forecasting import K_MODES
 
 #: (track_id, stamp_ns, true future (T, 2), class id) -> keep the row?
 RowFilter = Callable[[int, int, np.ndarray, int], bool]
+
+
+def own_view(branch: str) -> str:
+    """The view of a branch's rows that its own network served (``rgb_own``: the agents the camera
+    branch predicted, not those it handed to the ``motion_only`` predictor)."""
+    return f"{branch}_own"
 
 
 def _rows(cycles: list[CycleRecord]) -> dict[tuple[int, int], tuple[CycleRecord, int]]:
@@ -84,7 +93,10 @@ def score_runs(runs: dict[str, list[CycleRecord]], truth, recording: str = "run"
             cls = truth.class_of(tid, stamp)
         if row_filter is not None and not row_filter(tid, stamp, fut, cls):
             continue
-        per_branch.setdefault(view or first_cycle.branch, []).append((stamp, tid, fut, cls))
+        row = (stamp, tid, fut, cls)
+        per_branch.setdefault(view or first_cycle.branch, []).append(row)
+        if view is None and first_cycle.motion_only is not None and not first_cycle.motion_only[first_k]:
+            per_branch.setdefault(own_view(first_cycle.branch), []).append(row)
     records = EvaluationRecords()
     served: dict[tuple[str, str], Counter] = {}
     for branch, rows in sorted(per_branch.items()):

@@ -92,7 +92,15 @@ def smoothness_cell(per_agent: dict[str, np.ndarray], ground_truth: dict[str, np
 def write_json(results: dict[str, Any], path: str | Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(results, indent=2, sort_keys=True))
+    path.write_text(json.dumps(results, indent=2, sort_keys=True, default=str))
+    return path
+
+
+def write_evaluation(results: dict[str, Any], per_agent: dict[str, np.ndarray], path: str | Path) -> Path:
+    """``results`` as JSON at ``path`` and the per-agent errors (``EvaluationRecords.to_npz_arrays()``)
+    beside it with the suffix ``.npz``, where ``crossmodal-compare`` looks for them."""
+    path = write_json(results, path)
+    np.savez_compressed(path.with_suffix(".npz"), **per_agent)
     return path
 
 

@@ -33,6 +33,7 @@ from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.data.prediction_bag import PredictionBagWriter
 from crossmodal_ros.data.truth_lookup import TruthLookup
 from crossmodal_ros.inference.predictor_loading import load_predictor
+from crossmodal_ros.metrics.evaluation import EvaluationRecords
 from crossmodal_ros.metrics.run_scoring import score_runs
 
 LOG = logging.getLogger(__name__)
@@ -46,6 +47,8 @@ class BagRun:
     summary: dict
     cycles: list[CycleRecord]
     baseline_cycles: dict[str, list[CycleRecord]] = field(default_factory=dict)
+    #: the scored rows per agent (``metrics.run_scoring``; empty without ground truth)
+    records: EvaluationRecords = field(default_factory=EvaluationRecords)
 
 
 def find_recording_sidecar(bag: Path, name: str) -> Path | None:
@@ -80,10 +83,12 @@ def shadow_predictors(bag: Path, baselines: tuple[str, ...], model_name: str, st
 
 
 def record_of(stamp_ns: int, branch: str, backend: str, latency_ms: float | None, pred) -> CycleRecord:
-    """A ``CycleRecord`` of a ``Predictions`` (modes, probabilities and the raw samples when present)."""
+    """A ``CycleRecord`` of a ``Predictions`` (modes, probabilities, the raw samples and the
+    ``motion_only`` mask when present)."""
     probs = getattr(pred, "probabilities", None)
     return CycleRecord(stamp_ns, branch, backend, latency_ms, pred.track_ids, pred.trajectories, pred.class_ids,
-                       probs if probs is not None else pred.scores, getattr(pred, "samples", None))
+                       probs if probs is not None else pred.scores, getattr(pred, "samples", None),
+                       getattr(pred, "motion_only", None))
 
 
 def run_bag(bag: Path, config: NodeConfig, mutes: list[MuteWindow], out_bag: Path | None = None,
@@ -146,12 +151,12 @@ def run_bag(bag: Path, config: NodeConfig, mutes: list[MuteWindow], out_bag: Pat
                                    predicted_objects_cdr(objects) if objects is not None else None, labels)
     if writer is not None:
         writer.close()
-    metrics = None
+    metrics, records = None, EvaluationRecords()
     if truth_path is not None:
         truth = TruthLookup(truth_path, inputs.predicted_steps, inputs.dt_s)
-        metrics, _ = score_runs({model_name: cycles, **baseline_cycles}, truth, bag.name, inputs.dt_s,
+        metrics, records = score_runs({model_name: cycles, **baseline_cycles}, truth, bag.name, inputs.dt_s,
                                 inputs.predicted_steps)
     summary = summarize_run(cycles, tracks_stamps, lidar_stamps, mutes, DEFAULT_TOPICS[LIDAR], start_ns, metrics)
     summary["model"] = model_name
     summary["problems"] = {p.code: p.count for p in engine.problems.values()}
-    return BagRun(summary, cycles, baseline_cycles)
+    return BagRun(summary, cycles, baseline_cycles, records)

@@ -4,7 +4,8 @@
                        [--method-a M --method-b M] [--block-a N=1 --block-b N=1] [--json OUT --markdown OUT]
 
 Reads the per-agent errors saved beside each JSON (same path, ``.npz``: written by
-``crossmodal-eval``, ``evaluate_eth_ucy`` and ``av2-score``), pairs the rows of method A in A.json
+``crossmodal-eval``, ``evaluate_eth_ucy``, ``av2-score`` and ``crossmodal-predict-bag --json``; a
+comma-joined list of JSONs is read as one evaluation, e.g. one replay per recording), pairs the rows of method A in A.json
 with those of method B in B.json by (recording, stamp, track id), and reports the mean of A - B
 over the paired agents with a 95 % interval from ``scipy.stats.bootstrap`` (BCa) that resamples
 whole recordings (windows of one recording overlap in time and share agents, so agents are
@@ -51,10 +52,24 @@ def row_key(recording: str, stamp_ns: int, track_id: int) -> str:
     return f"{recording}|{int(stamp_ns)}|{int(track_id)}"
 
 
-def load_rows(json_path: str | Path, method: str, block: str, metric: str, view: str) -> dict:
+def evaluation_files(json_paths: str | Path) -> list[Path]:
+    """The evaluations named by one argument: a JSON path, or several joined by commas (one
+    replay's file per recording, read as one evaluation)."""
+    return [Path(p) for p in str(json_paths).split(",") if p]
+
+
+def load_rows(json_paths: str | Path, method: str, block: str, metric: str, view: str) -> dict:
     """Per-agent values of one method's metric: ``keys`` (A,) of (recording, stamp, track),
-    ``values`` (A, H), ``class_id`` (A,), ``recording`` (A,)."""
-    npz = Path(json_path).with_suffix(".npz")
+    ``values`` (A, H), ``class_id`` (A,), ``recording`` (A,), ``track_id`` (A,); the rows of every
+    file of ``json_paths`` (``evaluation_files``) in turn."""
+    parts = [_load_rows(p, method, block, metric, view) for p in evaluation_files(json_paths)]
+    if not parts:
+        raise FileNotFoundError(f"no evaluation named by {json_paths!r}")
+    return {k: np.concatenate([part[k] for part in parts]) for k in parts[0]}
+
+
+def _load_rows(json_path: Path, method: str, block: str, metric: str, view: str) -> dict:
+    npz = json_path.with_suffix(".npz")
     if not npz.is_file():
         raise FileNotFoundError(f"{npz}: no per-agent errors beside {json_path}")
     with np.load(npz, allow_pickle=False) as data:
@@ -69,8 +84,8 @@ def load_rows(json_path: str | Path, method: str, block: str, metric: str, view:
     return {"keys": np.asarray(keys), "values": values, "class_id": cls, "recording": rec, "track_id": track}
 
 
-def methods_in(json_path: str | Path) -> list[str]:
-    data = json.loads(Path(json_path).read_text())
+def methods_in(json_paths: str | Path) -> list[str]:
+    data = json.loads(evaluation_files(json_paths)[0].read_text())
     return [m for m in data if not m.startswith("_")]
 
 
@@ -123,15 +138,16 @@ def dataset_jitter(data_dir: str | Path) -> dict[str, float]:
 
 def compare(a_json: str, b_json: str, method_a: str, method_b: str, metric: str, horizon: str, block_a: str,
             block_b: str, view: str = "bev", by_class: bool = False, resamples: int = 9999, seed: int = 0,
-            jitter: dict[str, float] | None = None, unit: str = "recording") -> dict:
+            jitter: dict[str, float] | None = None, unit: str = "recording", view_b: str | None = None) -> dict:
     """The comparison (see the module docstring) as a dict, one entry per group ("all", classes
     with ``by_class``, bins of the observed-track jitter with ``jitter`` from ``dataset_jitter``);
-    ``unit``: what the bootstrap resamples, ``recording`` or ``track`` (a recording's track)."""
+    ``unit``: what the bootstrap resamples, ``recording`` or ``track`` (a recording's track);
+    ``view_b``: B's view when it differs from A's (two replays of one recording on other branches)."""
     if unit not in UNITS:
         raise ValueError(f"unknown bootstrap unit {unit!r}; choose from {UNITS}")
     h = -1 if horizon == FINAL else [horizon_label(t) for t in HORIZONS_S].index(horizon)
     ra = load_rows(a_json, method_a, block_a, metric, view)
-    rb = load_rows(b_json, method_b, block_b, metric, view)
+    rb = load_rows(b_json, method_b, block_b, metric, view_b or view)
     common, ia, ib = np.intersect1d(ra["keys"], rb["keys"], return_indices=True)
     if common.size == 0:
         raise ValueError("the two evaluations share no (recording, stamp, track) rows: not the same targets")
@@ -148,7 +164,7 @@ def compare(a_json: str, b_json: str, method_a: str, method_b: str, metric: str,
         groups.update({f"jitter {b} m": labels == b for b in bin_names() if (labels == b).any()})
     out = {"a": {"json": str(a_json), "method": method_a, "block": block_a},
            "b": {"json": str(b_json), "method": method_b, "block": block_b},
-           "metric": metric, "horizon": horizon, "view": view, "paired_agents": len(common),
+           "metric": metric, "horizon": horizon, "view": view, "view_b": view_b or view, "paired_agents": len(common),
            "unpaired": {"a": int(len(ra["keys"]) - len(common)), "b": int(len(rb["keys"]) - len(common))},
            "bootstrap": {"unit": unit, "method": "BCa", "resamples": resamples, "seed": seed}, "groups": {}}
     for g, m in groups.items():
@@ -160,7 +176,8 @@ def to_markdown(result: dict) -> str:
     a, b = result["a"], result["b"]
     la, lb = f"{a['method']} {a['block']}", f"{b['method']} {b['block']}"
     units = {"recording": "recordings", "track": "tracks"}[result["bootstrap"]["unit"]]
-    lines = [(f"{result['metric']}@{result['horizon']} ({result['view']}), A = {la} ({a['json']}), "
+    views = result["view"] if result.get("view_b", result["view"]) == result["view"] else f"{result['view']} / {result['view_b']}"
+    lines = [(f"{result['metric']}@{result['horizon']} ({views}), A = {la} ({a['json']}), "
               f"B = {lb} ({b['json']}); 95 % interval: bootstrap over {units}"), "",
              f"| agents | A | B | A - B | 95 % interval | {units} | paired agents |", "|---|---|---|---|---|---|---|"]
 
@@ -176,8 +193,8 @@ def to_markdown(result: dict) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="crossmodal-compare", description=__doc__.splitlines()[0])
-    p.add_argument("a_json")
-    p.add_argument("b_json")
+    p.add_argument("a_json", help="A's evaluation JSON (several joined by commas: read as one)")
+    p.add_argument("b_json", help="B's, the same way")
     p.add_argument("--metric", default="minFDE", choices=["minADE", "minFDE", "MR", "brier_minFDE"])
     p.add_argument("--horizon", default="4s", choices=[horizon_label(t) for t in HORIZONS_S] + [FINAL],
                    help="final = the last horizon stored (ETH/UCY: its 4.8 s)")
@@ -188,7 +205,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--method-b", default=None, help="default: the same name in B, or constant_velocity within one file")
     p.add_argument("--block-a", default=None, help="N=<n> or K=6 (default N=1; K=6 for MR/brier)")
     p.add_argument("--block-b", default=None)
-    p.add_argument("--view", default="bev")
+    p.add_argument("--view", default="bev", help="the view (crossmodal-predict-bag: the branch) whose rows are compared")
+    p.add_argument("--view-b", default=None, help="B's view, where it differs (default: --view)")
     p.add_argument("--unit", default="recording", choices=UNITS,
                    help="what the bootstrap resamples: whole recordings (default) or whole tracks (one real log)")
     p.add_argument("--resamples", type=int, default=9999)
@@ -207,7 +225,7 @@ def main(argv: list[str] | None = None) -> int:
         result = compare(args.a_json, args.b_json, method_a, method_b, args.metric, args.horizon,
                          args.block_a or default_block, args.block_b or default_block, args.view, args.by == "class",
                          args.resamples, args.seed, dataset_jitter(args.data) if args.by == "jitter" else None,
-                         args.unit)
+                         args.unit, args.view_b)
     except (FileNotFoundError, KeyError, ValueError) as err:
         print(f"crossmodal-compare: {err}", file=sys.stderr)
         return 2

@@ -41,7 +41,7 @@ from crossmodal_ros.metrics.evaluation import (
 from crossmodal_ros.metrics.plots import plot_fde_per_horizon, plot_success_rate_curves
 from crossmodal_ros.metrics.tables import (
     results_to_markdown,
-    write_json,
+    write_evaluation,
     write_markdown,
 )
 from crossmodal_ros.training.augment import drop_semantic_channels
@@ -144,9 +144,8 @@ def build_baselines(names: list[str], data, dt_s: float, noise_path: str | None,
 def write_outputs(records: EvaluationRecords, results: dict, json_path: Path, md_path: Path | None,
                   png_dir: Path | None, meta: dict) -> None:
     out = {"_meta": meta, **results}
-    json_path = write_json(out, json_path)
+    json_path = write_evaluation(out, records.to_npz_arrays(), json_path)
     write_markdown(results, md_path or json_path.with_suffix(".md"))
-    np.savez_compressed(json_path.with_suffix(".npz"), **records.to_npz_arrays())
     png_dir = png_dir or json_path.parent
     for view in sorted(records.tables):
         unit = "m" if view != "frontal" else "px"

@@ -58,7 +58,7 @@ def _cmd_av2_score(args) -> int:
     from crossmodal_ros.data.truth_lookup import TruthLookup
     from crossmodal_ros.metrics.evaluation import EvaluationRecords
     from crossmodal_ros.metrics.run_scoring import score_runs
-    from crossmodal_ros.metrics.tables import results_to_markdown
+    from crossmodal_ros.metrics.tables import results_to_markdown, write_evaluation
     from crossmodal_ros.offline.bag_run import DEFAULT_BASELINES, run_bag
 
     rec = Path(args.recording)
@@ -95,9 +95,7 @@ def _cmd_av2_score(args) -> int:
             for block, by_view in blocks.items():
                 results.setdefault(method, {}).setdefault(block, {}).update(by_view)
     records = EvaluationRecords(tables={**rec_all.tables, **rec_moving.tables})
-    Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.json).write_text(json.dumps(results, indent=2, default=str))
-    np.savez_compressed(Path(args.json).with_suffix(".npz"), **records.to_npz_arrays())
+    write_evaluation(results, records.to_npz_arrays(), args.json)
     if paths:
         np.savez_compressed(args.paths, **paths["bev"])
     md = results_to_markdown({k: v for k, v in results.items() if not k.startswith("_")})

@@ -4,7 +4,9 @@ Deterministic (``offline.bag_run``): predictions (markers + branch + diagnostics
 that Foxglove/RViz can open, and a summary JSON (see ``core.run_summary``) is written beside it.
 With ground truth, the summary's ``metrics`` score the model and the baselines (constant velocity,
 Kalman CV and CTRV, lane following where a ``lane_graph.json`` is beside the bag) on the same
-cycles and agents (``metrics.run_scoring``); they are printed as Markdown tables too. A recording
+cycles and agents (``metrics.run_scoring``); they are printed as Markdown tables too, and ``--json J``
+writes them with their per-agent errors (``J.npz``) for ``crossmodal-compare`` (views ``lidar``,
+``rgb``, ``rgb_own``, ``motion_only``). A recording
 whose topics have other names is read with ``--remap FROM:=TO`` (``core.remapping``: as the
 node's ``--ros-args -r``); ``--mute`` names the node's topics.
 """
@@ -22,7 +24,7 @@ from crossmodal_ros.core.muting import parse_mute
 from crossmodal_ros.core.node_config import node_config_from_params_file
 from crossmodal_ros.core.remapping import REMAP_HELP, parse_input_remaps
 from crossmodal_ros.inference.predictor_loading import PredictorLoadError
-from crossmodal_ros.metrics.tables import results_to_markdown
+from crossmodal_ros.metrics.tables import results_to_markdown, write_evaluation
 from crossmodal_ros.offline.bag_run import DEFAULT_BASELINES, find_ground_truth, run_bag
 
 logger = logging.getLogger("crossmodal-predict-bag")
@@ -36,6 +38,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="as crossmodal-replay (the node's topic, after --remap)")
     p.add_argument("--remap", action="append", default=[], metavar="FROM:=TO", help=REMAP_HELP)
     p.add_argument("--summary-json", type=Path, help="write the run summary here (default OUT/../<out>_summary.json)")
+    p.add_argument("--json", type=Path,
+                   help="with ground truth: write the metrics here and the per-agent errors beside it (.npz), "
+                        "one view per branch as crossmodal-compare reads them")
     p.add_argument("--params-file", type=Path, help="the node's ros__parameters YAML")
     p.add_argument("--checkpoint", help="model.checkpoint override ('constant_velocity' for none)")
     p.add_argument("--ground-truth", type=Path, help="ground_truth.npz (default: found beside the bag)")
@@ -57,6 +62,8 @@ def main(argv: list[str] | None = None) -> int:
         if not args.bag.exists():
             raise ConfigError(f"bag {args.bag} does not exist")
         truth = args.ground_truth or find_ground_truth(args.bag)
+        if args.json is not None and truth is None:
+            raise ConfigError("--json needs ground truth (ground_truth.npz beside the bag or --ground-truth)")
         run = run_bag(args.bag, config, mutes, args.out, truth, baselines=tuple(args.baselines), remaps=remaps)
     except (ConfigError, PredictorLoadError, ValueError) as err:
         logger.error("%s", err)
@@ -64,6 +71,9 @@ def main(argv: list[str] | None = None) -> int:
     summary_path = args.summary_json or args.out.with_name(args.out.name + "_summary.json")
     summary_path.write_text(json.dumps(run.summary, indent=2))
     logger.info("wrote %s and %s", args.out, summary_path)
+    if args.json is not None:
+        write_evaluation(run.summary["metrics"], run.records.to_npz_arrays(), args.json)
+        logger.info("wrote %s and its per-agent errors %s", args.json, args.json.with_suffix(".npz"))
     print(json.dumps({k: v for k, v in run.summary.items() if k != "metrics"}, indent=2))
     if run.summary.get("metrics"):
         print(results_to_markdown(run.summary["metrics"]))

@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pytest
 
 from crossmodal_ros.tools.compare import compare, main, paired_difference
 
@@ -116,3 +117,30 @@ def test_final_horizon_is_the_last_stored_one(tmp_path):
     arrays = {k: (v[:, -1] if v.ndim == 2 else v) for k, v in arrays.items()}
     np.savez(a.with_suffix(".npz"), **arrays)
     assert compare(str(a), str(a), "model", "base", "minFDE", "final", "N=1", "N=1")["groups"]["all"]["difference"] == 5.0
+
+
+def test_a_comma_joined_list_of_files_is_read_as_one_evaluation(tmp_path):
+    a, b, rec = synthetic(shift=0.4)
+    n = len(a)
+    stamps, tracks, classes = np.arange(n), np.zeros(n, int), np.zeros(n, int)
+    whole = write_eval(tmp_path / "whole.json", {"model": a, "constant_velocity": b}, rec, stamps, tracks, classes)
+    half = n // 2  # one file per half of the recordings, as one replay per recording
+    parts = [write_eval(tmp_path / f"part{i}.json", {"model": a[s], "constant_velocity": b[s]}, rec[s], stamps[s],
+                        tracks[s], classes[s]) for i, s in enumerate((slice(0, half), slice(half, n)))]
+    joined = ",".join(str(p) for p in parts)
+    one = compare(str(whole), str(whole), "model", "constant_velocity", "minFDE", "4s", "N=1", "N=1", resamples=999)
+    two = compare(joined, joined, "model", "constant_velocity", "minFDE", "4s", "N=1", "N=1", resamples=999)
+    assert two["paired_agents"] == n
+    assert two["groups"]["all"] == one["groups"]["all"]
+
+
+def test_view_b_pairs_the_rows_of_another_view(tmp_path):
+    n = 40
+    rec, stamps, tracks, classes = np.repeat(["r0", "r1"], n // 2), np.arange(n), np.zeros(n, int), np.zeros(n, int)
+    fa = write_eval(tmp_path / "a.json", {"model": np.full(n, 2.0)}, rec, stamps, tracks, classes)
+    fb = write_eval(tmp_path / "b.json", {"model": np.full(n, 3.0)}, rec, stamps, tracks, classes)
+    with np.load(fb.with_suffix(".npz")) as data:  # B's rows under the view "rgb"
+        np.savez(fb.with_suffix(".npz"), **{k.replace("bev/", "rgb/", 1): data[k] for k in data.files})
+    r = compare(str(fa), str(fb), "model", "model", "minFDE", "4s", "N=1", "N=1", resamples=999, view_b="rgb")
+    assert r["view_b"] == "rgb" and r["paired_agents"] == n
+    assert r["groups"]["all"]["difference"] == pytest.approx(-1.0)

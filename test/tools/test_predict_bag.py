@@ -100,3 +100,36 @@ def test_with_the_rgb_branch_off_a_lidar_outage_goes_to_motion_only(tiny_bag, tm
     s = json.loads(summary_path.read_text())
     assert [b for _, b in s["branch_timeline"]] == ["lidar", "motion_only", "lidar"]
     assert s["silent_cycles"] == 0
+
+
+def test_json_holds_per_agent_errors_that_crossmodal_compare_pairs_across_branches(tiny_bag, tmp_path):
+    from crossmodal_ros.tools.compare import compare
+
+    files = {}
+    for name, mute in (("plain", []), ("muted", ["--mute", DEFAULT_TOPICS["lidar"]])):
+        files[name] = tmp_path / f"{name}.json"
+        assert main([str(tiny_bag), "--out", str(tmp_path / name), "--checkpoint", "constant_velocity",
+                     *mute, "--json", str(files[name])]) == 0
+        assert files[name].with_suffix(".npz").is_file()
+    assert set(json.loads(files["plain"].read_text())["constant_velocity"]["N=1"]) == {"lidar"}
+    assert "rgb" in json.loads(files["muted"].read_text())["constant_velocity"]["N=1"]
+    # constant velocity predicts the same on either branch: the rgb rows are paired, no difference
+    r = compare(str(files["muted"]), str(files["plain"]), "constant_velocity", "constant_velocity", "minFDE", "4s",
+                "N=1", "N=1", view="rgb", resamples=999, view_b="lidar")
+    assert r["paired_agents"] > 0 and r["unpaired"]["a"] == 0
+    assert r["groups"]["all"]["difference"] == 0.0
+    # the model against a baseline within one replay
+    r = compare(str(files["plain"]), str(files["plain"]), "constant_velocity", "kalman_cv", "minFDE", "4s",
+                "N=1", "N=1", view="lidar", resamples=999)
+    assert r["paired_agents"] > 0 and r["unpaired"] == {"a": 0, "b": 0}
+
+
+def test_json_without_ground_truth_is_refused(tmp_path, caplog):
+    from bagbuilders import write_tiny_bag
+
+    bag = write_tiny_bag(tmp_path / "rec" / "bag")
+    (bag.parent / "ground_truth.npz").unlink(missing_ok=True)
+    (bag / "ground_truth.npz").unlink(missing_ok=True)
+    assert main([str(bag), "--out", str(tmp_path / "o"), "--checkpoint", "constant_velocity",
+                 "--json", str(tmp_path / "e.json")]) == 2
+    assert "--json needs ground truth" in caplog.text
