@@ -59,6 +59,13 @@ def find_recording_sidecar(bag: Path, name: str) -> Path | None:
     return None
 
 
+def recording_name(bag: Path) -> str:
+    """The name that tells a bag's rows apart from other recordings' (``crossmodal-compare``): the
+    bag folder's name, or its recording folder's where the bag is that folder's ``bag`` (the
+    simulator's layout, sidecars beside it)."""
+    return bag.parent.name if bag.name == "bag" and bag.parent.name else bag.name
+
+
 def find_ground_truth(bag: Path) -> Path | None:
     """``ground_truth.npz`` beside the bag folder or inside it (synthetic recordings)."""
     return find_recording_sidecar(bag, "ground_truth.npz")
@@ -154,7 +161,7 @@ def run_bag(bag: Path, config: NodeConfig, mutes: list[MuteWindow], out_bag: Pat
     metrics, records = None, EvaluationRecords()
     if truth_path is not None:
         truth = TruthLookup(truth_path, inputs.predicted_steps, inputs.dt_s)
-        metrics, records = score_runs({model_name: cycles, **baseline_cycles}, truth, bag.name, inputs.dt_s,
+        metrics, records = score_runs({model_name: cycles, **baseline_cycles}, truth, recording_name(bag), inputs.dt_s,
                                 inputs.predicted_steps)
     summary = summarize_run(cycles, tracks_stamps, lidar_stamps, mutes, DEFAULT_TOPICS[LIDAR], start_ns, metrics)
     summary["model"] = model_name

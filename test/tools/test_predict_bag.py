@@ -1,5 +1,6 @@
 import json
 
+import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 
@@ -118,6 +119,8 @@ def test_json_holds_per_agent_errors_that_crossmodal_compare_pairs_across_branch
                 "N=1", "N=1", view="rgb", resamples=999, view_b="lidar")
     assert r["paired_agents"] > 0 and r["unpaired"]["a"] == 0
     assert r["groups"]["all"]["difference"] == 0.0
+    with np.load(files["plain"].with_suffix(".npz")) as rows:  # named by the recording folder, not "bag"
+        assert set(rows["lidar/recording"]) == {tiny_bag.parent.name}
     # the model against a baseline within one replay
     r = compare(str(files["plain"]), str(files["plain"]), "constant_velocity", "kalman_cv", "minFDE", "4s",
                 "N=1", "N=1", view="lidar", resamples=999)
