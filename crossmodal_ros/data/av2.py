@@ -13,6 +13,8 @@ Output (the layout ``crossmodal-predict-bag`` / ``crossmodal-dataset`` read, lik
     OUT/ground_truth.npz    annotated boxes in odom (+ identity track association, ego poses)
     OUT/extrinsics.yaml     the node's default rig (lidar at (1, 0, 1.8) in base_link; no camera data)
     OUT/map_layers.npz      (with a map) drivable / lane / crosswalk rasters in odom, 0.5 m
+    OUT/lane_graph.json     (with a map) lane centre lines and crosswalks in odom (``core.lane_graph``),
+                            so the ``lane_following`` baseline runs on the log
     OUT/import.json         source log, odom origin in the city frame, counts, class map
 
 Frames. ``odom`` = the AV2 city frame shifted by ``origin_city_m`` (the first ego position
@@ -50,6 +52,7 @@ import numpy as np
 
 from crossmodal_ros.core.geometry import wrap_angle
 from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS, LIDAR, MESSAGE_TYPE, ODOMETRY, TRACKS
+from crossmodal_ros.core.lane_graph import LANE_GRAPH_VERSION
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import AGENT_CLASSES, CLASS_ID
 
@@ -266,6 +269,58 @@ def rasterize_map(map_json: str | Path, origin_city_m: np.ndarray, resolution_m:
             "resolution_m": np.float64(resolution_m), "channels": np.array(MAP_CHANNELS)}
 
 
+#: Spacing (m) of a centre line's points in ``lane_graph.json`` (the simulator's too).
+CENTRE_LINE_SPACING_M = 1.0
+
+
+def centre_line(left_xy_m: np.ndarray, right_xy_m: np.ndarray, spacing_m: float = CENTRE_LINE_SPACING_M) -> np.ndarray:
+    """(P, 2) centre line of a lane between its left and right boundary polylines (both along the
+    direction of travel, as AV2 stores them): each boundary resampled at the same fractions of its
+    length, every ``spacing_m`` or closer, and the two averaged."""
+    n = max(2, int(np.ceil(max(_length_m(left_xy_m), _length_m(right_xy_m)) / spacing_m)) + 1)
+    t = np.linspace(0.0, 1.0, n)
+    return (_at_fractions(left_xy_m, t) + _at_fractions(right_xy_m, t)) / 2.0
+
+
+def _length_m(xy: np.ndarray) -> float:
+    return float(np.linalg.norm(np.diff(xy, axis=0), axis=1).sum())
+
+
+def _at_fractions(xy: np.ndarray, t: np.ndarray) -> np.ndarray:
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
+    s = s / s[-1] if s[-1] > 0 else np.linspace(0.0, 1.0, len(xy))
+    return np.stack([np.interp(t, s, xy[:, 0]), np.interp(t, s, xy[:, 1])], axis=1)
+
+
+def lane_graph_from_map(map_json: str | Path, origin_city_m: np.ndarray) -> dict:
+    """The ``lane_graph.json`` content (``core.lane_graph``, version 1) of an AV2 vector map, in odom
+    (city - origin): every lane segment (vehicle, bus and bike lanes) as its directed centre line
+    with its successors that are in the map; every pedestrian crossing as two walk paths, one each
+    way along the line between its edges' midpoints (AV2 maps have no walkways). No speed limits
+    (AV2 maps carry none)."""
+    data = json.loads(Path(map_json).read_text())
+    o = np.asarray(origin_city_m[:2], np.float64)
+
+    def xy(points):
+        return np.array([[p["x"], p["y"]] for p in points], np.float64) - o
+
+    def rounded(points):
+        return [[round(float(x), 3), round(float(y), 3)] for x, y in points]
+
+    segments = data.get("lane_segments", {})
+    ids = {int(k) for k in segments}
+    lanes = [{"id": int(seg["id"]), "points_m": rounded(centre_line(xy(seg["left_lane_boundary"]), xy(seg["right_lane_boundary"]))),
+              "successors": [int(j) for j in seg.get("successors") or [] if int(j) in ids]}
+             for seg in segments.values()]
+    walk = []
+    for cw in data.get("pedestrian_crossings", {}).values():
+        e1, e2 = xy(cw["edge1"]), xy(cw["edge2"])
+        line = np.stack([(e1[0] + e2[0]) / 2.0, (e1[-1] + e2[-1]) / 2.0])
+        for d, pts in enumerate((line, line[::-1])):
+            walk.append({"id": 2 * int(cw["id"]) + d, "kind": "crosswalk", "points_m": rounded(pts), "successors": []})
+    return {"version": LANE_GRAPH_VERSION, "frame_id": "odom", "lanes": lanes, "walk_paths": walk}
+
+
 def map_bev_crop(map_layers: dict, x_m: float, y_m: float, yaw_rad: float, size_px: int = 160,
                  resolution_m: float = 0.5) -> np.ndarray:
     """(C, size, size) float32 0/1 crop around an ego pose in odom, BevConfig orientation:
@@ -322,6 +377,7 @@ def import_log(log_dir: str | Path, out_dir: str | Path, max_points: int = 30000
             map_file = maps[0]
             np.savez_compressed(out_dir / "map_layers.npz",
                                 **rasterize_map(map_file, origin, map_resolution_m))
+            (out_dir / "lane_graph.json").write_text(json.dumps(lane_graph_from_map(map_file, origin)))
     summary = {
         "source": str(log_dir), "log_id": log_dir.name, "frames": int(len(stamps)),
         "duration_s": float((stamps[-1] - stamps[0]) / NS_PER_S), "origin_city_m": origin.tolist(),

@@ -64,8 +64,25 @@ def make_log(root: Path, with_extras: bool = True) -> Path:
                   {"x": 104.0, "y": 54.0, "z": 10.0}, {"x": 100.0, "y": 54.0, "z": 10.0}]
         (log / "map" / "log_map_archive_test.json").write_text(json.dumps({
             "drivable_areas": {"1": {"id": 1, "area_boundary": square}},
-            "lane_segments": {}, "pedestrian_crossings": {}}))
+            "lane_segments": MAP_LANES, "pedestrian_crossings": MAP_CROSSINGS}))
     return log
+
+
+def _pts(*xy):
+    return [{"x": float(x), "y": float(y), "z": 10.0} for x, y in xy]
+
+
+#: Two lanes of a tiny map (city frame; the log's odom origin is city (100, 50)): lane 7 runs
+#: along +x between y = 51 and y = 49 and continues into lane 8 (a successor outside the map, 99,
+#: is dropped); one crossing 2 m wide (x = 104..106) across the road, walked along y = 48..52
+#: (AV2's edges are its two long sides).
+MAP_LANES = {
+    "7": {"id": 7, "lane_type": "VEHICLE", "left_lane_boundary": _pts((100, 51), (104, 51)),
+          "right_lane_boundary": _pts((100, 49), (102, 49), (104, 49)), "successors": [8, 99]},
+    "8": {"id": 8, "lane_type": "BIKE", "left_lane_boundary": _pts((104, 51), (105, 51)),
+          "right_lane_boundary": _pts((104, 49), (105, 49)), "successors": None},
+}
+MAP_CROSSINGS = {"3": {"id": 3, "edge1": _pts((104, 48), (104, 52)), "edge2": _pts((106, 48), (106, 52))}}
 
 
 def read_bag(bag: Path):
@@ -130,6 +147,28 @@ def test_import_tiny_log_exact(tmp_path):
     # drivable square odom x 0..4, y 0..4; ego at (0.2, 0) facing +y: ahead (x_e > 0) and to the
     # right (y_e < 0) is inside -> rows 0..3 (front), cols 4..7 (right)
     assert crop[0, :4, 4:].all() and not crop[0, 4:, :].any() and not crop[0, :, :4].any()
+
+
+def test_centre_line_averages_boundaries_resampled_along_their_lengths():
+    left = np.array([[0.0, 1.0], [10.0, 1.0]])
+    right = np.array([[0.0, -1.0], [4.0, -1.0], [10.0, -1.0]])  # another point count
+    np.testing.assert_allclose(av2.centre_line(left, right, spacing_m=2.5),
+                               [[0.0, 0.0], [2.5, 0.0], [5.0, 0.0], [7.5, 0.0], [10.0, 0.0]])
+
+
+def test_import_writes_the_lane_graph_that_lane_following_reads(tmp_path):
+    from crossmodal_ros.core.lane_graph import LaneGraph
+
+    out = tmp_path / "rec"
+    assert import_data.main(["av2", str(make_log(tmp_path)), "--out", str(out)]) == 0
+    graph = LaneGraph.load(out / "lane_graph.json")
+    assert sorted(graph.lanes) == [7, 8]
+    np.testing.assert_allclose(graph.lanes[7].points_m, [[0, 0], [1, 0], [2, 0], [3, 0], [4, 0]], atol=1e-9)
+    assert graph.lanes[7].successors == (8,) and graph.lanes[8].successors == ()
+    assert sorted(graph.walk_paths) == [6, 7]  # one crossing, both ways, midway between its edges
+    np.testing.assert_allclose(graph.walk_paths[6].points_m, [[5, -2], [5, 2]], atol=1e-9)
+    np.testing.assert_allclose(graph.walk_paths[7].points_m, [[5, 2], [5, -2]], atol=1e-9)
+    assert graph.walk_paths[6].kind == "crosswalk"
 
 
 def test_import_minimal_log_and_errors(tmp_path):
