@@ -158,7 +158,9 @@ def print_summary(summary: dict, paths: dict) -> None:
     ]
     for method, blocks in summary["metrics"].items():  # every method on the same rows (metrics.run_scoring)
         for branch, m in sorted(blocks.get("K=6", {}).items()):
-            lines.append(f"{method:>20} on {branch:>11} cycles: minADE_6@4s {m['minADE']['4s']:.2f} m, "
+            top = blocks.get("N=1", {}).get(branch, {}).get("minFDE", {}).get("4s")
+            top_text = f"most probable FDE@4s {top:.2f} m, " if top is not None else ""
+            lines.append(f"{method:>20} on {branch:>11} cycles: {top_text}minADE_6@4s {m['minADE']['4s']:.2f} m, "
                          f"minFDE_6@4s {m['minFDE']['4s']:.2f} m, MR {m['MR']['4s']:.2f} over {m['count']} predictions "
                          f"(served by {blocks.get('served', {}).get(branch)})")
     lines += [f"{k}: {v}" for k, v in paths.items()]
