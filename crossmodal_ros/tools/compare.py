@@ -172,13 +172,18 @@ def compare(a_json: str, b_json: str, method_a: str, method_b: str, metric: str,
     return out
 
 
+def _files_text(json_paths: str) -> str:
+    files = evaluation_files(json_paths)
+    return str(files[0]) if len(files) == 1 else f"{len(files)} files, {files[0]} ... {files[-1].name}"
+
+
 def to_markdown(result: dict) -> str:
     a, b = result["a"], result["b"]
     la, lb = f"{a['method']} {a['block']}", f"{b['method']} {b['block']}"
     units = {"recording": "recordings", "track": "tracks"}[result["bootstrap"]["unit"]]
     views = result["view"] if result.get("view_b", result["view"]) == result["view"] else f"{result['view']} / {result['view_b']}"
-    lines = [(f"{result['metric']}@{result['horizon']} ({views}), A = {la} ({a['json']}), "
-              f"B = {lb} ({b['json']}); 95 % interval: bootstrap over {units}"), "",
+    lines = [(f"{result['metric']}@{result['horizon']} ({views}), A = {la} ({_files_text(a['json'])}), "
+              f"B = {lb} ({_files_text(b['json'])}); 95 % interval: bootstrap over {units}"), "",
              f"| agents | A | B | A - B | 95 % interval | {units} | paired agents |", "|---|---|---|---|---|---|---|"]
 
     def f(v, d=3):
