@@ -2,7 +2,7 @@
 # Session 19: the rgb branch's own agents against the tracks-only model and Kalman CV, per agent,
 # with a recording-level bootstrap (docs/results.md "Session 19"). Validation recordings
 # 9 200 001-6; test recordings 9 300 001-4 and 9 100 001-4 (session 18's, which chose nothing).
-# Usage: docs/results/session19/rgb_replays.sh OUT_DIR   (about 15 min on one core)
+# Usage: docs/results/session19/rgb_replays.sh OUT_DIR   (11 min on this 2-core machine)
 set -euo pipefail
 OUT=${1:?OUT_DIR}
 mkdir -p "$OUT"
