@@ -92,7 +92,7 @@ def smoothness_cell(per_agent: dict[str, np.ndarray], ground_truth: dict[str, np
 def write_json(results: dict[str, Any], path: str | Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(results, indent=2, sort_keys=True, default=str))
+    path.write_text(json.dumps(results, indent=2, sort_keys=True))
     return path
 
 
