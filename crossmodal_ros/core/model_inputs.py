@@ -28,6 +28,10 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+#: Model views whose positions and futures are metres in the window frame: the top-down view and
+#: ``frontal_m``, the camera branch that predicts metres from the frontal view's rasters.
+METRIC_MODALITIES: tuple[str, ...] = ("bev", "frontal_m")
+
 
 @dataclass(frozen=True)
 class BevConfig:

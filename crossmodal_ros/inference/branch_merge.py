@@ -20,24 +20,33 @@ def merge_branches(base: dict[str, Any], donor: dict[str, Any], modalities: tupl
                    donor_label: str) -> dict[str, Any]:
     """A copy of checkpoint ``base`` whose ``branches.<m>.*`` weights, for each ``m`` in
     ``modalities``, are ``donor``'s; everything else (the other branches, the inference settings,
-    the metrics and recipe) is ``base``'s, without its resume state. ``branch_sources`` records
-    ``{m: donor_label}``. Raises ``ValueError`` when the two differ in model configuration or
-    preprocessing, or a branch is missing from either. Each model config is read as
-    ``model_config_from_dict`` reads it: a field one checkpoint predates takes its default."""
+    the metrics and recipe) is ``base``'s, without its resume state. A modality ``base`` does not
+    have is added (to its ``model_config["modalities"]`` too), as session 20 adds the camera branch
+    in metres (``frontal_m``) to the default. ``branch_sources`` records ``{m: donor_label}``.
+    Raises ``ValueError`` when the two differ in model configuration (but for the modalities) or
+    preprocessing, or a branch is missing from the donor or has other tensors than base's. Each
+    model config is read as ``model_config_from_dict`` reads it: a field one checkpoint predates
+    takes its default."""
     a, b = model_config_from_dict(base["model_config"]), model_config_from_dict(donor["model_config"])
-    diffs = sorted(f.name for f in dataclasses.fields(ModelConfig) if getattr(a, f.name) != getattr(b, f.name))
+    diffs = sorted(f.name for f in dataclasses.fields(ModelConfig)
+                   if f.name != "modalities" and getattr(a, f.name) != getattr(b, f.name))
     if diffs:
         raise ValueError(f"the two checkpoints' model configurations differ: {', '.join(diffs)}")
     check_preprocessing(base["inputs_config"], donor["inputs_config"])
     state = dict(base["state_dict"])
+    added = []
     for m in modalities:
         prefix = f"branches.{m}."
         own = {k for k in state if k.startswith(prefix)}
         lent = {k: v for k, v in donor["state_dict"].items() if k.startswith(prefix)}
-        if not own or set(lent) != own:
+        if m not in b.modalities or not lent or (m in a.modalities and set(lent) != own):
             raise ValueError(f"branch {m!r} is not in both checkpoints with the same tensors")
+        if m not in a.modalities:
+            added.append(m)
         state.update({k: v.clone() for k, v in lent.items()})
     merged = without_resume_state(base)
     merged["state_dict"] = state
+    if added:
+        merged["model_config"] = {**base["model_config"], "modalities": [*a.modalities, *added]}
     merged["branch_sources"] = {**base.get("branch_sources", {}), **{m: donor_label for m in modalities}}
     return merged

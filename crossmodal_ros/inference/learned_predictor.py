@@ -1,9 +1,11 @@
 """The learned shared cross-modal model behind the ``Predictor`` interface.
 
-``lidar`` runs the top-down (bev) encoder and decoder only; ``rgb`` runs the frontal encoder and
-decoder and back-projects the pixel trajectories to the ground plane of the window frame (agents the
-camera does not serve, out of view or with a mode above the horizon, get the ``motion_only``
-predictor's forecast; constant velocity without one); ``motion_only`` is served by the
+``lidar`` runs the top-down (bev) encoder and decoder only; ``rgb`` runs the camera branch: in a
+checkpoint with one, ``frontal_m``, which predicts the window frame's metres from the tracks and
+the camera's rasters; otherwise the paper's frontal branch, whose pixel trajectories are
+back-projected to the ground plane of the window frame. Agents the camera does not serve (out of
+view, or with a pixel mode above the horizon) get the ``motion_only`` predictor's forecast
+(constant velocity without one); ``motion_only`` is served by the
 ``motion_only`` predictor (a tracks-only model or the best kinematic baseline; constant velocity
 when none is given). A tracks-only (``trajectory_only``)
 checkpoint serves every branch from the tracks alone. One batched forward pass per window.
@@ -25,7 +27,7 @@ import torch
 from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
 from crossmodal_ros.core.frontal import frontal_camera, frontal_xy_from_px
 from crossmodal_ros.core.inputs import build_model_inputs
-from crossmodal_ros.core.model_inputs import InputsConfig
+from crossmodal_ros.core.model_inputs import METRIC_MODALITIES, InputsConfig
 from crossmodal_ros.core.modes import DEFAULT_NUM_MODES, mode_means, published_modes
 from crossmodal_ros.core.predictor import CONSTANT_VELOCITY, Predictor, current_positions, to_output_frame
 from crossmodal_ros.core.stamps import NS_PER_S
@@ -33,6 +35,8 @@ from crossmodal_ros.core.types import BRANCH_LIDAR, BRANCH_MOTION_ONLY, BRANCH_R
 
 LOG = logging.getLogger(__name__)
 MODALITY_OF_BRANCH = {BRANCH_LIDAR: "bev", BRANCH_RGB: "frontal"}
+#: The camera branch in metres, which serves ``rgb`` in place of "frontal" where a checkpoint has it.
+CAMERA_IN_METRES = "frontal_m"
 
 
 class LearnedPredictor:
@@ -65,6 +69,8 @@ class LearnedPredictor:
         """The model view that serves ``branch`` (None: the motion-only predictor serves it)."""
         if self.tracks_only:
             return "bev"
+        if branch == BRANCH_RGB and CAMERA_IN_METRES in self.model.branches:
+            return CAMERA_IN_METRES
         if branch == BRANCH_MOTION_ONLY or MODALITY_OF_BRANCH[branch] not in self.model.branches:
             return None
         return MODALITY_OF_BRANCH[branch]
@@ -78,7 +84,7 @@ class LearnedPredictor:
     def step(self, window: Window, branch: str) -> Predictions:
         a = window.agents
         modality = self.modality(branch)
-        if modality == "frontal" and window.camera is None:
+        if modality in ("frontal", CAMERA_IN_METRES) and window.camera is None:
             modality = None
         if modality is None and self.motion_only is not None:
             return self.motion_only.step(window, branch)
@@ -97,8 +103,10 @@ class LearnedPredictor:
             # the fusion variant conditions every view on both views' inputs: build them all
             needed = tuple(self.model.modalities) if getattr(getattr(self.model, "spec", None), "fusion", False) \
                 else (modality,)
-            inputs = build_model_inputs(window, self.inputs, modalities=needed, timings=stage,
-                                        rasters=not self.tracks_only)
+            rasters = not self.tracks_only
+            if modality == CAMERA_IN_METRES:  # the tracks in metres and the camera's rasters
+                needed, rasters = ("bev", "frontal"), False
+            inputs = build_model_inputs(window, self.inputs, modalities=needed, timings=stage, rasters=rasters)
             t0 = time.perf_counter()
             if self.model.has_mode_scorer(modality):
                 out, mode_out, mode_probs, handed_off = self.model.predict_window_modes(
@@ -108,8 +116,10 @@ class LearnedPredictor:
                 out = self.model.predict_window(inputs, modality, self.num_samples, self.generator, self.latent_scale)
                 mode_out = mode_probs = None
             stage["network"] = (time.perf_counter() - t0) * 1e3
-            if modality == "bev":
+            if modality in METRIC_MODALITIES:
                 traj_window = out
+                if modality == CAMERA_IN_METRES:  # the agents the camera does not see: motion_only
+                    unserved = ~inputs.frontal_valid.astype(bool)
                 if mode_probs is not None:
                     scored = (mode_out, mode_probs)
                 else:  # too few samples to score: the modes are clustered from the raw samples below,

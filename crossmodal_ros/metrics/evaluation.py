@@ -32,7 +32,7 @@ import torch
 
 from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
 from crossmodal_ros.core.frontal import frontal_target_in_range
-from crossmodal_ros.core.model_inputs import InputsConfig
+from crossmodal_ros.core.model_inputs import METRIC_MODALITIES, InputsConfig
 from crossmodal_ros.core.modes import published_modes
 from crossmodal_ros.core.types import AGENT_CLASSES
 from crossmodal_ros.metrics.displacement import best_of_n, displacement_errors
@@ -45,7 +45,8 @@ LOG = logging.getLogger(__name__)
 
 CONSTANT_VELOCITY = "constant_velocity"
 GROUND_TRUTH = "ground_truth"
-VIEW_KEYS = {"bev": ("bev_past_m", "bev_future_m"), "frontal": ("frontal_past_px", "frontal_future_px")}
+VIEW_KEYS = {"bev": ("bev_past_m", "bev_future_m"), "frontal": ("frontal_past_px", "frontal_future_px"),
+             "frontal_m": ("bev_past_m", "bev_future_m")}
 #: Classes reported per class (``AGENT_CLASSES`` without ``unknown``), plus "all".
 REPORTED_CLASSES: tuple[str, ...] = tuple(c for c in AGENT_CLASSES if c != "unknown")
 META_KEYS = ("recording", "stamp_ns", "track_id", "class_id")
@@ -134,11 +135,12 @@ class EvaluationRecords:
 
 def eval_mask(batch: dict[str, torch.Tensor], view: str, inputs_cfg: InputsConfig | None = None) -> torch.Tensor:
     """(B, K) agents evaluated in ``view``: valid past, complete future; frontal: visible, in
-    front of the camera and within the image margin (``FRONTAL_TARGET_MARGIN``) at every step."""
+    front of the camera and within the image margin (``FRONTAL_TARGET_MARGIN``) at every step;
+    frontal_m (metres): visible (the agents the camera branch serves)."""
     mask = batch["past_valid"].any(-1) & batch["future_valid"].all(-1)
     if "agent_mask" in batch:
         mask = mask & batch["agent_mask"]
-    if view == "frontal" and "frontal_valid" in batch:
+    if view in ("frontal", "frontal_m") and "frontal_valid" in batch:
         mask = mask & batch["frontal_valid"]
     if view == "frontal" and "frontal_future_in_front" in batch:
         mask = mask & batch["frontal_future_in_front"].all(-1)
@@ -268,7 +270,7 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
             stamps = batch["stamp_ns"].numpy()[rows_b] if "stamp_ns" in batch else np.zeros(len(rows_b), np.int64)
             tracks = batch["track_ids"][mask].numpy() if "track_ids" in batch else np.arange(len(rows_b))
             table.add_rows(rec, stamps, tracks, cls)
-            bev = view == "bev"
+            bev = view in METRIC_MODALITIES  # metres: modes, smoothness and the Kalman baselines
             if bev:
                 add_smoothness(table, GROUND_TRUTH, "future", gt)
             if model is not None:

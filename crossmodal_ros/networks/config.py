@@ -12,7 +12,12 @@ from dataclasses import dataclass
 from crossmodal_ros.core.config_loading import config_from_dict
 from crossmodal_ros.core.types import AGENT_CLASSES
 
+#: The paper's two views: the default ``modalities``.
 MODALITIES: tuple[str, ...] = ("bev", "frontal")
+#: Every view a branch can have. ``frontal_m`` is the camera branch in metres: the frontal view's
+#: rasters (sampled at each agent's pixel position), its agents' positions and futures in the
+#: window frame's metres, as the top-down view (``networks/model.py``).
+KNOWN_MODALITIES: tuple[str, ...] = (*MODALITIES, "frontal_m")
 
 
 @dataclass(frozen=True)

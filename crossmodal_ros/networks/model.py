@@ -37,7 +37,7 @@ from torch import nn
 from crossmodal_ros.core.frontal import frontal_target_in_range
 from crossmodal_ros.core.handoff import Handoff, kinematic_handoff
 from crossmodal_ros.core.kalman_cv import kalman_cv_prior
-from crossmodal_ros.core.model_inputs import InputsConfig, ModelInputs
+from crossmodal_ros.core.model_inputs import METRIC_MODALITIES, InputsConfig, ModelInputs
 from crossmodal_ros.core.modes import centres_around, select_modes
 from crossmodal_ros.networks.cvae import ModeScorer, PosteriorEncoder, TrajectoryDecoder
 from crossmodal_ros.networks.encoders import ExternalEncoder, bev_metres_to_raster_px, frontal_px_to_raster_px
@@ -53,11 +53,16 @@ from crossmodal_ros.networks.config import ModelConfig
 
 LOG = logging.getLogger(__name__)
 
-#: Batch keys per modality: past positions, static map, flow, future positions.
+#: Batch keys per modality: past positions, static map, flow, future positions. ``frontal_m``
+#: (the camera branch in metres) reads the camera's rasters at each agent's pixel position
+#: (``frontal_past_px``) and predicts the top-down view's metres.
 MODALITY_KEYS: dict[str, tuple[str, str, str, str]] = {
     "bev": ("bev_past_m", "bev_static", "bev_flow", "bev_future_m"),
     "frontal": ("frontal_past_px", "frontal_static", "frontal_flow", "frontal_future_px"),
+    "frontal_m": ("bev_past_m", "frontal_static", "frontal_flow", "bev_future_m"),
 }
+#: Modalities that see only the agents the camera sees (``frontal_valid``).
+CAMERA_MODALITIES: tuple[str, ...] = ("frontal", "frontal_m")
 
 
 def fill_invalid_steps(past: torch.Tensor, valid: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -131,19 +136,20 @@ class ModalityBranch(nn.Module):
         if modality not in MODALITY_KEYS:
             raise ValueError(f"unknown modality {modality!r}; known: {sorted(MODALITY_KEYS)}")
         self.modality = modality
+        self.metric = modality in METRIC_MODALITIES
         self.use_env = spec.use_env
         self.use_soc = spec.use_soc
         self.cv_residual = bool(cfg.cv_residual)
         # the Kalman noise is in metres: the frontal (pixel) view keeps a least-squares line
-        self.prior = "least_squares" if cfg.prior == "kalman_cv" and modality != "bev" else cfg.prior
+        self.prior = "least_squares" if cfg.prior == "kalman_cv" and not self.metric else cfg.prior
         self.prior_fit_steps = int(cfg.prior_fit_steps)
         self.kalman_noise = (np.asarray(cfg.prior_kalman_meas_std_m, np.float64),
                              np.asarray(cfg.prior_kalman_accel_psd_m2ps3, np.float64))
         self.kalman_adaptive_floor_m = float(cfg.prior_kalman_adaptive_floor_m)
-        self.agent_frame_on = bool(cfg.agent_frame) and modality == "bev"
+        self.agent_frame_on = bool(cfg.agent_frame) and self.metric
         self.agent_frame_min_step = float(cfg.agent_frame_min_speed_mps) * inputs_cfg.dt_s  # metres per step
         self.inputs_cfg = inputs_cfg
-        self.scale = float(cfg.bev_scale_m if modality == "bev" else cfg.frontal_scale_px)
+        self.scale = float(cfg.bev_scale_m if self.metric else cfg.frontal_scale_px)
         if modality == "bev":
             self.raster_hw = (inputs_cfg.bev.size_px, inputs_cfg.bev.size_px)
         else:
@@ -169,20 +175,32 @@ class ModalityBranch(nn.Module):
         self.scorer = ModeScorer(steps, cfg.cond_dim) if cfg.mode_scorer else None
 
     # -- geometry ---------------------------------------------------------------------------
-    def raster_px(self, pos: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Positions in the modality's units -> raster (row, col) pixels."""
+    def raster_px(self, batch: dict[str, torch.Tensor], past: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Raster (row, col) pixels of the past positions: ``past`` (filled, the modality's units)
+        for "bev" and "frontal"; for "frontal_m" the agents' frontal pixels (``frontal_past_px``)."""
         if self.modality == "bev":
-            return bev_metres_to_raster_px(pos, self.inputs_cfg.bev)
-        return frontal_px_to_raster_px(pos)
+            return bev_metres_to_raster_px(past, self.inputs_cfg.bev)
+        if self.modality == "frontal_m":
+            past = fill_invalid_steps(batch["frontal_past_px"], batch["past_valid"])[0]
+        return frontal_px_to_raster_px(past)
 
     def agent_mask(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
         """(B, K) agents usable as targets/nodes in this modality."""
         mask = batch["past_valid"].any(-1)
         if "agent_mask" in batch:
             mask = mask & batch["agent_mask"]
-        if self.modality == "frontal" and "frontal_valid" in batch:
+        if self.modality in CAMERA_MODALITIES and "frontal_valid" in batch:
             mask = mask & batch["frontal_valid"]
         return mask
+
+    def neighbour_mask(self, batch: dict[str, torch.Tensor], mask: torch.Tensor) -> torch.Tensor:
+        """(B, K) agents that may be neighbours: ``mask`` (the targets, :meth:`agent_mask`), except
+        for "frontal_m", whose positions are metres for every tracked agent, seen by the camera
+        or not (the tracks-only model's neighbours)."""
+        if self.modality != "frontal_m":
+            return mask
+        every = batch["past_valid"].any(-1)
+        return every & batch["agent_mask"] if "agent_mask" in batch else every
 
     # -- condition --------------------------------------------------------------------------
     def condition(self, batch: dict[str, torch.Tensor], frame: AgentFrame | None = None
@@ -196,7 +214,7 @@ class ModalityBranch(nn.Module):
         valid = batch["past_valid"]
         past, last = fill_invalid_steps(batch[past_key], valid)
         mask = self.agent_mask(batch)
-        row, col = self.raster_px(past)
+        row, col = self.raster_px(batch, past)
         if self.use_env:
             abs_n = torch.stack([row / self.raster_hw[0] * 2 - 1, col / self.raster_hw[1] * 2 - 1], dim=-1)
         else:  # no Env: no absolute position either (translation-invariant; world-frame pedestrian data)
@@ -205,6 +223,9 @@ class ModalityBranch(nn.Module):
         last_n = last / self.scale
         if self.external is not None:
             f, omega = self.external(batch[static_key], batch[flow_key], row[..., -1], col[..., -1])
+            if self.modality == "frontal_m":  # no camera features where the camera does not see the agent
+                seen = mask.unsqueeze(-1).to(f.dtype)
+                f, omega = f * seen, omega * seen
         else:
             f, omega = torch.zeros(*mask.shape, self.gnn.readout.in_features, device=past.device), None
         past_rel_n = frame.to_agent(past_n - last_n.unsqueeze(-2))
@@ -213,7 +234,8 @@ class ModalityBranch(nn.Module):
         if self.neighbour_encoder is not None and neighbor_idx.shape[-1] > 0:
             b, k, m = neighbor_idx.shape
             idx = neighbor_idx.clamp(min=0)
-            nb_mask = (neighbor_idx >= 0) & torch.gather(mask.unsqueeze(1).expand(b, k, k), 2, idx) & mask.unsqueeze(-1)
+            nodes = self.neighbour_mask(batch, mask)
+            nb_mask = (neighbor_idx >= 0) & torch.gather(nodes.unsqueeze(1).expand(b, k, k), 2, idx) & mask.unsqueeze(-1)
             rel = relative_step_features(past_n, valid, neighbor_idx)
             if frame.rot is not None:  # x^k - x^j and its step change in target k's frame
                 rel = torch.cat([frame.to_agent(rel[..., 0:2]), frame.to_agent(rel[..., 2:4]), rel[..., 4:]], dim=-1)
@@ -412,7 +434,7 @@ class SharedCrossModalModel(nn.Module):
         T_pred, 2) in the decoder's space, step_mask (B, K, T_pred) bool: the steps that are
         targets; frontal: only where the pixel position is meaningful)."""
         step_mask = batch["future_valid"] & mask.unsqueeze(-1)
-        if modality == "frontal":
+        if modality == "frontal":  # "frontal_m" predicts metres: every future step is a target
             if "frontal_future_in_front" in batch:
                 step_mask = step_mask & batch["frontal_future_in_front"]  # pixel target meaningful
             fr = self.inputs_cfg.frontal
@@ -420,22 +442,23 @@ class SharedCrossModalModel(nn.Module):
         return self.branches[modality].target(batch, last, frame), step_mask
 
     # -- inference --------------------------------------------------------------------------
-    def supports_handoff(self) -> bool:
-        """Whether :meth:`apply_handoff` can run: a "bev" branch with a mode scorer and a Kalman prior
-        (whose per-class noise the filter path uses)."""
-        branch = self.branches["bev"] if "bev" in self.branches else None
-        return branch is not None and branch.scorer is not None and len(branch.kalman_noise[0]) > 0
+    def supports_handoff(self, modality: str = "bev") -> bool:
+        """Whether :meth:`apply_handoff` can run for ``modality``: a branch in metres ("bev",
+        "frontal_m") with a mode scorer and a Kalman prior (whose per-class noise the filter path uses)."""
+        branch = self.branches[modality] if modality in self.branches else None
+        return (branch is not None and branch.metric and branch.scorer is not None
+                and len(branch.kalman_noise[0]) > 0)
 
     def apply_handoff(self, inputs: dict[str, torch.Tensor], modality: str, modes: np.ndarray
                       ) -> tuple[np.ndarray, np.ndarray]:
-        """The kinematic handoff (``core.handoff``; "bev" only, metres) on :meth:`predict_modes`'
+        """The kinematic handoff (``core.handoff``; branches in metres only) on :meth:`predict_modes`'
         modes (B, K, M, T, 2): each handed-off agent's first mode (the most probable) becomes its
         ``kalman_cv_adaptive`` path; its other modes, its samples and the mode probabilities stay the
         model's. Returns the modes and which agents were handed off (B, K) bool (all False without
         ``handoff``)."""
         b, k = modes.shape[:2]
         none = np.zeros((b, k), bool)
-        if self.handoff is None or modality != "bev" or k == 0 or not self.supports_handoff():
+        if self.handoff is None or k == 0 or not self.supports_handoff(modality):
             return modes, none
         past, valid = inputs[MODALITY_KEYS[modality][0]], inputs["past_valid"]
         t = past.shape[2]

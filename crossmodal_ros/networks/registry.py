@@ -19,7 +19,7 @@ from crossmodal_ros.core.kalman_noise import KalmanNoiseConfig, load_kalman_nois
 from crossmodal_ros.core.types import AGENT_CLASSES, STATIC_LABELS
 from crossmodal_ros.networks.model import SharedCrossModalModel, TrajectoryOnlyModel
 from crossmodal_ros.networks.variants import variant_spec
-from crossmodal_ros.networks.config import MODALITIES, ModelConfig, validate_model_config
+from crossmodal_ros.networks.config import KNOWN_MODALITIES, ModelConfig, validate_model_config
 
 LOG = logging.getLogger(__name__)
 
@@ -51,9 +51,9 @@ def resolve_model_config(cfg: ModelConfig, inputs_cfg: InputsConfig) -> ModelCon
     if spec.trajectory_only and tuple(cfg.modalities) != ("bev",):
         LOG.info("trajectory_only variant: modalities %s -> ('bev',)", cfg.modalities)
         changes["modalities"] = ("bev",)
-    unknown = set(changes.get("modalities", cfg.modalities)) - set(MODALITIES)
+    unknown = set(changes.get("modalities", cfg.modalities)) - set(KNOWN_MODALITIES)
     if unknown:
-        raise ValueError(f"unknown modalities {sorted(unknown)}; known: {MODALITIES}")
+        raise ValueError(f"unknown modalities {sorted(unknown)}; known: {KNOWN_MODALITIES}")
     if cfg.prior == "kalman_cv" and not cfg.prior_kalman_meas_std_m:
         changes.update(kalman_prior_noise(load_kalman_noise()))
     if not spec.trajectory_only:
@@ -68,7 +68,8 @@ def build_model(cfg: ModelConfig, inputs_cfg: InputsConfig) -> SharedCrossModalM
     """The model of ``cfg.variant`` (untrained)."""
     cfg = resolve_model_config(cfg, inputs_cfg)
     spec = variant_spec(cfg.variant)
-    channels = {"bev": cfg.bev_static_channels, "frontal": cfg.frontal_static_channels}
+    channels = {"bev": cfg.bev_static_channels, "frontal": cfg.frontal_static_channels,
+                "frontal_m": cfg.frontal_static_channels}
     cls = TrajectoryOnlyModel if spec.trajectory_only else SharedCrossModalModel
     model = cls(cfg, inputs_cfg, spec, channels)
     LOG.info("built %s (%s): %.2f M parameters", cfg.variant, cls.__name__,

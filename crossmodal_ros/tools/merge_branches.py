@@ -27,7 +27,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="merge_branches", description=__doc__.splitlines()[0])
     parser.add_argument("base", type=Path, help="checkpoint whose other branches and settings are kept")
     parser.add_argument("--from", dest="donor", type=Path, required=True, help="checkpoint that lends its branches")
-    parser.add_argument("--branches", nargs="+", required=True, help="modalities to take from --from (bev, frontal)")
+    parser.add_argument("--branches", nargs="+", required=True, help="modalities to take from --from (bev, frontal, frontal_m; one BASE lacks is added)")
     parser.add_argument("--name", default="", help="the merged model's name (checkpoint key 'name')")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)

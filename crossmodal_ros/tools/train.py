@@ -32,7 +32,8 @@ def dataset_fields(cfg: ExperimentConfig) -> tuple[str, ...] | None:
 
 def variant_fields(variant: str, modalities: tuple[str, ...]) -> tuple[str, ...]:
     """The dataset fields a ``variant`` model reads for ``modalities`` (its views' fields, rasters
-    only with Env; a trajectory-only model reads the top-down view's)."""
+    only with Env; a trajectory-only model reads the top-down view's; ``frontal_m`` reads the
+    frontal view's and the top-down positions)."""
     from crossmodal_ros.data.dataset import FIELD_ENCODING
 
     spec = variant_spec(variant)
@@ -40,9 +41,11 @@ def variant_fields(variant: str, modalities: tuple[str, ...]) -> tuple[str, ...]
     keep = []
     for name in FIELD_ENCODING:
         view = "bev" if name.startswith("bev_") else "frontal" if name.startswith("frontal_") else None
-        if view is not None and view not in mods:
-            continue
-        if not spec.use_env and (name.endswith("_static") or name.endswith("_flow")):
+        raster = name.endswith("_static") or name.endswith("_flow")
+        # frontal_m: the camera's fields, and the top-down positions without the top-down rasters
+        wanted = view is None or view in mods or (
+            "frontal_m" in mods and (view == "frontal" or (view == "bev" and not raster)))
+        if not wanted or (raster and not spec.use_env):
             continue
         keep.append(name)
     return tuple(keep)

@@ -23,7 +23,7 @@ import torch
 from torch.utils.data import DataLoader, Dataset
 from tqdm import tqdm
 
-from crossmodal_ros.core.model_inputs import InputsConfig
+from crossmodal_ros.core.model_inputs import METRIC_MODALITIES, InputsConfig
 from crossmodal_ros.metrics.evaluation import evaluate, results_from_errors
 from crossmodal_ros.networks.registry import build_model, resolve_model_config
 from crossmodal_ros.inference.checkpoint import load_checkpoint, make_checkpoint, save_checkpoint
@@ -74,6 +74,12 @@ def _distributed(device: torch.device) -> tuple[int, int]:
         torch.distributed.init_process_group(backend="nccl" if device.type == "cuda" else "gloo")
     rank = torch.distributed.get_rank() if world > 1 else 0
     return rank, world
+
+
+def tracks_modalities(model: torch.nn.Module) -> tuple[str, ...]:
+    """The branches ``train.init_tracks_from`` starts from the tracks-only model: those in metres
+    ("bev", "frontal_m"; ``METRIC_MODALITIES``)."""
+    return tuple(m for m in model.modalities if m in METRIC_MODALITIES)
 
 
 def validation_metrics(model: torch.nn.Module, loader: DataLoader, cfg: ExperimentConfig, dt_s: float,
@@ -167,14 +173,16 @@ def train(cfg: ExperimentConfig, inputs_cfg: InputsConfig, train_set: Dataset, v
     elif tc.init_tracks_from:
         tracks = load_checkpoint(tc.init_tracks_from)
         check_same_meaning(tracks.get("model_config", {}), model.cfg)
-        copied = warm_start_from_tracks(model, tracks["state_dict"])
-        if rank == 0:
-            LOG.info("bev branch from the tracks-only %s (%d tensors; environment terms at zero; warm start at "
-                     "step 0)", tc.init_tracks_from, len(copied))
+        for m in tracks_modalities(model):
+            copied = warm_start_from_tracks(model, tracks["state_dict"], m)
+            if rank == 0:
+                LOG.info("%s branch from the tracks-only %s (%d tensors; environment terms at zero; warm start at "
+                         "step 0)", m, tc.init_tracks_from, len(copied))
     if tc.freeze_tracks:
-        frozen = freeze_tracks_parts(model)
-        if rank == 0:
-            LOG.info("%d tracks-only tensors of the bev branch fixed (train.freeze_tracks)", len(frozen))
+        for m in tracks_modalities(model):
+            frozen = freeze_tracks_parts(model, m)
+            if rank == 0:
+                LOG.info("%d tracks-only tensors of the %s branch fixed (train.freeze_tracks)", len(frozen), m)
     net: torch.nn.Module = model
     if world > 1:
         net = torch.nn.parallel.DistributedDataParallel(

@@ -55,14 +55,16 @@ def check_same_meaning(tracks_model_config: dict, cfg: ModelConfig) -> None:
 
 def warm_start_from_tracks(model: torch.nn.Module, tracks_state_dict: dict[str, torch.Tensor],
                            modality: str = "bev") -> list[str]:
-    """Copy ``tracks_state_dict``'s ``branches.<modality>.*`` weights into ``model`` (the same sizes
-    required) and zero the branch's environment terms (module docstring). Returns the copied names.
-    Raises ``ValueError`` when the checkpoint has no such branch, a tensor's shape differs, or the
-    model's branch has no environment encoder (use ``train.init_from`` for same-architecture starts)."""
-    prefix = f"branches.{modality}."
-    source = {k: v for k, v in tracks_state_dict.items() if k.startswith(prefix)}
+    """Copy ``tracks_state_dict``'s ``branches.bev.*`` weights (the tracks-only model's one branch)
+    into ``model``'s ``branches.<modality>.*`` (a branch in metres: "bev" or "frontal_m"; the same
+    sizes required) and zero the branch's environment terms (module docstring). Returns the
+    model's names that were copied into. Raises ``ValueError`` when the checkpoint has no bev
+    branch, a tensor's shape differs, or the model's branch has no environment encoder (use
+    ``train.init_from`` for same-architecture starts)."""
+    source_prefix, prefix = "branches.bev.", f"branches.{modality}."
+    source = {prefix + k[len(source_prefix):]: v for k, v in tracks_state_dict.items() if k.startswith(source_prefix)}
     if not source:
-        raise ValueError(f"the tracks-only checkpoint has no {prefix}* weights")
+        raise ValueError(f"the tracks-only checkpoint has no {source_prefix}* weights")
     branch = model.branches[modality]
     if branch.external is None:
         raise ValueError(f"the model's {modality} branch has no environment encoder to start at zero")

@@ -19,8 +19,8 @@ TINY = dict(cnn_channels=(4, 4, 8, 16), node_dim=16, gnn_dim=16, cond_dim=16, la
 
 def _checkpoint(path, variant: str, name: str, **over):
     torch.manual_seed(0)
-    cfg = ModelConfig(variant=variant, modalities=("bev",) if variant == "trajectory_only" else ("bev", "frontal"),
-                      **TINY, **over)
+    over = {"modalities": ("bev",) if variant == "trajectory_only" else ("bev", "frontal"), **over}
+    cfg = ModelConfig(variant=variant, **TINY, **over)
     ckpt = make_checkpoint(build_model(cfg, InputsConfig()), cfg, InputsConfig())
     ckpt["name"] = name
     save_checkpoint(path, ckpt)
@@ -209,3 +209,21 @@ def test_agents_the_camera_does_not_see_get_the_motion_only_forecast_on_rgb(chec
     a = window.agents
     cv = constant_velocity_forecast(a.past_xy_m[2:], a.past_valid[2:], window.dt_s, rgb.trajectories.shape[2])
     assert not np.allclose(rgb.trajectories[2, 0], cv[0, 0], atol=0.05)  # what it got before
+
+
+def test_a_camera_branch_in_metres_serves_rgb_and_the_agents_it_cannot_see_get_motion_only(tmp_path, checkpoints):
+    import numpy as np
+
+    from crossmodal_ros.core.types import BRANCH_RGB
+
+    from crossmodal_ros.core.inputs import build_model_inputs
+
+    path = _checkpoint(tmp_path / "cam.pt", "full", "tiny-cam", modalities=("bev", "frontal", "frontal_m"))
+    select = ModelSelectionConfig(checkpoint=str(path), motion_only=str(checkpoints["tracks"]))
+    window = _window_with_an_agent_behind()
+    rgb = load_predictor(select)[0].step(window, BRANCH_RGB)
+    assert rgb.backend == "tiny-cam:frontal_m"
+    seen = build_model_inputs(window, InputsConfig(), ("frontal",)).frontal_valid
+    np.testing.assert_array_equal(seen, [False, True, False])  # the car's bottom is below the image at 5 m
+    np.testing.assert_array_equal(rgb.motion_only, ~seen)
+    assert rgb.frontal_px is None and np.isfinite(rgb.trajectories).all()
