@@ -1,9 +1,15 @@
 # Shipped checkpoints. The node loads `default` when model.checkpoint is empty and serves the
 # motion_only branch with `motion_only` (a registry model or a baseline name) when
 # model.motion_only is empty.
-default: crossmodal_tracks_env_v5
+default: crossmodal_tracks_cam_v5
 motion_only: crossmodal_tracks_v5
 models:
+  crossmodal_tracks_cam_v5:
+    file: crossmodal_tracks_cam_v5.pt
+    card: crossmodal_tracks_cam_v5.md
+    variant: full
+    config: config/train/tracks_cam_v5_frozen.yaml
+    sha256: b06541f794e7dc27c2be5d4b1f2ccafbacb7cffe178ef6b740332168d4a37b23
   crossmodal_tracks_env_v5:
     file: crossmodal_tracks_env_v5.pt
     card: crossmodal_tracks_env_v5.md

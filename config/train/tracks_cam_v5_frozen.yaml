@@ -1,4 +1,4 @@
-# Session 20: the camera branch in metres (`frontal_m`, docs/model.md 46). The tracks-only model
+# Session 20: the camera branch in metres (`frontal_m`, docs/model.md 44). The tracks-only model
 # crossmodal_tracks_v5's weights, fixed, in a branch whose environment terms read the camera's
 # rasters (frontal labels and flow) at each agent's pixel position; only those terms learn
 # (train.freeze_tracks), so at step 0 it predicts exactly what the tracks-only model predicts.
