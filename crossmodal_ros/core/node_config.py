@@ -161,8 +161,8 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
     "branch.min_dwell_s": "No switch up sooner than this many seconds after the previous switch (down-switches "
                           "are never delayed).",
     "branch.rgb": "Serve the rgb (camera) branch when the LiDAR is lost. false: go straight to motion_only (the "
-                  "tracks-only model by default), whose predictions beat the shipped camera branch's and Kalman "
-                  "CV's on LiDAR-muted replays (docs/results.md, session 19).",
+                  "tracks-only model by default); on LiDAR-muted replays it ties the default checkpoint's camera "
+                  "branch in metres, and both beat Kalman CV (docs/results.md, session 20).",
     "markers.lifetime_s": "Marker lifetime, seconds (0 = forever).",
     "markers.line_width_m": "LINE_STRIP width, metres.",
     "markers.height_m": "Height of the drawn trajectories above the ground, metres.",
