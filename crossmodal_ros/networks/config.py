@@ -57,9 +57,10 @@ class ModelConfig:
     # ``prior: constant_velocity`` from the last two valid observations (session 1-2 models),
     # ``least_squares`` a line fitted to the last ``prior_fit_steps`` valid observations (it
     # smooths tracker noise), ``kalman_cv`` the constant-velocity Kalman baseline with per-class
-    # noise (top-down view; the frontal view then uses ``least_squares``). The Kalman noise per
-    # class (``AGENT_CLASSES`` order) is filled in from ``config/kalman_noise.yaml`` (fitted on the
-    # train split) when the model is built, and travels in the checkpoint.
+    # noise (the views in metres, top-down and ``frontal_m``; the pixel frontal view then uses
+    # ``least_squares``). The Kalman noise per class (``AGENT_CLASSES`` order) is filled in from
+    # ``config/kalman_noise.yaml`` (fitted on the train split) when the model is built, and travels
+    # in the checkpoint.
     # ``prior_kalman_adaptive_floor_m`` > 0: each agent's measurement std is estimated from its own
     # history instead (core/kalman_cv.py ``history_meas_std_m``, at least this, at most the class's);
     # 0 keeps the class's value (every model before session 13).
@@ -69,7 +70,7 @@ class ModelConfig:
     prior_kalman_accel_psd_m2ps3: tuple[float, ...] = ()
     prior_kalman_meas_std_m: tuple[float, ...] = ()
     prior_kalman_adaptive_floor_m: float = 0.0
-    # Agent-centric frame (top-down view only): each target's inputs, neighbours and future are
+    # Agent-centric frame (the views in metres only): each target's inputs, neighbours and future are
     # rotated into the heading of its prior velocity (identity below ``agent_frame_min_speed_mps``).
     agent_frame: bool = False
     agent_frame_min_speed_mps: float = 0.5
