@@ -19,3 +19,13 @@ for pair in "I T" "I L" "L T"; do
         --block-a $B --block-b $B --by class --markdown "$OUT/test_$1_vs_$2_$B.md"
   done
 done
+# the label-map arm against the tracks model on v5lab's validation split (T rebuilt for label maps:
+# a checkpoint carries its preprocessing)
+crossmodal-train --config config/train/tracks_cam_lab.yaml train.out_dir=runs/tracks_cam_lab_step0 \
+    train.max_steps=1 train.lr=0.0 train.val_every_steps=0
+crossmodal-eval --checkpoint runs/tracks_cam_lab/best.pt --name cam_L --data datasets/corpus_v5lab/val $E --json "$OUT/L_val.json"
+crossmodal-eval --checkpoint runs/tracks_cam_lab_step0/last.pt --name cam_T --data datasets/corpus_v5lab/val $E --json "$OUT/T_val.json"
+for B in top N=1; do
+  crossmodal-compare "$OUT/L_val.json" "$OUT/T_val.json" --view frontal_m --method-a cam_L --method-b cam_T \
+      --block-a $B --block-b $B --by class --markdown "$OUT/val_L_vs_T_$B.md"
+done
