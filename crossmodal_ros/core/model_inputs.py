@@ -31,6 +31,9 @@ import numpy as np
 #: Model views whose positions and futures are metres in the window frame: the top-down view and
 #: ``frontal_m``, the camera branch that predicts metres from the frontal view's rasters.
 METRIC_MODALITIES: tuple[str, ...] = ("bev", "frontal_m")
+#: Model views that see only the agents the camera sees (``frontal_valid``): the paper's frontal
+#: view (pixels) and ``frontal_m``.
+CAMERA_MODALITIES: tuple[str, ...] = ("frontal", "frontal_m")
 
 
 @dataclass(frozen=True)

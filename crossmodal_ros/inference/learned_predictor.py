@@ -27,7 +27,7 @@ import torch
 from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
 from crossmodal_ros.core.frontal import frontal_camera, frontal_xy_from_px
 from crossmodal_ros.core.inputs import build_model_inputs
-from crossmodal_ros.core.model_inputs import METRIC_MODALITIES, InputsConfig
+from crossmodal_ros.core.model_inputs import CAMERA_MODALITIES, METRIC_MODALITIES, InputsConfig
 from crossmodal_ros.core.modes import DEFAULT_NUM_MODES, mode_means, published_modes
 from crossmodal_ros.core.predictor import CONSTANT_VELOCITY, Predictor, current_positions, to_output_frame
 from crossmodal_ros.core.stamps import NS_PER_S
@@ -84,7 +84,7 @@ class LearnedPredictor:
     def step(self, window: Window, branch: str) -> Predictions:
         a = window.agents
         modality = self.modality(branch)
-        if modality in ("frontal", CAMERA_IN_METRES) and window.camera is None:
+        if modality in CAMERA_MODALITIES and window.camera is None:
             modality = None
         if modality is None and self.motion_only is not None:
             return self.motion_only.step(window, branch)

@@ -32,7 +32,7 @@ import torch
 
 from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
 from crossmodal_ros.core.frontal import frontal_target_in_range
-from crossmodal_ros.core.model_inputs import METRIC_MODALITIES, InputsConfig
+from crossmodal_ros.core.model_inputs import CAMERA_MODALITIES, METRIC_MODALITIES, InputsConfig
 from crossmodal_ros.core.modes import published_modes
 from crossmodal_ros.core.types import AGENT_CLASSES
 from crossmodal_ros.metrics.displacement import best_of_n, displacement_errors
@@ -140,7 +140,7 @@ def eval_mask(batch: dict[str, torch.Tensor], view: str, inputs_cfg: InputsConfi
     mask = batch["past_valid"].any(-1) & batch["future_valid"].all(-1)
     if "agent_mask" in batch:
         mask = mask & batch["agent_mask"]
-    if view in ("frontal", "frontal_m") and "frontal_valid" in batch:
+    if view in CAMERA_MODALITIES and "frontal_valid" in batch:
         mask = mask & batch["frontal_valid"]
     if view == "frontal" and "frontal_future_in_front" in batch:
         mask = mask & batch["frontal_future_in_front"].all(-1)

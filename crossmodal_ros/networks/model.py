@@ -37,7 +37,7 @@ from torch import nn
 from crossmodal_ros.core.frontal import frontal_target_in_range
 from crossmodal_ros.core.handoff import Handoff, kinematic_handoff
 from crossmodal_ros.core.kalman_cv import kalman_cv_prior
-from crossmodal_ros.core.model_inputs import METRIC_MODALITIES, InputsConfig, ModelInputs
+from crossmodal_ros.core.model_inputs import CAMERA_MODALITIES, METRIC_MODALITIES, InputsConfig, ModelInputs
 from crossmodal_ros.core.modes import centres_around, select_modes
 from crossmodal_ros.networks.cvae import ModeScorer, PosteriorEncoder, TrajectoryDecoder
 from crossmodal_ros.networks.encoders import ExternalEncoder, bev_metres_to_raster_px, frontal_px_to_raster_px
@@ -61,8 +61,6 @@ MODALITY_KEYS: dict[str, tuple[str, str, str, str]] = {
     "frontal": ("frontal_past_px", "frontal_static", "frontal_flow", "frontal_future_px"),
     "frontal_m": ("bev_past_m", "frontal_static", "frontal_flow", "bev_future_m"),
 }
-#: Modalities that see only the agents the camera sees (``frontal_valid``).
-CAMERA_MODALITIES: tuple[str, ...] = ("frontal", "frontal_m")
 
 
 def fill_invalid_steps(past: torch.Tensor, valid: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
