@@ -41,7 +41,7 @@ def _input_level(name: str, state: str) -> int:
 def _marked_agents(result, field: str) -> int:
     """Agents of the cycle whose ``Predictions.<field>`` mask is set: ``kinematic`` = not served by
     the model (beyond ``predict.max_agents``, a switched-off class, or seen once with a tracker
-    velocity; ``core.every_object``), ``handed_off`` = top mode from the kinematic handoff
+    velocity; ``core.every_object``), ``handed_off`` = top mode set or moved by the kinematic handoff
     (``core.handoff``), ``motion_only`` = on rgb, out of the camera branch's reach and given the
     ``motion_only`` predictor's forecast."""
     mask = getattr(getattr(result, "predictions", None), field, None)

@@ -13,6 +13,13 @@ The handoff keeps the model where it wins. Per class it has two settings:
   ``ADAPTIVE_MIN_TRIPLES`` fully observed step triples (too short for an estimate; the filter
   uses the class's fitted noise for them).
 
+and a third, for the agents it does not hand off:
+
+- ``toward_filter``: a fraction in [0, 1]; the agent's most probable mode is moved that fraction
+  of the way to the filter's path, step by step ((1 - w) model + w filter). The model's top mode
+  and the filter's errors are far from perfectly correlated, so on the validation splits a
+  cyclist's midpoint beats both (``docs/results/session21/toward_filter_rule.md``).
+
 A handed-off agent's most probable mode becomes the ``kalman_cv_adaptive`` forecast; its other
 modes, its samples and the mode probabilities stay the model's
 (``SharedCrossModalModel.apply_handoff``; moving them all with the top mode was measured and cost
@@ -22,7 +29,7 @@ settings (``ckpt["handoff"]``), fitted on validation splits only.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -38,55 +45,71 @@ CHECKPOINT_KEY = "handoff"
 
 @dataclass(frozen=True)
 class Handoff:
-    """Per-class settings in ``AGENT_CLASSES`` order: ``below_m`` (float64, metres) and
-    ``short_tracks`` (bool)."""
+    """Per-class settings in ``AGENT_CLASSES`` order: ``below_m`` (float64, metres),
+    ``short_tracks`` (bool) and ``toward_filter`` (float64 in [0, 1]; zeros when not given)."""
 
     below_m: np.ndarray
     short_tracks: np.ndarray
+    toward_filter: np.ndarray = field(default_factory=lambda: np.zeros(len(AGENT_CLASSES)))
+
+    def __post_init__(self):
+        w = np.asarray(self.toward_filter, np.float64)
+        if w.shape != (len(AGENT_CLASSES),) or not np.all((w >= 0) & (w <= 1)):
+            raise ValueError(f"toward_filter must hold one fraction in [0, 1] per class, got {w.tolist()}")
 
     @staticmethod
-    def from_classes(below_m: dict[str, float], short_tracks: dict[str, bool] | None = None) -> "Handoff":
-        """From ``{class: value}`` dicts; classes not named get 0 / False (no handoff)."""
-        short_tracks = short_tracks or {}
-        unknown = sorted((set(below_m) | set(short_tracks)) - set(AGENT_CLASSES))
+    def from_classes(below_m: dict[str, float], short_tracks: dict[str, bool] | None = None,
+                     toward_filter: dict[str, float] | None = None) -> "Handoff":
+        """From ``{class: value}`` dicts; classes not named get 0 / False / 0 (no handoff)."""
+        short_tracks, toward_filter = short_tracks or {}, toward_filter or {}
+        unknown = sorted((set(below_m) | set(short_tracks) | set(toward_filter)) - set(AGENT_CLASSES))
         if unknown:
             raise ValueError(f"handoff names unknown classes {unknown}; known: {list(AGENT_CLASSES)}")
         return Handoff(np.array([float(below_m.get(n, 0.0)) for n in AGENT_CLASSES], np.float64),
-                       np.array([bool(short_tracks.get(n, False)) for n in AGENT_CLASSES], bool))
+                       np.array([bool(short_tracks.get(n, False)) for n in AGENT_CLASSES], bool),
+                       np.array([float(toward_filter.get(n, 0.0)) for n in AGENT_CLASSES], np.float64))
 
-    def as_classes(self) -> tuple[dict[str, float], dict[str, bool]]:
+    def as_classes(self) -> tuple[dict[str, float], dict[str, bool], dict[str, float]]:
+        """``(below_m, short_tracks, toward_filter)`` as ``{class: value}`` dicts."""
         return ({n: float(v) for n, v in zip(AGENT_CLASSES, self.below_m)},
-                {n: bool(v) for n, v in zip(AGENT_CLASSES, self.short_tracks)})
+                {n: bool(v) for n, v in zip(AGENT_CLASSES, self.short_tracks)},
+                {n: float(v) for n, v in zip(AGENT_CLASSES, self.toward_filter)})
 
     def describe(self) -> str:
-        """``"pedestrian: below 0.03 m, short tracks; cyclist: every agent"`` (classes with a handoff)."""
-        below, short = self.as_classes()
+        """``"pedestrian: below 0.03 m, short tracks; cyclist: top mode 0.5 of the way to the filter"``
+        (classes with a handoff)."""
+        below, short, toward = self.as_classes()
         parts = []
         for name in AGENT_CLASSES:
             if np.isinf(below[name]):
                 parts.append(f"{name}: every agent")
-            elif below[name] > 0 or short[name]:
-                what = ([f"below {below[name]:g} m"] if below[name] > 0 else []) + (["short tracks"] if short[name] else [])
+                continue
+            what = ([f"below {below[name]:g} m"] if below[name] > 0 else []) + (["short tracks"] if short[name] else [])
+            what += [f"top mode {toward[name]:g} of the way to the filter"] if toward[name] > 0 else []
+            if what:
                 parts.append(f"{name}: {', '.join(what)}")
         return "; ".join(parts) or "none"
 
     @property
     def active(self) -> bool:
-        return bool(np.any(self.below_m > 0) or np.any(self.short_tracks))
+        return bool(np.any(self.below_m > 0) or np.any(self.short_tracks) or np.any(self.toward_filter > 0))
 
 
 def handoff_entry(handoff: Handoff, fitted_on: str) -> dict[str, Any]:
     """The checkpoint entry (plain types; ``inf`` stays a float)."""
-    below_m, short_tracks = handoff.as_classes()
-    return {"meas_std_below_m": below_m, "short_tracks": short_tracks, "fitted_on": str(fitted_on)}
+    below_m, short_tracks, toward_filter = handoff.as_classes()
+    return {"meas_std_below_m": below_m, "short_tracks": short_tracks, "top_mode_toward_filter": toward_filter,
+            "fitted_on": str(fitted_on)}
 
 
 def handoff_from_checkpoint(ckpt: dict[str, Any]) -> Handoff | None:
-    """The checkpoint's handoff, or ``None`` when it has none."""
+    """The checkpoint's handoff, or ``None`` when it has none (an entry written before
+    ``top_mode_toward_filter`` existed moves no top mode)."""
     entry = ckpt.get(CHECKPOINT_KEY)
     if not entry:
         return None
-    return Handoff.from_classes(entry.get("meas_std_below_m", {}), entry.get("short_tracks", {}))
+    return Handoff.from_classes(entry.get("meas_std_below_m", {}), entry.get("short_tracks", {}),
+                                entry.get("top_mode_toward_filter", {}))
 
 
 def handed_off(meas_std_m: np.ndarray, short: np.ndarray, class_ids: np.ndarray, any_valid: np.ndarray,
@@ -121,19 +144,25 @@ def adaptive_paths(past_xy_m: np.ndarray, past_valid: np.ndarray, class_ids: np.
 def kinematic_handoff(past_xy_m: np.ndarray, past_valid: np.ndarray, class_ids: np.ndarray, dt_s: float,
                       steps: int, meas_std_by_class: np.ndarray, accel_psd_by_class: np.ndarray,
                       handoff: Handoff) -> tuple[np.ndarray, np.ndarray]:
-    """Which agents are handed off and their ``kalman_cv_adaptive`` paths.
+    """How far each agent's most probable mode goes toward the filter's path, and those paths.
 
     ``past_xy_m`` (A, T, 2) metres in any planar frame, ``past_valid`` (A, T), ``class_ids`` (A,),
     the filter's per-class noise in ``AGENT_CLASSES`` order (a checkpoint's prior noise). Returns
-    ``(take (A,) bool, future (n_taken, steps, 2) float64)`` in the frame of ``past_xy_m``, step j
-    at (j + 1) ``dt_s`` after the window's last step. Only the taken agents are filtered."""
+    ``(weight (A,) float64, future (n_moved, steps, 2) float64)``: ``weight`` is 1 for a handed-off
+    agent, its class's ``toward_filter`` for the others with a valid step, else 0; ``future`` is the
+    ``kalman_cv_adaptive`` path of each agent with ``weight > 0`` (in that order), in the frame of
+    ``past_xy_m``, step j at (j + 1) ``dt_s`` after the window's last step. Only those are filtered."""
     past = np.asarray(past_xy_m, np.float64)
     valid = np.asarray(past_valid, bool)
     ids = np.asarray(class_ids)
-    take = np.zeros(len(ids), bool)
+    weight = np.zeros(len(ids))
     if handoff.active:
         estimate, short = track_noise(past, valid, ids, dt_s, meas_std_by_class, accel_psd_by_class)
-        take = handed_off(estimate, short, ids, valid.any(axis=1), handoff)
-    if not take.any():
-        return take, np.zeros((0, steps, 2))
-    return take, adaptive_paths(past[take], valid[take], ids[take], dt_s, steps, estimate[take], accel_psd_by_class)
+        any_valid = valid.any(axis=1)
+        take = handed_off(estimate, short, ids, any_valid, handoff)
+        weight = np.where(take, 1.0, np.where(any_valid, handoff.toward_filter[class_rows(ids)], 0.0))
+    moved = weight > 0
+    if not moved.any():
+        return weight, np.zeros((0, steps, 2))
+    return weight, adaptive_paths(past[moved], valid[moved], ids[moved], dt_s, steps, estimate[moved],
+                                  accel_psd_by_class)

@@ -208,9 +208,11 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
                           "checkpoint (model.num_samples for one that has none).",
     "model.kinematic_handoff": "Apply the checkpoint's kinematic handoff (fitted on validation, docs/model.md): "
                                "the classes and tracks the model serves worse than the noise-adaptive Kalman "
-                               "filter get the filter's path as their most probable mode (the other modes, the "
-                               "samples and the probabilities stay the model's); false: the model serves every "
-                               "agent. /diagnostics counts them (handed_off_agents).",
+                               "filter get the filter's path as their most probable mode, and the classes whose "
+                               "fitted fraction is above 0 get their most probable mode moved that fraction of "
+                               "the way to it (the other modes, the samples and the probabilities stay the "
+                               "model's); false: the model serves every agent. /diagnostics counts them "
+                               "(handed_off_agents).",
 }
 
 TRACK_TYPES = (

@@ -184,7 +184,8 @@ class Predictions:
     branch's model made them (NaN rows for agents it did not serve). ``kinematic`` (A,) bool marks
     agents served by a kinematic predictor instead of the model (beyond ``max_agents``, a
     skipped class, or the whole branch); ``None`` = none. ``handed_off`` (A,) bool marks agents
-    whose most probable mode is the kinematic handoff's filter path (``core.handoff``); ``None`` = none.
+    whose most probable mode is the kinematic handoff's filter path or was moved toward it
+    (``core.handoff``); ``None`` = none.
     ``motion_only`` (A,) bool marks agents of an rgb cycle that the camera branch could not serve
     (out of its view, or a pixel path above the horizon) and that got the ``motion_only``
     predictor's forecast instead; ``None`` = none.

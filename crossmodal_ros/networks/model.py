@@ -451,25 +451,28 @@ class SharedCrossModalModel(nn.Module):
                       ) -> tuple[np.ndarray, np.ndarray]:
         """The kinematic handoff (``core.handoff``; branches in metres only) on :meth:`predict_modes`'
         modes (B, K, M, T, 2): each handed-off agent's first mode (the most probable) becomes its
-        ``kalman_cv_adaptive`` path; its other modes, its samples and the mode probabilities stay the
-        model's. Returns the modes and which agents were handed off (B, K) bool (all False without
-        ``handoff``)."""
+        ``kalman_cv_adaptive`` path, and the others' first mode moves their class's
+        ``toward_filter`` fraction of the way to it; the other modes, the samples and the mode
+        probabilities stay the model's. Returns the modes and the agents whose first mode the
+        handoff set or moved (B, K) bool (all False without ``handoff``)."""
         b, k = modes.shape[:2]
         none = np.zeros((b, k), bool)
         if self.handoff is None or k == 0 or not self.supports_handoff(modality):
             return modes, none
         past, valid = inputs[MODALITY_KEYS[modality][0]], inputs["past_valid"]
         t = past.shape[2]
-        take, future = kinematic_handoff(past.reshape(b * k, t, 2).cpu().double().numpy(),
-                                         valid.reshape(b * k, t).cpu().numpy(),
-                                         inputs["class_ids"].reshape(b * k).cpu().numpy(), self.inputs_cfg.dt_s,
-                                         self.inputs_cfg.predicted_steps, *self.branches[modality].kalman_noise,
-                                         self.handoff)
-        if not take.any():
+        weight, future = kinematic_handoff(past.reshape(b * k, t, 2).cpu().double().numpy(),
+                                           valid.reshape(b * k, t).cpu().numpy(),
+                                           inputs["class_ids"].reshape(b * k).cpu().numpy(), self.inputs_cfg.dt_s,
+                                           self.inputs_cfg.predicted_steps, *self.branches[modality].kalman_noise,
+                                           self.handoff)
+        moved = weight > 0
+        if not moved.any():
             return modes, none
         out = modes.reshape(b * k, *modes.shape[2:]).copy()
-        out[take, 0] = future
-        return out.reshape(modes.shape), take.reshape(b, k)
+        w = weight[moved][:, None, None]
+        out[moved, 0] = ((1.0 - w) * out[moved, 0] + w * future).astype(out.dtype)
+        return out.reshape(modes.shape), moved.reshape(b, k)
 
     @torch.inference_mode()
     def predict(self, inputs: dict[str, torch.Tensor], modality: str, num_samples: int = 1,

@@ -12,6 +12,9 @@ lowest mean of the splits' scores (ties: no short-track handoff, then the smalle
 keeps it only if its gain is outside the noise: the 95 % bootstrap interval of the paired
 difference (all splits' agents of the class, resampling recordings by name, so one scene at two
 noise levels is one unit) must lie below zero. Otherwise the class gets no handoff.
+Then, on top of that, per class the ``toward_filter`` fraction in :data:`TOWARD_GRID` (how far the
+top mode of the agents not handed off moves to the filter's path), by the same objective and the
+same interval rule (``docs/results/session21/toward_filter_rule.md``).
 With two splits it also cross-fits (fit on one, score on the other), so that a reader sees whether
 the settings carry over. Writes ``OUT.json`` / ``OUT.md`` (tables) and ``OUT.png`` (score against
 threshold per class and split); ``--write`` saves the checkpoint with the fitted entry.
@@ -36,6 +39,7 @@ from crossmodal_ros.core.handoff import (
     handoff_entry,
     track_noise,
 )
+from crossmodal_ros.core.kalman_noise import class_rows
 from crossmodal_ros.core.types import AGENT_CLASSES
 
 LOG = logging.getLogger("crossmodal_ros.tools.fit_handoff")
@@ -43,13 +47,16 @@ LOG = logging.getLogger("crossmodal_ros.tools.fit_handoff")
 #: Candidate thresholds (m), the grid of ``docs/results/session14/selection_rule.md``.
 GRID_M: tuple[float, ...] = (0.0, 0.02, 0.03, 0.04, 0.05, 0.075, 0.1, 0.125, 0.15, math.inf)
 FITTED_CLASSES: tuple[str, ...] = ("car", "truck", "bus", "pedestrian", "cyclist")
+#: Candidate ``toward_filter`` fractions.
+TOWARD_GRID: tuple[float, ...] = tuple(round(0.05 * i, 2) for i in range(21))
 
 
 def collect(model, data_dir: str, batch_size: int = 8, max_batches: int = 0, seed: int = 0,
             num_samples: int = 20, num_modes: int = 6, latent_scale: float = 1.0, mode_samples: int = 0) -> dict:
     """Run ``model`` (handoff off) over ``data_dir``: per evaluated agent ``class_id``,
-    ``meas_std_m`` (the adaptive filter's estimate), ``short`` (too few triples for one), and FDE (A, 4) at 1-4 s of the top mode
-    (``top``) and of ``kalman_cv_adaptive`` (``handed``)."""
+    ``meas_std_m`` (the adaptive filter's estimate), ``short`` (too few triples for one), FDE (A, 4) at
+    1-4 s of the top mode (``top``) and of ``kalman_cv_adaptive`` (``handed``), and the paths (A, T, 2)
+    metres: ``top_path``, ``filter_path``, ``truth``; ``dt_s`` (a float)."""
     import torch
     from torch.utils.data import DataLoader
     from tqdm import tqdm
@@ -66,7 +73,8 @@ def collect(model, data_dir: str, batch_size: int = 8, max_batches: int = 0, see
     meas_std, accel_psd = model.branches["bev"].kalman_noise
     saved, model.handoff = model.handoff, None
     generator = torch.Generator().manual_seed(seed)
-    out: dict[str, list] = {"class_id": [], "recording": [], "meas_std_m": [], "short": [], "top": [], "handed": []}
+    out: dict[str, list] = {"class_id": [], "recording": [], "meas_std_m": [], "short": [], "top": [], "handed": [],
+                            "top_path": [], "filter_path": [], "truth": []}
     loader = DataLoader(IndexedDataset(data), batch_size=batch_size, shuffle=False, collate_fn=collate_samples)
     total = min(len(loader), max_batches) if max_batches else len(loader)
     try:
@@ -93,9 +101,12 @@ def collect(model, data_dir: str, batch_size: int = 8, max_batches: int = 0, see
             out["short"].append(short)
             out["top"].append(displacement_errors(top[:, None], gt, dt_s)[1][:, 0])
             out["handed"].append(displacement_errors(kcv[:, None], gt, dt_s)[1][:, 0])
+            out["top_path"].append(top.astype(np.float32))
+            out["filter_path"].append(kcv.astype(np.float32))
+            out["truth"].append(gt.astype(np.float32))
     finally:
         model.handoff = saved
-    return {k: np.concatenate(v) for k, v in out.items()}
+    return {**{k: np.concatenate(v) for k, v in out.items()}, "dt_s": float(dt_s)}
 
 
 def taken(rows: dict, class_id: int, short_tracks: bool, threshold_m: float) -> np.ndarray:
@@ -162,11 +173,60 @@ def fit(splits: dict[str, dict], grid: tuple[float, ...] = GRID_M, require_inter
     return Handoff.from_classes(below, short), table
 
 
+def moved_fde(rows: dict, handoff: Handoff, class_id: int, toward: float) -> np.ndarray:
+    """(n, 4) FDE at 1-4 s of the class's agents with ``handoff``'s thresholds and their top mode
+    moved ``toward`` of the way to the filter's path (a handed-off agent's is that path already)."""
+    from crossmodal_ros.metrics.displacement import displacement_errors
+
+    sel = rows["class_id"] == class_id
+    take = handed_off(rows["meas_std_m"][sel], rows["short"][sel], rows["class_id"][sel], np.ones(int(sel.sum()), bool),
+                      handoff)
+    top = rows["top_path"][sel].astype(np.float64)
+    filt = rows["filter_path"][sel].astype(np.float64)
+    served = np.where(take[:, None, None], filt, (1.0 - toward) * top + toward * filt)
+    return displacement_errors(served[:, None], rows["truth"][sel].astype(np.float64), rows["dt_s"])[1][:, 0]
+
+
+def fit_toward_filter(splits: dict[str, dict], handoff: Handoff, grid: tuple[float, ...] = TOWARD_GRID,
+                      require_interval: bool = True) -> tuple[Handoff, dict]:
+    """On top of ``handoff``'s thresholds, per class the fraction in ``grid`` minimising the mean over
+    ``splits`` of the class's mean top-mode FDE over 1-4 s (ties: the smaller), kept when the paired
+    difference against fraction 0 has its bootstrap interval over recordings below zero
+    (``require_interval``). Returns the handoff with those fractions and ``{class: {"best": w,
+    "gain": interval dict or None, "kept": bool, split: [score per grid]}}``."""
+    from crossmodal_ros.tools.compare import paired_difference
+
+    below, short, toward = handoff.as_classes()
+    table = {}
+    for name in FITTED_CLASSES:
+        c = AGENT_CLASSES.index(name)
+        present = {s: rows for s, rows in splits.items() if (rows["class_id"] == c).any()}
+        if not present:
+            continue
+        per_split = {s: [float(moved_fde(rows, handoff, c, w).mean()) for w in grid] for s, rows in present.items()}
+        mean = np.mean(np.array(list(per_split.values())), axis=0)
+        best = float(grid[int(np.argmin(mean))])
+        gain = None
+        if best > 0:
+            d = np.concatenate([moved_fde(r, handoff, c, best).mean(1) - moved_fde(r, handoff, c, 0.0).mean(1)
+                                for r in present.values()])
+            recs = np.concatenate([r["recording"][r["class_id"] == c] for r in present.values()])
+            gain = paired_difference(d, np.zeros_like(d), recs)
+        kept = best > 0 and (not require_interval or (gain["ci_high"] is not None and gain["ci_high"] < 0))
+        toward[name] = best if kept else 0.0
+        table[name] = {"best": best, "gain": gain, "kept": bool(kept), **per_split}
+    return Handoff.from_classes(below, short, toward), table
+
+
 def score(rows: dict, handoff: Handoff) -> dict[str, dict]:
     """Per class (and "all") the mean top-mode FDE (4 horizons) without and with ``handoff``."""
     take = handed_off(rows["meas_std_m"], rows["short"], rows["class_id"], np.ones(len(rows["class_id"]), bool),
                       handoff)
     served = np.where(take[:, None], rows["handed"], rows["top"])
+    if "top_path" in rows and np.any(handoff.toward_filter > 0):
+        for c in np.unique(rows["class_id"]):
+            sel = rows["class_id"] == c
+            served[sel] = moved_fde(rows, handoff, int(c), float(handoff.toward_filter[class_rows(c)]))
     out = {}
     for name in ("all",) + FITTED_CLASSES:
         sel = np.ones_like(take) if name == "all" else rows["class_id"] == AGENT_CLASSES.index(name)
@@ -211,6 +271,21 @@ def markdown(report: dict) -> str:
         gain = "-" if g is None else (f"{g['difference']:+.3f} [{g['ci_low']:+.3f}, {g['ci_high']:+.3f}]"
                                       if g["ci_low"] is not None else f"{g['difference']:+.3f}")
         lines.append(f"| {name} | {what if g is not None else 'none'} | {gain} | {'yes' if e['kept'] else 'no'} |")
+    if "toward_objective" in report:
+        lines += ["", "Top mode moved toward the filter's path (agents not handed off), the same objective per "
+                  "fraction; kept only when the gain over fraction 0 has its interval below zero:", "",
+                  "| class (split) | " + " | ".join(f"{w:g}" for w in report["toward_grid"]) + " |",
+                  "|---|" + "---|" * len(report["toward_grid"])]
+        for name, e in report["toward_objective"].items():
+            for split, values in e.items():
+                if split not in ("best", "gain", "kept"):
+                    lines.append(f"| {name} ({split}) | " + " | ".join(f"{v:.3f}" for v in values) + " |")
+        lines += ["", "| class | best fraction | gain [95 %] | kept |", "|---|---|---|---|"]
+        for name, e in report["toward_objective"].items():
+            g = e["gain"]
+            gain = "-" if g is None else (f"{g['difference']:+.3f} [{g['ci_low']:+.3f}, {g['ci_high']:+.3f}]"
+                                          if g["ci_low"] is not None else f"{g['difference']:+.3f}")
+            lines.append(f"| {name} | {e['best']:g} | {gain} | {'yes' if e['kept'] else 'no'} |")
     lines += ["", f"Fitted: {report['settings']}."]
     if "cross_settings" in report:
         lines += ["", "Cross-fit settings: " + " | ".join(f"from {s}: {t}" for s, t in report["cross_settings"].items())]
@@ -224,9 +299,23 @@ def plot(report: dict, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     names = list(report["objective"])
-    fig, axes = plt.subplots(1, len(names), figsize=(3.2 * len(names), 3.0))
+    toward = report.get("toward_objective", {})
+    fig, grid = plt.subplots(2 if toward else 1, len(names), figsize=(3.2 * len(names), 6.0 if toward else 3.0),
+                             squeeze=False)
+    axes = grid[0]
+    for ax, name in zip(grid[1] if toward else (), names):
+        e = toward.get(name, {})
+        for split, values in e.items():
+            if split not in ("best", "gain", "kept"):
+                ax.plot(report["toward_grid"], values, marker=".", label=split)
+        if e:
+            ax.axvline(e["best"], color="k", ls=":", lw=1)
+        ax.set_title(f"{name}: toward the filter" + ("" if e.get("kept") else " (not kept)"), fontsize=9)
+        ax.set_xlabel("fraction of the way to the filter's path")
+    if toward:
+        grid[1][0].set_ylabel("top-mode FDE, mean of 1-4 s (m)")
     x = np.arange(len(report["grid_m"]))
-    for ax, name in zip(np.atleast_1d(axes), names):
+    for ax, name in zip(axes, names):
         for split, values in report["objective"][name].items():
             if split not in ("short", "best_m", "gain", "kept"):
                 ax.plot(x, values, marker="o", label=split)
@@ -235,8 +324,8 @@ def plot(report: dict, path: Path) -> None:
         e = report["objective"][name]
         ax.set_title(name + (" + short tracks" if e["short"] else "") + ("" if e["kept"] else " (not kept)"), fontsize=9)
         ax.set_xlabel("threshold (m)")
-    np.atleast_1d(axes)[0].set_ylabel("top-mode FDE, mean of 1-4 s (m)")
-    np.atleast_1d(axes)[0].legend(fontsize=7)
+    axes[0].set_ylabel("top-mode FDE, mean of 1-4 s (m)")
+    axes[0].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -275,14 +364,16 @@ def main(argv: list[str] | None = None) -> int:
         splits[label] = collect(model, d, args.batch_size, args.max_batches, latent_scale=settings["latent_scale"],
                                 mode_samples=int(settings["mode_samples"]))
     handoff, table = fit(splits)
-    below, short = handoff.as_classes()
+    handoff, toward_table = fit_toward_filter(splits, handoff)
+    below, short, toward = handoff.as_classes()
     report = {"checkpoint": str(args.checkpoint), "data": list(splits), "grid_m": list(GRID_M),
               "thresholds_m": below, "short_tracks": short, "settings": handoff.describe(), "objective": table,
+              "toward_grid": list(TOWARD_GRID), "toward_filter": toward, "toward_objective": toward_table,
               "score": {s: score(rows, handoff) for s, rows in splits.items()}}
     if len(splits) == 2:
         (a, ra), (b, rb) = splits.items()
-        h_a, _ = fit({a: ra})
-        h_b, _ = fit({b: rb})
+        h_a = fit_toward_filter({a: ra}, fit({a: ra})[0])[0]
+        h_b = fit_toward_filter({b: rb}, fit({b: rb})[0])[0]
         report["cross_settings"] = {a: h_a.describe(), b: h_b.describe()}
         report["cross"] = {b: score(rb, h_a), a: score(ra, h_b)}
     out = Path(args.out)
@@ -292,7 +383,8 @@ def main(argv: list[str] | None = None) -> int:
     plot(report, out.with_suffix(".png"))
     LOG.info("handoff %s; wrote %s(.json, .md, .png)", report["settings"], out)
     if args.write:
-        ckpt[CHECKPOINT_KEY] = handoff_entry(handoff, f"{', '.join(args.data)}: mean top-mode FDE over 1-4 s, a class kept when "
+        ckpt[CHECKPOINT_KEY] = handoff_entry(handoff, f"{', '.join(args.data)}: mean top-mode FDE over 1-4 s, a class's "
+                                                        "threshold and fraction toward the filter kept when "
                                                         "its gain's 95 % interval over recordings is below zero")
         save_checkpoint(args.write, ckpt)
         LOG.info("wrote %s", args.write)
