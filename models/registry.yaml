@@ -9,7 +9,7 @@ models:
     card: crossmodal_tracks_cam_v5.md
     variant: full
     config: config/train/tracks_cam_v5_frozen.yaml
-    sha256: b06541f794e7dc27c2be5d4b1f2ccafbacb7cffe178ef6b740332168d4a37b23
+    sha256: a24b47f39623029f55ccfdda5140fd94fb3cf24196c8f7024fcf6f00f341e73d
   crossmodal_tracks_env_v5:
     file: crossmodal_tracks_env_v5.pt
     card: crossmodal_tracks_env_v5.md
@@ -21,7 +21,7 @@ models:
     card: crossmodal_tracks_v5.md
     variant: trajectory_only
     config: config/train/tracks_v5_finetune.yaml
-    sha256: 70820fdb62382a67211da6a886acf6275e11cdb50331fa2f93b5a3e31b6de49d
+    sha256: 5a8a3e201a058f442f5d8e3afabc4f867551a0da33fd2c82c7d9affcb1e130e2
   crossmodal_tracks_env_v4:
     file: crossmodal_tracks_env_v4.pt
     card: crossmodal_tracks_env_v4.md

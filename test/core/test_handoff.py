@@ -55,7 +55,7 @@ def test_a_clean_track_gets_the_adaptive_filter_and_a_noisy_one_is_kept():
     cls = np.array([CAR, CAR])
     meas, accel = noise_arrays()
     take, future = kinematic_handoff(past, valid, cls, DT, STEPS, meas, accel, thresholds(car=0.05))
-    np.testing.assert_array_equal(take, [True, False])
+    np.testing.assert_array_equal(take, [1.0, 0.0])
     want = kalman_cv_forecast(past[:1], valid[:1], cls[:1], DT, STEPS, load_kalman_noise().kalman_cv,
                               adaptive_floor_m=ADAPTIVE_MEAS_FLOOR_M)[:, 0]
     np.testing.assert_allclose(future, want, atol=1e-5)
@@ -97,3 +97,35 @@ def test_checkpoint_entry_round_trips_and_unnamed_classes_get_no_handoff():
 def test_an_unknown_class_is_refused():
     with pytest.raises(ValueError, match="unknown classes"):
         Handoff.from_classes({"tram": 0.1})
+
+
+def test_toward_filter_weights_the_agents_not_handed_off_and_filters_only_the_moved():
+    """A clean car handed off (weight 1), a noisy car moved by its class's fraction, a pedestrian of a
+    class without one (0), and a car with no valid step (0); paths only for the first two, in order."""
+    t = np.arange(5, dtype=np.float64)
+    clean = np.stack([1.5 * t, 0.0 * t], axis=-1)
+    noisy = np.stack([1.5 * t + 0.4 * (-1) ** t, 0.4 * (-1) ** t], axis=-1)
+    past = np.stack([clean, noisy, clean, clean])
+    valid = np.ones((4, 5), bool)
+    valid[3] = False
+    cls = np.array([CAR, CAR, PED, CAR])
+    meas, accel = noise_arrays()
+    weight, future = kinematic_handoff(past, valid, cls, DT, STEPS, meas, accel,
+                                       Handoff.from_classes({"car": 0.05}, {}, {"car": 0.3}))
+    np.testing.assert_array_equal(weight, [1.0, 0.3, 0.0, 0.0])
+    assert future.shape == (2, STEPS, 2)
+    np.testing.assert_allclose(future[0, -1], [1.5 * (4 + STEPS), 0.0], atol=1e-3)
+
+
+def test_a_fraction_outside_zero_one_is_refused_and_described_in_words():
+    with pytest.raises(ValueError, match="toward_filter"):
+        Handoff.from_classes({}, {}, {"cyclist": 1.5})
+    got = Handoff.from_classes({"pedestrian": 0.04}, {"pedestrian": True}, {"cyclist": 0.5, "pedestrian": 0.3})
+    assert got.describe() == ("pedestrian: below 0.04 m, short tracks, top mode 0.3 of the way to the filter; "
+                              "cyclist: top mode 0.5 of the way to the filter")
+    assert got.active and not Handoff.from_classes({}).active
+
+
+def test_an_entry_without_fractions_moves_no_top_mode():
+    got = handoff_from_checkpoint({"handoff": {"meas_std_below_m": {"pedestrian": 0.04}, "short_tracks": {}}})
+    np.testing.assert_array_equal(got.toward_filter, np.zeros(len(AGENT_CLASSES)))

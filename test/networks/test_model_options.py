@@ -234,6 +234,22 @@ def test_handoff_replaces_the_top_mode_with_the_adaptive_filter_and_keeps_the_re
     np.testing.assert_array_equal(handed[0, 1:], m0[0, 1:])
 
 
+def test_toward_filter_moves_the_top_mode_that_fraction_of_the_way_and_keeps_the_rest():
+    """A car with ``toward_filter`` 0.25: its most probable mode is 0.75 model + 0.25 filter, step by
+    step; its other modes and the unnamed classes are untouched, and it is marked as moved."""
+    model, batch = handoff_model_and_batch()
+    _, m0, _ = model.predict_modes(batch, "bev", 8, 3, torch.Generator().manual_seed(3))
+    model.handoff = Handoff.from_classes({}, {}, {"car": 0.25})
+    moved, which = model.apply_handoff(batch, "bev", m0)
+    np.testing.assert_array_equal(which, [[False, True, False]])
+    noise = load_kalman_noise()
+    filt = kalman_cv_forecast(batch["bev_past_m"][0, 1:2].numpy(), batch["past_valid"][0, 1:2].numpy(),
+                              np.array([0]), INPUTS.dt_s, 10, noise.kalman_cv, adaptive_floor_m=ADAPTIVE_MEAS_FLOOR_M)
+    np.testing.assert_allclose(moved[0, 1, 0], 0.75 * m0[0, 1, 0] + 0.25 * filt[0, 0], atol=1e-4)
+    np.testing.assert_array_equal(moved[0, 1, 1:], m0[0, 1, 1:])
+    np.testing.assert_array_equal(moved[0, 0], m0[0, 0])
+
+
 def test_handoff_survives_the_checkpoint():
     from crossmodal_ros.core.handoff import handoff_entry
     from crossmodal_ros.inference.checkpoint import make_checkpoint, model_from_checkpoint
@@ -241,8 +257,10 @@ def test_handoff_survives_the_checkpoint():
     model, _ = handoff_model_and_batch()
     ckpt = make_checkpoint(model, model.cfg, INPUTS)
     assert model_from_checkpoint(ckpt).handoff is None
-    ckpt["handoff"] = handoff_entry(Handoff.from_classes({"pedestrian": math.inf, "car": 0.05}), "test")
+    ckpt["handoff"] = handoff_entry(Handoff.from_classes({"pedestrian": math.inf, "car": 0.05}, {}, {"cyclist": 0.5}),
+                                    "test")
     np.testing.assert_array_equal(model_from_checkpoint(ckpt).handoff.below_m, [0.05, 0, 0, math.inf, 0, 0])
+    np.testing.assert_array_equal(model_from_checkpoint(ckpt).handoff.toward_filter, [0, 0, 0, 0, 0.5, 0])
 
 
 def test_mode_centres_around_z0_are_z0_and_centres_around_it_of_the_same_draws():

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from crossmodal_ros.core.types import AGENT_CLASSES
-from crossmodal_ros.tools.fit_handoff import fit, objective, score
+from crossmodal_ros.core.handoff import Handoff
+from crossmodal_ros.tools.fit_handoff import fit, fit_toward_filter, moved_fde, objective, score
 
-CAR, PED = AGENT_CLASSES.index("car"), AGENT_CLASSES.index("pedestrian")
+CAR, PED, CYC = AGENT_CLASSES.index("car"), AGENT_CLASSES.index("pedestrian"), AGENT_CLASSES.index("cyclist")
 
 
 def rows(class_id, meas_std_m, short, top, handed, recording=None):
@@ -58,6 +59,39 @@ def test_a_gain_inside_the_noise_is_not_kept():
     dropped, table = fit({"m": mixed}, grid=(0.0, 0.03))
     assert dropped.below_m[PED] == 0.0 and not table["pedestrian"]["kept"]
     assert table["pedestrian"]["best_m"] == 0.03 and table["pedestrian"]["gain"]["difference"] < 0
+
+
+
+def path_rows(top_end, filter_end, truth_end, recording):
+    """Straight paths along x ending at the given x (m) at 4 s, one agent per row, all cyclists."""
+    n = len(top_end)
+    frac = (np.arange(1, 11) / 10.0)[None, :, None]
+    along = lambda ends: np.concatenate([np.asarray(ends, float)[:, None, None] * frac,  # noqa: E731
+                                         np.zeros((n, 10, 1))], axis=-1)
+    return {"class_id": np.full(n, CYC), "meas_std_m": np.full(n, 0.2), "short": np.zeros(n, bool),
+            "recording": np.array(recording), "top_path": along(top_end), "filter_path": along(filter_end),
+            "truth": along(truth_end), "dt_s": 0.4}
+
+
+def test_toward_filter_takes_the_fraction_that_lands_on_the_truth():
+    """Top mode ends at 10 m, filter at 6 m, truth at 7.9-8.2 m on four recordings: halfway is best
+    (exact for the truth at 8 m)."""
+    rows4 = path_rows([10.0] * 4, [6.0] * 4, [8.0, 7.9, 8.1, 8.2], ["a", "b", "c", "d"])
+    base = Handoff.from_classes({})
+    moved, table = fit_toward_filter({"s": rows4}, base, grid=(0.0, 0.25, 0.5, 0.75, 1.0))
+    assert moved.toward_filter[CYC] == 0.5 and table["cyclist"]["kept"]
+    np.testing.assert_allclose(moved_fde(rows4, moved, CYC, 0.5)[0], 0.0, atol=1e-9)
+    np.testing.assert_allclose(moved_fde(rows4, base, CYC, 0.0)[:, -1], [2.0, 2.1, 1.9, 1.8])
+    # w = 0 on the first recording: FDE 0.5 / 1.0 / 1.5 / 2.0 at 1-4 s (x = 10 m x t / 4 s against 8 m x t / 4 s)
+    np.testing.assert_allclose(moved_fde(rows4, base, CYC, 0.0)[0], [0.5, 1.0, 1.5, 2.0])
+
+
+def test_toward_filter_inside_the_noise_is_not_kept():
+    """Halfway helps two recordings by 2 m and hurts two by more: the mean favours 0.5 at most in
+    part, and an interval across zero keeps 0."""
+    rows4 = path_rows([10.0] * 4, [6.0] * 4, [8.0, 8.0, 10.5, 10.5], ["a", "b", "c", "d"])
+    moved, table = fit_toward_filter({"s": rows4}, Handoff.from_classes({}), grid=(0.0, 0.5))
+    assert moved.toward_filter[CYC] == 0.0 and not table["cyclist"]["kept"]
 
 
 @pytest.fixture(scope="module")
