@@ -19,6 +19,10 @@ HORIZONS = ("1s", "2s", "3s", "4s")
 
 
 def main(out_dir: str, method: str) -> None:
+    print(f"# `{method}`'s most probable mode against the best kinematic baseline, every synthetic test split\n\n"
+          "minFDE at the horizon (m), model − best kinematic [95 % bootstrap interval over recordings]; best = "
+          "per split, class and horizon the lowest of constant_velocity, kalman_cv, kalman_ctrv. "
+          f"`python docs/results/session21/best_kinematic.py {out_dir} {method}`.\n")
     print(f"| split | class | {' | '.join(HORIZONS)} |\n|---|---|" + "---|" * len(HORIZONS))
     behind = []
     for split in SPLITS:
