@@ -223,10 +223,11 @@ def score(rows: dict, handoff: Handoff) -> dict[str, dict]:
     take = handed_off(rows["meas_std_m"], rows["short"], rows["class_id"], np.ones(len(rows["class_id"]), bool),
                       handoff)
     served = np.where(take[:, None], rows["handed"], rows["top"])
-    if "top_path" in rows and np.any(handoff.toward_filter > 0):
+    if "top_path" in rows:
         for c in np.unique(rows["class_id"]):
-            sel = rows["class_id"] == c
-            served[sel] = moved_fde(rows, handoff, int(c), float(handoff.toward_filter[class_rows(c)]))
+            toward = float(handoff.toward_filter[class_rows(c)])
+            if toward > 0:
+                served[rows["class_id"] == c] = moved_fde(rows, handoff, int(c), toward)
     out = {}
     for name in ("all",) + FITTED_CLASSES:
         sel = np.ones_like(take) if name == "all" else rows["class_id"] == AGENT_CLASSES.index(name)
@@ -235,6 +236,15 @@ def score(rows: dict, handoff: Handoff) -> dict[str, dict]:
                          "without": [round(float(v), 4) for v in rows["top"][sel].mean(0)],
                          "with": [round(float(v), 4) for v in served[sel].mean(0)]}
     return out
+
+
+def _gain_text(g: dict | None) -> str:
+    """A gain interval dict as ``-0.006 [-0.010, -0.002]`` ("-" without one)."""
+    if g is None:
+        return "-"
+    if g["ci_low"] is None:
+        return f"{g['difference']:+.3f}"
+    return f"{g['difference']:+.3f} [{g['ci_low']:+.3f}, {g['ci_high']:+.3f}]"
 
 
 def markdown(report: dict) -> str:
@@ -266,11 +276,9 @@ def markdown(report: dict) -> str:
               "bootstrap over recordings); kept only when the interval lies below zero:", "",
               "| class | best setting | gain [95 %] | kept |", "|---|---|---|---|"]
     for name, e in report["objective"].items():
-        g = e["gain"]
         what = f"below {e['best_m']:g} m{', short tracks' if e['short'] else ''}"
-        gain = "-" if g is None else (f"{g['difference']:+.3f} [{g['ci_low']:+.3f}, {g['ci_high']:+.3f}]"
-                                      if g["ci_low"] is not None else f"{g['difference']:+.3f}")
-        lines.append(f"| {name} | {what if g is not None else 'none'} | {gain} | {'yes' if e['kept'] else 'no'} |")
+        lines.append(f"| {name} | {what if e['gain'] is not None else 'none'} | {_gain_text(e['gain'])} | "
+                     f"{'yes' if e['kept'] else 'no'} |")
     if "toward_objective" in report:
         lines += ["", "Top mode moved toward the filter's path (agents not handed off), the same objective per "
                   "fraction; kept only when the gain over fraction 0 has its interval below zero:", "",
@@ -282,10 +290,7 @@ def markdown(report: dict) -> str:
                     lines.append(f"| {name} ({split}) | " + " | ".join(f"{v:.3f}" for v in values) + " |")
         lines += ["", "| class | best fraction | gain [95 %] | kept |", "|---|---|---|---|"]
         for name, e in report["toward_objective"].items():
-            g = e["gain"]
-            gain = "-" if g is None else (f"{g['difference']:+.3f} [{g['ci_low']:+.3f}, {g['ci_high']:+.3f}]"
-                                          if g["ci_low"] is not None else f"{g['difference']:+.3f}")
-            lines.append(f"| {name} | {e['best']:g} | {gain} | {'yes' if e['kept'] else 'no'} |")
+            lines.append(f"| {name} | {e['best']:g} | {_gain_text(e['gain'])} | {'yes' if e['kept'] else 'no'} |")
     lines += ["", f"Fitted: {report['settings']}."]
     if "cross_settings" in report:
         lines += ["", "Cross-fit settings: " + " | ".join(f"from {s}: {t}" for s, t in report["cross_settings"].items())]

@@ -135,6 +135,9 @@ def test_the_command_writes_its_report_and_a_checkpoint_carrying_the_fit(tiny):
     assert "val_a" in written["handoff"]["fitted_on"]
     np.testing.assert_array_equal(handoff_from_checkpoint(written).below_m,
                                   [report["thresholds_m"][n] for n in AGENT_CLASSES])
+    np.testing.assert_array_equal(handoff_from_checkpoint(written).toward_filter,
+                                  [report["toward_filter"][n] for n in AGENT_CLASSES])
+    assert "Top mode moved toward the filter's path" in (root / "fit.md").read_text()
 
 
 def test_the_command_refuses_a_model_that_cannot_carry_a_handoff(tiny):
