@@ -12,7 +12,7 @@ from pathlib import Path
 
 from crossmodal_ros.tools.compare import compare
 
-SPLITS = ("test_v2", "test_v3", "test_v4", "test_v5", "fresh_v2", "fresh_v3")
+SPLITS = ("test_v2", "test_v3", "test_v4", "test_v5", "fresh_v2", "fresh_v3", "fresh_v5")
 KINEMATIC = ("constant_velocity", "kalman_cv", "kalman_ctrv")
 CLASSES = ("all", "car", "truck", "bus", "pedestrian", "cyclist")
 HORIZONS = ("1s", "2s", "3s", "4s")

@@ -9,4 +9,6 @@ one() { OMP_NUM_THREADS=1 crossmodal-eval --checkpoint "$CK" --name "$NAME" --da
 one datasets/corpus_v2/test test_v2 & one datasets/corpus_v3/test test_v3 & wait
 one datasets/corpus_v4/test test_v4 & one datasets/corpus_v5/test test_v5 & wait
 one datasets/corpus_v2/test_fresh fresh_v2 & one datasets/corpus_v3/test_fresh fresh_v3 & wait
+# generated in session 21 after the choice (docs/corpus.md): seeds 9 700 000+
+one datasets/corpus_v5/test_fresh fresh_v5
 echo done
