@@ -41,8 +41,8 @@ def _input_level(name: str, state: str) -> int:
 def _marked_agents(result, field: str) -> int:
     """Agents of the cycle whose ``Predictions.<field>`` mask is set: ``kinematic`` = not served by
     the model (beyond ``predict.max_agents``, a switched-off class, or seen once with a tracker
-    velocity; ``core.every_object``), ``handed_off`` = top mode set or moved by the kinematic handoff
-    (``core.handoff``), ``motion_only`` = on rgb, out of the camera branch's reach and given the
+    velocity; ``core.every_object``), ``handed_off`` = top mode from the kinematic handoff
+    (``core.handoff``), ``moved_toward_filter`` = top mode moved part of the way to its path, ``motion_only`` = on rgb, out of the camera branch's reach and given the
     ``motion_only`` predictor's forecast."""
     mask = getattr(getattr(result, "predictions", None), field, None)
     return int(sum(bool(x) for x in mask)) if mask is not None else 0
@@ -64,6 +64,7 @@ def cycle_statuses(result, problems: dict, cycles: int, overruns: int, model_nam
             "agents": str(result.num_agents), "cycles": str(cycles), "overruns": str(overruns),
             "kinematic_agents": str(_marked_agents(result, "kinematic")),
             "handed_off_agents": str(_marked_agents(result, "handed_off")),
+            "moved_toward_filter_agents": str(_marked_agents(result, "moved_toward_filter")),
             "motion_only_agents": str(_marked_agents(result, "motion_only")),
             **{f"stage_{k}_ms": f"{v:.2f}" for k, v in result.stage_ms.items()},
         },

@@ -97,7 +97,7 @@ class EveryObjectPredictor:
             out[rows] = mask
             return out
 
-        handed_off, motion_only = spread(main.handed_off), spread(main.motion_only)
+        handed_off, moved, motion_only = spread(main.handed_off), spread(main.moved_toward_filter), spread(main.motion_only)
         samples = None
         if main.samples is not None:
             samples = np.repeat(traj[:, :1], main.samples.shape[1], axis=1)
@@ -108,7 +108,7 @@ class EveryObjectPredictor:
             probs[idx] = 0.0
             probs[idx, 0] = 1.0
             kinematic[idx] = True
-            for mask in (handed_off, motion_only):  # a kinematic path is neither
+            for mask in (handed_off, moved, motion_only):  # a kinematic path is none of these
                 if mask is not None:
                     mask[idx] = False
             if samples is not None:
@@ -132,4 +132,4 @@ class EveryObjectPredictor:
             stamp_ns=window.stamp_ns, frame_id=window.odom_frame_id, track_ids=a.track_ids, class_ids=a.class_ids,
             trajectories=traj, scores=probs, branch=branch, backend=main.backend, dt_s=window.dt_s,
             frontal_px=frontal, current_xy=now_xy, stage_ms=stage, probabilities=probs, samples=samples,
-            kinematic=kinematic, handed_off=handed_off, motion_only=motion_only)
+            kinematic=kinematic, handed_off=handed_off, moved_toward_filter=moved, motion_only=motion_only)

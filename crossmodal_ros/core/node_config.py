@@ -212,7 +212,7 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
                                "fitted fraction is above 0 get their most probable mode moved that fraction of "
                                "the way to it (the other modes, the samples and the probabilities stay the "
                                "model's); false: the model serves every agent. /diagnostics counts them "
-                               "(handed_off_agents).",
+                               "(handed_off_agents, moved_toward_filter_agents).",
 }
 
 TRACK_TYPES = (

@@ -184,8 +184,9 @@ class Predictions:
     branch's model made them (NaN rows for agents it did not serve). ``kinematic`` (A,) bool marks
     agents served by a kinematic predictor instead of the model (beyond ``max_agents``, a
     skipped class, or the whole branch); ``None`` = none. ``handed_off`` (A,) bool marks agents
-    whose most probable mode is the kinematic handoff's filter path or was moved toward it
-    (``core.handoff``); ``None`` = none.
+    whose most probable mode is the kinematic handoff's filter path (``core.handoff``), and
+    ``moved_toward_filter`` (A,) bool those whose most probable mode it moved part of the way to
+    that path (``toward_filter``); ``None`` = none.
     ``motion_only`` (A,) bool marks agents of an rgb cycle that the camera branch could not serve
     (out of its view, or a pixel path above the horizon) and that got the ``motion_only``
     predictor's forecast instead; ``None`` = none.
@@ -207,6 +208,7 @@ class Predictions:
     samples: np.ndarray | None = None
     kinematic: np.ndarray | None = None
     handed_off: np.ndarray | None = None
+    moved_toward_filter: np.ndarray | None = None
     motion_only: np.ndarray | None = None
 
     def __post_init__(self):

@@ -89,7 +89,7 @@ class LearnedPredictor:
         if modality is None and self.motion_only is not None:
             return self.motion_only.step(window, branch)
         stage: dict[str, float] = {}
-        handed_off = None
+        handed_off = moved_toward = None  # (A,) bool: top mode the filter's path / moved part of the way
         cv = constant_velocity_forecast(a.past_xy_m, a.past_valid, window.dt_s, self.inputs.predicted_steps)
         backend = self.backend_name(branch) if modality is not None else CONSTANT_VELOCITY
         frontal_px = None
@@ -109,9 +109,10 @@ class LearnedPredictor:
             inputs = build_model_inputs(window, self.inputs, modalities=needed, timings=stage, rasters=rasters)
             t0 = time.perf_counter()
             if self.model.has_mode_scorer(modality):
-                out, mode_out, mode_probs, handed_off = self.model.predict_window_modes(
+                out, mode_out, mode_probs, toward = self.model.predict_window_modes(
                     inputs, modality, self.num_samples, self.num_modes, self.generator, self.latent_scale,
                     self.mode_samples)
+                handed_off, moved_toward = toward >= 1.0, (toward > 0) & (toward < 1.0)
             else:
                 out = self.model.predict_window(inputs, modality, self.num_samples, self.generator, self.latent_scale)
                 mode_out = mode_probs = None
@@ -145,7 +146,8 @@ class LearnedPredictor:
                     frontal_px = np.where(usable[:, None, None, None], mode_out, np.nan).astype(np.float32)
                 unserved = ~usable
         t0 = time.perf_counter()
-        modes = published_modes(traj_window, self.num_modes, self.mode_temperature, scored, handed_off, handoff_paths)
+        moved = None if handed_off is None else handed_off | moved_toward
+        modes = published_modes(traj_window, self.num_modes, self.mode_temperature, scored, moved, handoff_paths)
         if scored is None and frontal_px is not None:  # the pixel modes: the same clusters, averaged in the image
             frontal_px = mode_means(frontal_px, modes.assignment, modes.num_modes)
         stage["modes"] = (time.perf_counter() - t0) * 1e3
@@ -158,9 +160,8 @@ class LearnedPredictor:
             # the whole window, so that the tracks model sees every neighbour
             other = self.motion_only.step(window, BRANCH_MOTION_ONLY)
             trajectories, probabilities, samples = rows_from(other, unserved, trajectories, probabilities, samples)
-            if other.handed_off is not None:
-                handed_off = (np.zeros(a.num_agents, bool) if handed_off is None else handed_off) | (
-                    other.handed_off & unserved)
+            handed_off = rows_from_mask(handed_off, other.handed_off, unserved)
+            moved_toward = rows_from_mask(moved_toward, other.moved_toward_filter, unserved)
             stage["motion_only"] = (time.perf_counter() - t0) * 1e3
         return Predictions(
             stamp_ns=window.stamp_ns, frame_id=window.odom_frame_id, track_ids=a.track_ids, class_ids=a.class_ids,
@@ -168,8 +169,17 @@ class LearnedPredictor:
             backend=backend, dt_s=window.dt_s, frontal_px=frontal_px, current_xy=current_positions(window),
             stage_ms=stage, probabilities=probabilities, samples=samples,
             handed_off=handed_off if handed_off is not None and handed_off.any() else None,
+            moved_toward_filter=moved_toward if moved_toward is not None and moved_toward.any() else None,
             motion_only=served_by_motion_only,
         )
+
+
+def rows_from_mask(mine: np.ndarray | None, other: np.ndarray | None, rows: np.ndarray) -> np.ndarray:
+    """A per-agent mask (A,) bool: ``other``'s value on ``rows`` (False where it has none), ``mine``
+    elsewhere (False where there is none)."""
+    out = np.zeros(len(rows), bool) if mine is None else mine.copy()
+    out[rows] = False if other is None else other[rows]
+    return out
 
 
 def rows_from(other: Predictions, rows: np.ndarray, trajectories: np.ndarray, probabilities: np.ndarray,

@@ -281,7 +281,7 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
                     # any) on its modes; N = n scores the first n samples (0: z = 0)
                     drawn, modes_raw, probs = model.predict_modes(batch, view, max(samples), k_modes, generator,
                                                                   latent_scale, mode_samples)
-                    handed_modes, handed_off = model.apply_handoff(batch, view, modes_raw)
+                    handed_modes, toward = model.apply_handoff(batch, view, modes_raw)
                 for n in sorted(samples):
                     if drawn is not None:
                         pred = drawn[mask.numpy()][:, :n]
@@ -301,7 +301,7 @@ def evaluate(model: torch.nn.Module | None, batches: Iterable[dict[str, torch.Te
                     m = mask.numpy()
                     scored = taken = paths = None
                     if drawn is not None:
-                        taken, paths = handed_off[m], handed_modes[m][:, 0]
+                        taken, paths = toward[m] > 0, handed_modes[m][:, 0]
                         if probs is not None:  # None: too few samples to score
                             scored = (handed_modes[m], probs[m])
                     modes = published_modes(largest, k_modes, mode_temperature, scored, taken, paths)

@@ -453,10 +453,10 @@ class SharedCrossModalModel(nn.Module):
         modes (B, K, M, T, 2): each handed-off agent's first mode (the most probable) becomes its
         ``kalman_cv_adaptive`` path, and the others' first mode moves their class's
         ``toward_filter`` fraction of the way to it; the other modes, the samples and the mode
-        probabilities stay the model's. Returns the modes and the agents whose first mode the
-        handoff set or moved (B, K) bool (all False without ``handoff``)."""
+        probabilities stay the model's. Returns the modes and each agent's fraction of the way
+        (B, K) float32: 1 handed off, 0 untouched (all 0 without ``handoff``)."""
         b, k = modes.shape[:2]
-        none = np.zeros((b, k), bool)
+        none = np.zeros((b, k), np.float32)
         if self.handoff is None or k == 0 or not self.supports_handoff(modality):
             return modes, none
         past, valid = inputs[MODALITY_KEYS[modality][0]], inputs["past_valid"]
@@ -472,7 +472,7 @@ class SharedCrossModalModel(nn.Module):
         out = modes.reshape(b * k, *modes.shape[2:]).copy()
         w = weight[moved][:, None, None]
         out[moved, 0] = ((1.0 - w) * out[moved, 0] + w * future).astype(out.dtype)
-        return out.reshape(modes.shape), moved.reshape(b, k)
+        return out.reshape(modes.shape), weight.astype(np.float32).reshape(b, k)
 
     @torch.inference_mode()
     def predict(self, inputs: dict[str, torch.Tensor], modality: str, num_samples: int = 1,
@@ -580,12 +580,13 @@ class SharedCrossModalModel(nn.Module):
                              generator: torch.Generator | None = None, latent_scale: float = 1.0,
                              mode_samples: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]:
         """One unbatched window, as the node publishes it: :meth:`predict_modes` then
-        :meth:`apply_handoff`, without the batch dimension; the last item is the handed-off agents (K,)."""
+        :meth:`apply_handoff`, without the batch dimension; the last item is each agent's fraction of
+        the way to the filter's path (K,) (1 = handed off)."""
         batch = {k: torch.from_numpy(np.ascontiguousarray(v)).unsqueeze(0) for k, v in inputs.as_dict().items()}
         samples, modes, probs = self.predict_modes(batch, modality, num_samples, num_modes, generator, latent_scale,
                                                    mode_samples)
-        modes, handed_off = self.apply_handoff(batch, modality, modes)
-        return samples[0], modes[0], None if probs is None else probs[0], handed_off[0]
+        modes, toward = self.apply_handoff(batch, modality, modes)
+        return samples[0], modes[0], None if probs is None else probs[0], toward[0]
 
 
 class TrajectoryOnlyModel(SharedCrossModalModel):

@@ -54,9 +54,10 @@ def test_a_status_only_result_says_so():
         "status_only"] == "false"
 
 
-@pytest.mark.parametrize("field", ["handed_off", "motion_only"])
+@pytest.mark.parametrize("field", ["handed_off", "moved_toward_filter", "motion_only"])
 def test_branch_status_counts_the_marked_agents(field):
-    # handed_off: top mode from the kinematic handoff; motion_only: on rgb, out of the camera's reach
+    # handed_off: top mode from the kinematic handoff; moved_toward_filter: moved part of the way to
+    # it; motion_only: on rgb, out of the camera's reach
     import numpy as np
 
     from crossmodal_ros.core.types import Predictions

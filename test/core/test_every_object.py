@@ -1,6 +1,7 @@
 """Every object in every output (core/every_object.py): model for the nearest, kinematics for the rest."""
 
 import numpy as np
+import pytest
 
 from crossmodal_ros.core.every_object import EveryObjectPredictor, class_ids_of
 from crossmodal_ros.core.predictor import ConstantVelocityPredictor
@@ -80,14 +81,15 @@ def test_nothing_to_split_passes_the_predictions_through():
     assert p.step(w, "lidar").kinematic is None and inner.seen == [[10, 11]]
 
 
-def test_the_models_motion_only_marks_follow_its_agents_and_kinematic_agents_have_none():
+@pytest.mark.parametrize("field", ["motion_only", "handed_off", "moved_toward_filter"])
+def test_the_models_marks_follow_its_agents_and_kinematic_agents_have_none(field):
     import dataclasses
 
-    class CameraMissesAll(ThreeModes):
+    class MarksAll(ThreeModes):
         def step(self, w, branch):
             out = super().step(w, branch)
-            return dataclasses.replace(out, motion_only=np.ones(w.agents.num_agents, bool))
+            return dataclasses.replace(out, **{field: np.ones(w.agents.num_agents, bool)})
 
-    p = EveryObjectPredictor(CameraMissesAll(), ConstantVelocityPredictor(10), 2, class_ids_of(("car",)))
+    p = EveryObjectPredictor(MarksAll(), ConstantVelocityPredictor(10), 2, class_ids_of(("car",)))
     out = p.step(window([30.0, 5.0, -8.0, 50.0], ["car"] * 4), "rgb")
-    assert out.motion_only.tolist() == [False, True, True, False]
+    assert getattr(out, field).tolist() == [False, True, True, False]

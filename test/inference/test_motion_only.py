@@ -134,6 +134,31 @@ def test_the_handed_off_agents_are_marked_and_get_the_filter_path(tmp_path):
     np.testing.assert_allclose(got.trajectories[1, 0], want.trajectories[1, 0], atol=1e-3)
 
 
+
+def test_a_class_moved_toward_the_filter_is_marked_apart_from_the_handed_off(tmp_path):
+    """Cars moved 0.5 of the way, pedestrians handed off: two masks, one agent each; the car's top
+    mode lies halfway between the model's own (no handoff) and the filter's path."""
+    import numpy as np
+
+    from crossmodal_ros.core.handoff import Handoff, handoff_entry
+    from crossmodal_ros.core.predictor import baseline_predictor
+    from crossmodal_ros.inference.learned_predictor import warm_up_window
+
+    tracks = _checkpoint(tmp_path / "tracks.pt", "trajectory_only", "tiny-tracks", mode_scorer=True,
+                         prior="kalman_cv")
+    ckpt = torch.load(tracks, weights_only=True)
+    ckpt["handoff"] = handoff_entry(Handoff.from_classes({"pedestrian": float("inf")}, {}, {"car": 0.5}), "test")
+    save_checkpoint(tracks, ckpt)
+    predictor, _, inputs = load_predictor(ModelSelectionConfig(checkpoint=str(tracks)))
+    plain, _, _ = load_predictor(ModelSelectionConfig(checkpoint=str(tracks), kinematic_handoff=False))
+    window = warm_up_window(inputs)  # a car (class 0) and a pedestrian (class 3)
+    got = predictor.step(window, "lidar")
+    np.testing.assert_array_equal(got.handed_off, [False, True])
+    np.testing.assert_array_equal(got.moved_toward_filter, [True, False])
+    own = plain.step(window, "lidar").trajectories[0, 0]
+    filt = baseline_predictor("kalman_cv_adaptive", inputs.predicted_steps).step(window, "lidar").trajectories[0, 0]
+    np.testing.assert_allclose(got.trajectories[0, 0], 0.5 * own + 0.5 * filt, atol=1e-3)
+
 def test_with_one_sample_the_handed_off_agent_still_gets_the_filter_path(tmp_path):
     """``model.num_samples`` 1 leaves the scorer out (one mode, the z = 0 sample), but the handoff
     still sets a handed-off agent's published path, as with the scored modes: the single path a

@@ -223,8 +223,8 @@ def test_handoff_replaces_the_top_mode_with_the_adaptive_filter_and_keeps_the_re
     np.testing.assert_array_equal(s1, s0)
     np.testing.assert_array_equal(m1, m0)
     np.testing.assert_array_equal(p1, p0)
-    handed, which = model.apply_handoff(batch, "bev", m0)
-    np.testing.assert_array_equal(which, [[True, False, False]])
+    handed, toward = model.apply_handoff(batch, "bev", m0)
+    np.testing.assert_array_equal(toward, [[1.0, 0.0, 0.0]])  # the pedestrian handed off, the rest untouched
     noise = load_kalman_noise()
     want = kalman_cv_forecast(batch["bev_past_m"][0, :1].numpy(), batch["past_valid"][0, :1].numpy(),
                               np.array([3]), INPUTS.dt_s, 10, noise.kalman_cv, adaptive_floor_m=ADAPTIVE_MEAS_FLOOR_M)
@@ -236,12 +236,12 @@ def test_handoff_replaces_the_top_mode_with_the_adaptive_filter_and_keeps_the_re
 
 def test_toward_filter_moves_the_top_mode_that_fraction_of_the_way_and_keeps_the_rest():
     """A car with ``toward_filter`` 0.25: its most probable mode is 0.75 model + 0.25 filter, step by
-    step; its other modes and the unnamed classes are untouched, and it is marked as moved."""
+    step; its other modes and the unnamed classes are untouched, and its fraction is returned."""
     model, batch = handoff_model_and_batch()
     _, m0, _ = model.predict_modes(batch, "bev", 8, 3, torch.Generator().manual_seed(3))
     model.handoff = Handoff.from_classes({}, {}, {"car": 0.25})
-    moved, which = model.apply_handoff(batch, "bev", m0)
-    np.testing.assert_array_equal(which, [[False, True, False]])
+    moved, toward = model.apply_handoff(batch, "bev", m0)
+    np.testing.assert_array_equal(toward, [[0.0, 0.25, 0.0]])
     noise = load_kalman_noise()
     filt = kalman_cv_forecast(batch["bev_past_m"][0, 1:2].numpy(), batch["past_valid"][0, 1:2].numpy(),
                               np.array([0]), INPUTS.dt_s, 10, noise.kalman_cv, adaptive_floor_m=ADAPTIVE_MEAS_FLOOR_M)
