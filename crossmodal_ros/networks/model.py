@@ -125,6 +125,12 @@ class AgentFrame:
         return torch.einsum("bk...j,bkij->bk...i", v, self.rot)
 
 
+def tracked_mask(batch: dict[str, torch.Tensor]) -> torch.Tensor:
+    """(B, K) the window's tracked agents: a valid past step, and in ``agent_mask`` where the batch has one."""
+    mask = batch["past_valid"].any(-1)
+    return mask & batch["agent_mask"] if "agent_mask" in batch else mask
+
+
 class ModalityBranch(nn.Module):
     """Condition ``c_m`` and CVAE of one modality."""
 
@@ -184,9 +190,7 @@ class ModalityBranch(nn.Module):
 
     def agent_mask(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
         """(B, K) agents usable as targets/nodes in this modality."""
-        mask = batch["past_valid"].any(-1)
-        if "agent_mask" in batch:
-            mask = mask & batch["agent_mask"]
+        mask = tracked_mask(batch)
         if self.modality in CAMERA_MODALITIES and "frontal_valid" in batch:
             mask = mask & batch["frontal_valid"]
         return mask
@@ -195,10 +199,7 @@ class ModalityBranch(nn.Module):
         """(B, K) agents that may be neighbours: ``mask`` (the targets, :meth:`agent_mask`), except
         for "frontal_m", whose positions are metres for every tracked agent, seen by the camera
         or not (the tracks-only model's neighbours)."""
-        if self.modality != "frontal_m":
-            return mask
-        every = batch["past_valid"].any(-1)
-        return every & batch["agent_mask"] if "agent_mask" in batch else every
+        return tracked_mask(batch) if self.modality == "frontal_m" else mask
 
     # -- condition --------------------------------------------------------------------------
     def condition(self, batch: dict[str, torch.Tensor], frame: AgentFrame | None = None
