@@ -14,6 +14,7 @@
       trigger: "tracks"
       timer_period_s: 0.1
       torch_threads: 1
+      helper_thread: true
       diagnostics_period_s: 0.5
     health:
       lidar_timeout_s: 0.45

@@ -39,6 +39,7 @@ class CycleConfig:
     trigger: str = "tracks"
     timer_period_s: float = 0.1
     torch_threads: int = 1
+    helper_thread: bool = True
     diagnostics_period_s: float = 0.5
 
 
@@ -138,6 +139,8 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
     "cycle.trigger": "'tracks': one cycle per tracked-objects message; 'timer': a cycle every timer_period_s.",
     "cycle.timer_period_s": "Cycle period in timer mode, seconds (> 0).",
     "cycle.torch_threads": "torch intra-op threads inside the executor (>= 1).",
+    "cycle.helper_thread": "Run the model's neighbour encoder on a second thread beside its map CNNs: the same "
+                           "predictions, about 3 ms sooner at 32 agents on two cores; false: all on the cycle thread.",
     "cycle.diagnostics_period_s": "Publish /diagnostics at most this often, seconds (0 = every cycle); "
                                   "always at once on a branch change.",
     "health.lidar_timeout_s": "LiDAR is STALE (its branch is dropped) when no cloud arrived within this many seconds "

@@ -36,6 +36,7 @@ from torch import nn
 
 from crossmodal_ros.core.frontal import frontal_target_in_range
 from crossmodal_ros.core.handoff import Handoff, kinematic_handoff
+from crossmodal_ros.core.helper_thread import beside
 from crossmodal_ros.core.kalman_cv import kalman_cv_prior
 from crossmodal_ros.core.model_inputs import CAMERA_MODALITIES, METRIC_MODALITIES, InputsConfig, ModelInputs
 from crossmodal_ros.core.modes import centres_around, select_modes
@@ -123,6 +124,15 @@ class AgentFrame:
         if self.rot is None:
             return v
         return torch.einsum("bk...j,bkij->bk...i", v, self.rot)
+
+
+def in_inference_mode(fn, inference: bool):
+    """``fn`` to run on another thread under this thread's inference mode (``inference``) and
+    without gradients: torch's grad and inference modes are per thread."""
+    def run():
+        with torch.inference_mode(inference), torch.no_grad():
+            return fn()
+    return run
 
 
 def tracked_mask(batch: dict[str, torch.Tensor]) -> torch.Tensor:
@@ -220,25 +230,38 @@ class ModalityBranch(nn.Module):
             abs_n = torch.zeros_like(past)
         past_n = past / self.scale
         last_n = last / self.scale
-        if self.external is not None:
-            f, omega = self.external(batch[static_key], batch[flow_key], row[..., -1], col[..., -1])
-            if self.modality == "frontal_m":  # no camera features where the camera does not see the agent
-                seen = mask.unsqueeze(-1).to(f.dtype)
-                f, omega = f * seen, omega * seen
-        else:
-            f, omega = torch.zeros(*mask.shape, self.gnn.readout.in_features, device=past.device), None
-        past_rel_n = frame.to_agent(past_n - last_n.unsqueeze(-2))
-        h_k = self.target_encoder(target_step_features(past_rel_n, torch.zeros_like(last_n), abs_n, valid), omega)
         neighbor_idx = batch["neighbor_idx"]
-        if self.neighbour_encoder is not None and neighbor_idx.shape[-1] > 0:
+        neighbours = self.neighbour_encoder is not None and neighbor_idx.shape[-1] > 0
+
+        def target() -> tuple[torch.Tensor, torch.Tensor]:  # the map CNNs and the target encoder
+            if self.external is not None:
+                f, omega = self.external(batch[static_key], batch[flow_key], row[..., -1], col[..., -1])
+                if self.modality == "frontal_m":  # no camera features where the camera does not see the agent
+                    seen = mask.unsqueeze(-1).to(f.dtype)
+                    f, omega = f * seen, omega * seen
+            else:
+                f, omega = torch.zeros(*mask.shape, self.gnn.readout.in_features, device=past.device), None
+            past_rel_n = frame.to_agent(past_n - last_n.unsqueeze(-2))
+            return f, self.target_encoder(target_step_features(past_rel_n, torch.zeros_like(last_n), abs_n, valid),
+                                          omega)
+
+        def neighbour_states() -> torch.Tensor | None:  # h^j: needs the tracks only
+            if not neighbours:
+                return None
+            rel = relative_step_features(past_n, valid, neighbor_idx)
+            if frame.rot is not None:  # x^k - x^j and its step change in target k's frame
+                rel = torch.cat([frame.to_agent(rel[..., 0:2]), frame.to_agent(rel[..., 2:4]), rel[..., 4:]], dim=-1)
+            return self.neighbour_encoder(rel)
+
+        if torch.is_grad_enabled():  # training: in order (autograd's mode is per thread)
+            (f, h_k), h_j = target(), neighbour_states()
+        else:  # inference: the neighbour encoder beside the map CNNs (core.helper_thread); same values
+            (f, h_k), h_j = beside(target, in_inference_mode(neighbour_states, torch.is_inference_mode_enabled()))
+        if neighbours:
             b, k, m = neighbor_idx.shape
             idx = neighbor_idx.clamp(min=0)
             nodes = self.neighbour_mask(batch, mask)
             nb_mask = (neighbor_idx >= 0) & torch.gather(nodes.unsqueeze(1).expand(b, k, k), 2, idx) & mask.unsqueeze(-1)
-            rel = relative_step_features(past_n, valid, neighbor_idx)
-            if frame.rot is not None:  # x^k - x^j and its step change in target k's frame
-                rel = torch.cat([frame.to_agent(rel[..., 0:2]), frame.to_agent(rel[..., 2:4]), rel[..., 4:]], dim=-1)
-            h_j = self.neighbour_encoder(rel)
             f_j = torch.gather(f.unsqueeze(1).expand(b, k, k, f.shape[-1]), 2,
                                idx.unsqueeze(-1).expand(b, k, m, f.shape[-1]))
         else:

@@ -30,6 +30,7 @@ from crossmodal_ros.core.diagnostics import cycle_statuses
 from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
 from crossmodal_ros.core.engine import CycleResult, PredictionEngine
 from crossmodal_ros.core.gc_freeze import freeze_startup_objects
+from crossmodal_ros.core.helper_thread import set_helper_thread
 from crossmodal_ros.core.input_kinds import (
     CAMERA,
     CAMERA_INFO,
@@ -79,6 +80,7 @@ class PredictorNode(Node):
         predictor, self.model_name, inputs = load_predictor(self.config.model, self.config.predict)
         if "torch" in sys.modules:  # a learned model: intra-op threads of the executor (cycle.torch_threads)
             sys.modules["torch"].set_num_threads(self.config.cycle.torch_threads)
+        set_helper_thread(self.config.cycle.helper_thread)
         self.engine = PredictionEngine(self.config, predictor, inputs)
         self._seen_problems: dict[str, int] = {}
         self._problem_logged_at: dict[str, float] = {}

@@ -43,7 +43,9 @@ from pathlib import Path
 
 import numpy as np
 
+from crossmodal_ros.core.helper_thread import set_helper_thread
 from crossmodal_ros.core.input_kinds import CAMERA, CAMERA_INFO, DEFAULT_TOPICS, LIDAR, ODOMETRY, SEMANTIC, TRACKS
+from crossmodal_ros.core.node_config import NodeConfig
 from crossmodal_ros.core.percentiles import latency_summary_ms
 from crossmodal_ros.core.remapping import REMAP_HELP, node_topic, parse_input_remaps
 from crossmodal_ros.core.stamps import NS_PER_S
@@ -185,7 +187,6 @@ def run_cycles(messages, variant: str, predictor, inputs_cfg, agents: int, cycle
     """Feed the messages to a fresh engine; time ``cycles`` cycles after ``warmup`` cycles."""
     from crossmodal_ros.core.engine import PredictionEngine
     from crossmodal_ros.core.markers import line_strips
-    from crossmodal_ros.core.node_config import NodeConfig
     from crossmodal_ros.core.overlay import cycle_overlay, encode_jpeg
     from crossmodal_ros.core.predicted_objects import cycle_predicted_objects, predicted_objects_cdr
 
@@ -274,6 +275,7 @@ def cycle_benchmark(args, checkpoints: dict[str, Path], log) -> dict:
     import torch
 
     torch.set_num_threads(args.threads)
+    set_helper_thread(args.helper_thread == "on")
     base = load_messages(args.bag, args.seconds, args.remaps)
     tp_tracks, tp_lidar = DEFAULT_TOPICS[TRACKS], DEFAULT_TOPICS[LIDAR]
     log(f"recording {args.bag}: {len(base)} messages, {agents_per_message(base, tp_tracks):.1f} agents per tracks "
@@ -398,7 +400,7 @@ def dds_benchmark(args, checkpoint: Path | None, out_json: Path, log) -> dict:
     cmd = [sys.executable, "-m", "crossmodal_ros.ros.bench_dds", "--out", str(out_json),
            "--bag", str(args.bag), "--agents", str(args.dds_agents), "--seconds", str(args.dds_seconds),
            "--cloud-mb", str(args.dds_cloud_mb), "--rss-minutes", str(args.rss_minutes),
-           "--rss-rate", str(args.rss_rate), "--threads", str(args.threads),
+           "--rss-rate", str(args.rss_rate), "--threads", str(args.threads), "--helper-thread", args.helper_thread,
            *[f"--remap={spec}" for spec in args.remap]]
     if checkpoint is not None:
         cmd += ["--checkpoint", str(checkpoint)]
@@ -461,7 +463,7 @@ def failover_benchmark(args, checkpoint: Path | None, tmp: Path, log) -> dict:
 def markdown(report: dict) -> str:
     lines = [f"# crossmodal-bench {report['machine']['time_utc']}", "",
              f"Machine: {report['machine']['cpus']} CPUs, {report['machine']['platform']}; torch threads "
-             f"{report['settings']['threads']}; load average at start {report['machine']['load_avg']}, at end "
+             f"{report['settings']['threads']}, helper thread {report['settings'].get('helper_thread', 'off')}; load average at start {report['machine']['load_avg']}, at end "
              f"{report['machine_end']['load_avg']}.", ""]
     speeds = [report[m].get("speed") for m in ("machine", "machine_end") if report[m].get("speed")]
     if speeds:
@@ -553,6 +555,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "start-up grace of a muted input)")
     p.add_argument("--cloud-points", type=int, default=100_000, help="clouds densified to this many points")
     p.add_argument("--threads", type=int, default=1, help="torch intra-op threads (the node's cycle.torch_threads)")
+    p.add_argument("--helper-thread", choices=["on", "off"], default="on" if NodeConfig().cycle.helper_thread else "off",
+                   help="a cycle's independent parts beside each other (the node's cycle.helper_thread; default "
+                        "as the node's)")
     p.add_argument("--checkpoint", type=Path, default=None,
                    help="model for lidar/rgb (default: models/crossmodal_compact.pt, else random compact weights)")
     p.add_argument("--train-data", default=str(REPO / "datasets/synth/train"))

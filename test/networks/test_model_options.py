@@ -2,12 +2,14 @@
 the polynomial decoder basis and the mode-probability head."""
 
 import math
+import threading
 
 import numpy as np
 import pytest
 import torch
 
 from crossmodal_ros.core.handoff import Handoff
+from crossmodal_ros.core.helper_thread import set_helper_thread
 from crossmodal_ros.core.kalman_cv import ADAPTIVE_MEAS_FLOOR_M, kalman_cv_forecast
 from crossmodal_ros.core.kalman_noise import load_kalman_noise
 from crossmodal_ros.core.model_inputs import InputsConfig
@@ -288,3 +290,39 @@ def test_mode_centres_must_be_known():
 
     with pytest.raises(ValueError, match="mode_centres"):
         validate_model_config(smooth_cfg(mode_centres="nearest"))
+
+
+def test_the_helper_thread_changes_where_the_neighbour_encoder_runs_not_what_the_model_predicts():
+    torch.manual_seed(0)
+    model = build_model(smooth_cfg(prior="kalman_cv"), INPUTS).eval()
+    batch = synthetic_batch(INPUTS, batch_size=1, num_agents=6, modalities=("bev",), with_targets=False)
+    threads = []
+    model.branches["bev"].neighbour_encoder.register_forward_hook(
+        lambda module, args, out: threads.append(threading.current_thread().name))
+
+    def predict():
+        return model.predict_modes(batch, "bev", 20, 6, torch.Generator().manual_seed(1))
+
+    set_helper_thread(True)
+    try:
+        on = predict()
+    finally:
+        set_helper_thread(False)
+    off = predict()
+    assert threads[0].startswith("crossmodal_helper") and threads[1] == threading.current_thread().name
+    for a, b in zip(on, off):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_training_keeps_the_neighbour_encoder_on_the_calling_thread_and_its_gradients():
+    torch.manual_seed(0)
+    model = build_model(smooth_cfg(prior="kalman_cv"), INPUTS).train()
+    batch = synthetic_batch(INPUTS, batch_size=1, num_agents=6)
+    set_helper_thread(True)
+    try:
+        views = model(batch)["views"]["bev"]
+    finally:
+        set_helper_thread(False)
+    views["pred"].sum().backward()
+    lstm = model.branches["bev"].neighbour_encoder.lstm
+    assert lstm.weight_ih_l0.grad is not None and lstm.weight_ih_l0.grad.abs().sum() > 0
