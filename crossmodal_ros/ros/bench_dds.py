@@ -43,6 +43,7 @@ from crossmodal_ros.core.percentiles import latency_summary_ms
 from crossmodal_ros.core.diagnostics import DIAGNOSTICS_TOPIC
 from crossmodal_ros.core.gc_freeze import freeze_startup_objects
 from crossmodal_ros.core.input_kinds import DEFAULT_TOPICS
+from crossmodal_ros.core.node_config import NodeConfig
 from crossmodal_ros.core.remapping import node_topic, parse_input_remaps
 from crossmodal_ros.core.readers import stamp_to_ns
 from crossmodal_ros.core.stamps import NS_PER_S
@@ -334,7 +335,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--cloud-mb", type=float, default=1.2)
     p.add_argument("--checkpoint", type=Path, default=None)
     p.add_argument("--threads", type=int, default=1)
-    p.add_argument("--helper-thread", choices=["on", "off"], default="on")
+    p.add_argument("--helper-thread", choices=["on", "off"], default="on" if NodeConfig().cycle.helper_thread else "off",
+                   help="the node's cycle.helper_thread (default as the node's)")
     p.add_argument("--rss-minutes", type=float, default=10.0)
     p.add_argument("--rss-rate", type=float, default=2.0)
     p.add_argument("--skip-rss", action="store_true")

@@ -436,7 +436,8 @@ def failover_benchmark(args, checkpoint: Path | None, tmp: Path, log) -> dict:
         cmd = [sys.executable, "-m", "crossmodal_ros.ros.failover_bench", "--bag", str(args.bag), "--burners",
                str(args.failover_burners), "--node-profile", node_profile, "--replay-profile", replay_profile,
                "--mute", f"{DEFAULT_TOPICS['lidar']}@{FAILOVER_MUTE_S[0]:g}-{FAILOVER_MUTE_S[1]:g}",
-               "--domain-id", "93", "--out", str(path)]
+               "--domain-id", "93", "--out", str(path),
+               "--param", f"cycle.helper_thread:={args.helper_thread == 'on'}"]
         if checkpoint is not None:
             cmd += ["--param", f"model.checkpoint:={checkpoint}"]
         log("running: " + " ".join(cmd))
