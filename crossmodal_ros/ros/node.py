@@ -123,7 +123,8 @@ class PredictorNode(Node):
             f"predicting with {self.model_name}; tracks from {subs[TRACKS].topic_name} "
             f"({self.config.inputs.tracked_objects_type}), LiDAR {subs[LIDAR].topic_name}, camera "
             f"{subs[CAMERA].topic_name}, odometry {subs[ODOMETRY].topic_name}; markers on "
-            f"{self.markers_pub.topic_name}; cycle trigger: {self.config.cycle.trigger}")
+            f"{self.markers_pub.topic_name}; cycle trigger: {self.config.cycle.trigger}; torch threads "
+            f"{self.config.cycle.torch_threads}, helper thread {'on' if self.config.cycle.helper_thread else 'off'}")
         sampling = sampling_settings_text(predictor)
         if sampling:  # the values in effect (a parameter > 0, else the checkpoint's; docs/model.md 33)
             self.get_logger().info(f"sampling: {sampling}")

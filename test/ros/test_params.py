@@ -85,3 +85,14 @@ def test_a_topics_override_is_refused_not_silently_ignored(ros_context):
             declare_node_parameters(node)
     finally:
         node.destroy_node()
+
+
+def test_the_helper_thread_is_a_read_only_switch_the_node_can_turn_off(ros_context):
+    node = Node("params_test4", context=ros_context,
+                parameter_overrides=[Parameter("cycle.helper_thread", value=False)])
+    try:
+        config = declare_node_parameters(node)
+        assert config.cycle.helper_thread is False and NodeConfig().cycle.helper_thread is True
+        assert node.describe_parameter("cycle.helper_thread").read_only
+    finally:
+        node.destroy_node()
