@@ -47,3 +47,4 @@
       checkpoint: ""
       num_samples: 20
       kinematic_handoff: true
+      torchscript: true

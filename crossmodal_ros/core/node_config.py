@@ -109,6 +109,7 @@ class ModelSelectionConfig:
     latent_scale: float = 0.0
     mode_samples: int = 0
     kinematic_handoff: bool = True
+    torchscript: bool = True
 
 
 @dataclass(frozen=True)
@@ -216,6 +217,9 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
                                "the way to it (the other modes, the samples and the probabilities stay the "
                                "model's); false: the model serves every agent. /diagnostics counts them "
                                "(handed_off_agents, moved_toward_filter_agents).",
+    "model.torchscript": "Run the model's networks as TorchScript traces recorded at start-up (each checked to "
+                         "give exactly the eager network's outputs, else that one stays eager): the same "
+                         "predictions, about 1.3 ms sooner at 32 agents; false: eager PyTorch.",
 }
 
 TRACK_TYPES = (

@@ -32,6 +32,7 @@ from crossmodal_ros.core.modes import DEFAULT_NUM_MODES, mode_means, published_m
 from crossmodal_ros.core.predictor import CONSTANT_VELOCITY, Predictor, current_positions, to_output_frame
 from crossmodal_ros.core.stamps import NS_PER_S
 from crossmodal_ros.core.types import BRANCH_LIDAR, BRANCH_MOTION_ONLY, BRANCH_RGB, Predictions, Window
+from crossmodal_ros.networks.tracing import recorded_inputs, trace_parts
 
 LOG = logging.getLogger(__name__)
 MODALITY_OF_BRANCH = {BRANCH_LIDAR: "bev", BRANCH_RGB: "frontal"}
@@ -227,11 +228,13 @@ def warm_up_window(inputs: InputsConfig) -> Window:
 
 def load_learned_predictor(path: Path, num_samples: int, num_modes: int = DEFAULT_NUM_MODES,
                            mode_temperature: float = 0.0, latent_scale: float = 0.0, mode_samples: int = 0,
-                           kinematic_handoff: bool = True) -> tuple[LearnedPredictor, str, InputsConfig]:
+                           kinematic_handoff: bool = True, torchscript: bool = False
+                           ) -> tuple[LearnedPredictor, str, InputsConfig]:
     """Load a checkpoint; raises ``PredictorLoadError`` with one line on any problem.
     ``mode_temperature`` / ``latent_scale`` / ``mode_samples``: > 0 overrides, 0 = the checkpoint's
     fitted value (``checkpoint.resolve_inference``). ``kinematic_handoff`` False drops the
-    checkpoint's handoff (``core.handoff``)."""
+    checkpoint's handoff (``core.handoff``). ``torchscript``: run the networks as traces recorded
+    on the warm-up pass (``networks.tracing``; the same predictions)."""
     from crossmodal_ros.inference.predictor_loading import PredictorLoadError
     from crossmodal_ros.inference.checkpoint import (inputs_config_of, load_checkpoint, model_from_checkpoint,
                                                      resolve_inference)
@@ -257,6 +260,13 @@ def load_learned_predictor(path: Path, num_samples: int, num_modes: int = DEFAUL
              Path(path).name, predictor.latent_scale, source["latent_scale"], predictor.mode_temperature,
              source["mode_temperature"], predictor.mode_draws, source["mode_samples"], predictor.handoff_text)
     window = warm_up_window(inputs)
+    if torchscript:
+        with recorded_inputs(model) as recorded:
+            for branch in (BRANCH_LIDAR, BRANCH_RGB):
+                predictor.step(window, branch)
+        traced = trace_parts(model, recorded)
+        LOG.info("%s: TorchScript traces of %s", Path(path).name,
+                 ", ".join(f"{m}.{p}" for m, p in sorted(traced)) or "no network")
     for branch in (BRANCH_LIDAR, BRANCH_RGB):  # first passes are several times slower than the rest
         predictor.step(window, branch)
     return predictor, name, inputs

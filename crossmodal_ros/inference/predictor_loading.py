@@ -95,7 +95,7 @@ def _load_inner(model: ModelSelectionConfig) -> tuple[Predictor, str, InputsConf
     predictor, name, inputs = load_learned_predictor(path, num_samples=model.num_samples, num_modes=model.num_modes,
                                                      mode_temperature=model.mode_temperature,
                                                      latent_scale=model.latent_scale, mode_samples=model.mode_samples,
-                                                     kinematic_handoff=model.kinematic_handoff)
+                                                     kinematic_handoff=model.kinematic_handoff, torchscript=model.torchscript)
     if not predictor.tracks_only:
         predictor.motion_only = load_motion_only(model, inputs)
     return predictor, name, inputs
@@ -135,7 +135,7 @@ def load_motion_only(model: ModelSelectionConfig, window_inputs: InputsConfig) -
     predictor, _, inputs = load_learned_predictor(path, num_samples=model.num_samples, num_modes=model.num_modes,
                                                   mode_temperature=model.mode_temperature,
                                                   latent_scale=model.latent_scale, mode_samples=model.mode_samples,
-                                                  kinematic_handoff=model.kinematic_handoff)
+                                                  kinematic_handoff=model.kinematic_handoff, torchscript=model.torchscript)
     if not predictor.tracks_only:
         raise PredictorLoadError(f"model.motion_only '{spec}' is not a tracks-only (trajectory_only) model")
     differ = [f"{k}: {getattr(inputs, k)} vs {getattr(window_inputs, k)}" for k in TRACKS_WINDOW_KEYS

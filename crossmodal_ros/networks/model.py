@@ -240,10 +240,10 @@ class ModalityBranch(nn.Module):
                     seen = mask.unsqueeze(-1).to(f.dtype)
                     f, omega = f * seen, omega * seen
             else:
-                f, omega = torch.zeros(*mask.shape, self.gnn.readout.in_features, device=past.device), None
+                f = omega = None
             past_rel_n = frame.to_agent(past_n - last_n.unsqueeze(-2))
-            return f, self.target_encoder(target_step_features(past_rel_n, torch.zeros_like(last_n), abs_n, valid),
-                                          omega)
+            h_k = self.target_encoder(target_step_features(past_rel_n, torch.zeros_like(last_n), abs_n, valid), omega)
+            return (torch.zeros_like(h_k) if f is None else f), h_k  # no map: F = 0 (h^k has F's size)
 
         def neighbour_states() -> torch.Tensor | None:  # h^j: needs the tracks only
             if not neighbours:

@@ -337,6 +337,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--helper-thread", choices=["on", "off"], default="on" if NodeConfig().cycle.helper_thread else "off",
                    help="the node's cycle.helper_thread (default as the node's)")
+    p.add_argument("--torchscript", choices=["on", "off"], default="on" if NodeConfig().model.torchscript else "off",
+                   help="the node's model.torchscript (default as the node's)")
     p.add_argument("--rss-minutes", type=float, default=10.0)
     p.add_argument("--rss-rate", type=float, default=2.0)
     p.add_argument("--skip-rss", action="store_true")
@@ -356,7 +358,7 @@ def main(argv: list[str] | None = None) -> int:
     global NODE_SRC
     NODE_SRC = args.node_src.resolve() if args.node_src else None
     params = [f"cycle.torch_threads:={args.threads}", f"cycle.helper_thread:={args.helper_thread == 'on'}",
-              "model.num_samples:=20"]
+              f"model.torchscript:={args.torchscript == 'on'}", "model.num_samples:=20"]
     if args.checkpoint is not None:
         params.append(f"model.checkpoint:={args.checkpoint}")
     result: dict = {"settings": {k: str(v) for k, v in vars(args).items()},

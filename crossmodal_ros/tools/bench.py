@@ -168,8 +168,8 @@ def shipped_checkpoint() -> Path | None:
     return default_checkpoint()
 
 
-def make_predictor(variant: str, checkpoints: dict[str, Path], num_samples: int):
-    """(predictor, inputs config, model name)."""
+def make_predictor(variant: str, checkpoints: dict[str, Path], num_samples: int, torchscript: bool = False):
+    """(predictor, inputs config, model name); ``torchscript`` as the node's ``model.torchscript``."""
     from crossmodal_ros.core.model_inputs import InputsConfig
     from crossmodal_ros.core.predictor import ConstantVelocityPredictor
 
@@ -177,7 +177,7 @@ def make_predictor(variant: str, checkpoints: dict[str, Path], num_samples: int)
         return ConstantVelocityPredictor(), InputsConfig(), "constant_velocity"
     from crossmodal_ros.inference.learned_predictor import load_learned_predictor
 
-    pred, name, inputs = load_learned_predictor(checkpoints[variant], num_samples)
+    pred, name, inputs = load_learned_predictor(checkpoints[variant], num_samples, torchscript=torchscript)
     return pred, inputs, name
 
 
@@ -297,7 +297,7 @@ def cycle_benchmark(args, checkpoints: dict[str, Path], log) -> dict:
                     # constant velocity has one mode whatever N is: same figures
                     result[variant][str(k)][f"N={n}"] = result[variant][str(k)][f"N={args.samples[0]}"]
                     continue
-                predictor, inputs_cfg, name = make_predictor(variant, checkpoints, n)
+                predictor, inputs_cfg, name = make_predictor(variant, checkpoints, n, args.torchscript == "on")
                 load0 = os.getloadavg()[0]
                 r = run_cycles(msgs, variant, predictor, inputs_cfg, k, args.cycles, args.warmup)
                 r["load_avg_1min"] = [round(load0, 2), round(os.getloadavg()[0], 2)]
@@ -401,6 +401,7 @@ def dds_benchmark(args, checkpoint: Path | None, out_json: Path, log) -> dict:
            "--bag", str(args.bag), "--agents", str(args.dds_agents), "--seconds", str(args.dds_seconds),
            "--cloud-mb", str(args.dds_cloud_mb), "--rss-minutes", str(args.rss_minutes),
            "--rss-rate", str(args.rss_rate), "--threads", str(args.threads), "--helper-thread", args.helper_thread,
+           "--torchscript", args.torchscript,
            *[f"--remap={spec}" for spec in args.remap]]
     if checkpoint is not None:
         cmd += ["--checkpoint", str(checkpoint)]
@@ -437,7 +438,8 @@ def failover_benchmark(args, checkpoint: Path | None, tmp: Path, log) -> dict:
                str(args.failover_burners), "--node-profile", node_profile, "--replay-profile", replay_profile,
                "--mute", f"{DEFAULT_TOPICS['lidar']}@{FAILOVER_MUTE_S[0]:g}-{FAILOVER_MUTE_S[1]:g}",
                "--domain-id", "93", "--out", str(path),
-               "--param", f"cycle.helper_thread:={args.helper_thread == 'on'}"]
+               "--param", f"cycle.helper_thread:={args.helper_thread == 'on'}",
+               "--param", f"model.torchscript:={args.torchscript == 'on'}"]
         if checkpoint is not None:
             cmd += ["--param", f"model.checkpoint:={checkpoint}"]
         log("running: " + " ".join(cmd))
@@ -464,7 +466,9 @@ def failover_benchmark(args, checkpoint: Path | None, tmp: Path, log) -> dict:
 def markdown(report: dict) -> str:
     lines = [f"# crossmodal-bench {report['machine']['time_utc']}", "",
              f"Machine: {report['machine']['cpus']} CPUs, {report['machine']['platform']}; torch threads "
-             f"{report['settings']['threads']}, helper thread {report['settings'].get('helper_thread', 'off')}; load average at start {report['machine']['load_avg']}, at end "
+             f"{report['settings']['threads']}, helper thread {report['settings'].get('helper_thread', 'off')}, "
+             f"TorchScript {report['settings'].get('torchscript', 'off')}; load average at start "
+             f"{report['machine']['load_avg']}, at end "
              f"{report['machine_end']['load_avg']}.", ""]
     speeds = [report[m].get("speed") for m in ("machine", "machine_end") if report[m].get("speed")]
     if speeds:
@@ -559,6 +563,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--helper-thread", choices=["on", "off"], default="on" if NodeConfig().cycle.helper_thread else "off",
                    help="a cycle's independent parts beside each other (the node's cycle.helper_thread; default "
                         "as the node's)")
+    p.add_argument("--torchscript", choices=["on", "off"], default="on" if NodeConfig().model.torchscript else "off",
+                   help="the networks as TorchScript traces (the node's model.torchscript; default as the node's)")
     p.add_argument("--checkpoint", type=Path, default=None,
                    help="model for lidar/rgb (default: models/crossmodal_compact.pt, else random compact weights)")
     p.add_argument("--train-data", default=str(REPO / "datasets/synth/train"))
