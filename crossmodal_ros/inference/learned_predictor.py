@@ -261,9 +261,11 @@ def load_learned_predictor(path: Path, num_samples: int, num_modes: int = DEFAUL
              source["mode_temperature"], predictor.mode_draws, source["mode_samples"], predictor.handoff_text)
     window = warm_up_window(inputs)
     if torchscript:
+        draws = predictor.generator.get_state()  # the recording pass must not shift the latent draws
         with recorded_inputs(model) as recorded:
             for branch in (BRANCH_LIDAR, BRANCH_RGB):
                 predictor.step(window, branch)
+        predictor.generator.set_state(draws)
         traced = trace_parts(model, recorded)
         LOG.info("%s: TorchScript traces of %s", Path(path).name,
                  ", ".join(f"{m}.{p}" for m, p in sorted(traced)) or "no network")

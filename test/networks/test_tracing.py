@@ -117,9 +117,9 @@ def test_the_learned_predictor_gives_the_same_predictions_traced_or_not(tmp_path
     eager, _, _ = load_learned_predictor(path, samples, torchscript=False)
     assert isinstance(traced.model.branches["bev"].gnn, torch.jit.ScriptModule)
     window = warm_up_window(INPUTS)
-    for branch in ("lidar", "rgb"):
-        traced.generator.manual_seed(3)
-        eager.generator.manual_seed(3)
+    for branch in ("lidar", "rgb", "lidar"):  # successive cycles: tracing must not shift the latent draws
         a, b = traced.step(window, branch), eager.step(window, branch)
         np.testing.assert_array_equal(a.trajectories, b.trajectories)
         np.testing.assert_array_equal(a.scores, b.scores)
+        if a.samples is not None:
+            np.testing.assert_array_equal(a.samples, b.samples)
