@@ -54,6 +54,7 @@ class LearnedPredictor:
         self.generator = torch.Generator().manual_seed(seed)
         self.tracks_only = bool(getattr(getattr(model, "spec", None), "trajectory_only", False))
         self.motion_only = motion_only
+        self.traced_networks: tuple[str, ...] = ()  # "<modality>.<network>" run as TorchScript traces
 
     @property
     def handoff_text(self) -> str:
@@ -266,9 +267,7 @@ def load_learned_predictor(path: Path, num_samples: int, num_modes: int = DEFAUL
             for branch in (BRANCH_LIDAR, BRANCH_RGB):
                 predictor.step(window, branch)
         predictor.generator.set_state(draws)
-        traced = trace_parts(model, recorded)
-        LOG.info("%s: TorchScript traces of %s", Path(path).name,
-                 ", ".join(f"{m}.{p}" for m, p in sorted(traced)) or "no network")
+        predictor.traced_networks = tuple(f"{m}.{p}" for m, p in sorted(trace_parts(model, recorded)))
     for branch in (BRANCH_LIDAR, BRANCH_RGB):  # first passes are several times slower than the rest
         predictor.step(window, branch)
     return predictor, name, inputs

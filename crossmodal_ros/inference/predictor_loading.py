@@ -102,15 +102,16 @@ def _load_inner(model: ModelSelectionConfig) -> tuple[Predictor, str, InputsConf
 
 
 def sampling_settings_text(predictor: Predictor) -> str:
-    """``"latent_scale 1, mode_temperature 1.23, modes from 40 draws, kinematic handoff: none;
-    motion_only: ..."`` for the
+    """``"latent_scale 1, mode_temperature 1.23, modes from 40 draws, kinematic handoff: none,
+    TorchScript: 12 networks; motion_only: ..."`` for the
     learned models behind ``predictor`` (as ``load_predictor`` returns it); empty for baselines."""
     parts = []
     inner = getattr(predictor, "inner", predictor)
     for label, p in (("", inner), ("motion_only: ", getattr(inner, "motion_only", None))):
         if p is not None and hasattr(p, "latent_scale"):
+            traced = f", TorchScript: {len(p.traced_networks)} networks" if p.traced_networks else ""
             parts.append(f"{label}latent_scale {p.latent_scale:g}, mode_temperature {p.mode_temperature:g}, "
-                         f"modes from {p.mode_draws} draws, kinematic handoff: {p.handoff_text}")
+                         f"modes from {p.mode_draws} draws, kinematic handoff: {p.handoff_text}{traced}")
     return "; ".join(parts)
 
 

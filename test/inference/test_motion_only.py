@@ -83,9 +83,10 @@ def test_each_model_runs_with_its_own_stored_settings(tmp_path):
     assert (inner.latent_scale, inner.mode_temperature) == (1.0, 1.2)
     assert (inner.motion_only.latent_scale, inner.motion_only.mode_temperature) == (0.75, 0.9)
     assert sampling_settings_text(predictor) == ("latent_scale 1, mode_temperature 1.2, modes from 40 draws, "
-                                                 "kinematic handoff: none; "
+                                                 "kinematic handoff: none, TorchScript: 10 networks; "
                                                  "motion_only: latent_scale 0.75, mode_temperature 0.9, "
-                                                 "modes from 20 draws, kinematic handoff: none")
+                                                 "modes from 20 draws, kinematic handoff: none, "
+                                                 "TorchScript: 3 networks")
     given, _, _ = load_predictor(ModelSelectionConfig(checkpoint=str(full), motion_only=str(tracks), latent_scale=0.5))
     assert given.inner.latent_scale == 0.5 and given.inner.motion_only.latent_scale == 0.5
 
