@@ -275,7 +275,6 @@ def cycle_benchmark(args, checkpoints: dict[str, Path], log) -> dict:
     import torch
 
     torch.set_num_threads(args.threads)
-    set_helper_thread(args.helper_thread == "on")
     base = load_messages(args.bag, args.seconds, args.remaps)
     tp_tracks, tp_lidar = DEFAULT_TOPICS[TRACKS], DEFAULT_TOPICS[LIDAR]
     log(f"recording {args.bag}: {len(base)} messages, {agents_per_message(base, tp_tracks):.1f} agents per tracks "
@@ -638,7 +637,11 @@ def main(argv: list[str] | None = None) -> int:
         report["models"] = weights
         log(f"models: {weights}")
         if "cycle" not in args.skip:
-            report.update(cycle_benchmark(args, checkpoints, log))
+            set_helper_thread(args.helper_thread == "on")  # process-wide: off again for what follows
+            try:
+                report.update(cycle_benchmark(args, checkpoints, log))
+            finally:
+                set_helper_thread(False)
         if "dds" not in args.skip or "rss" not in args.skip:
             d = dds_benchmark(args, checkpoints.get("lidar"), tmp / "dds.json", log)
             report["markers_message"] = d.get("markers_message")

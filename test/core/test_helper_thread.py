@@ -20,6 +20,7 @@ def thread_name() -> str:
 
 
 def test_off_runs_both_parts_in_order_on_the_calling_thread():
+    set_helper_thread(False)
     order = []
     main, side = beside(lambda: order.append("main") or thread_name(), lambda: order.append("side") or thread_name())
     assert not helper_thread_enabled()
