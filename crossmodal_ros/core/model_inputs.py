@@ -36,6 +36,20 @@ METRIC_MODALITIES: tuple[str, ...] = ("bev", "frontal_m")
 CAMERA_MODALITIES: tuple[str, ...] = ("frontal", "frontal_m")
 
 
+def tracked_mask(batch: dict):
+    """(B, K) bool, the window's tracked agents: a valid past step, and in ``agent_mask`` where the
+    batch has one. ``batch``: ``ModelInputs`` fields with a leading batch dimension, torch or numpy."""
+    mask = batch["past_valid"].any(-1)
+    return mask & batch["agent_mask"] if "agent_mask" in batch else mask
+
+
+def view_mask(batch: dict, view: str):
+    """(B, K) bool, the tracked agents ``view`` sees: :func:`tracked_mask`, and for the camera views
+    (:data:`CAMERA_MODALITIES`) only those the camera sees (``frontal_valid``, where the batch has it)."""
+    mask = tracked_mask(batch)
+    return mask & batch["frontal_valid"] if view in CAMERA_MODALITIES and "frontal_valid" in batch else mask
+
+
 @dataclass(frozen=True)
 class BevConfig:
     """Top-down raster: ``size_px`` x ``size_px`` cells of ``resolution_m``; row 0 is the far

@@ -32,7 +32,7 @@ import torch
 
 from crossmodal_ros.core.constant_velocity import constant_velocity_forecast
 from crossmodal_ros.core.frontal import frontal_target_in_range
-from crossmodal_ros.core.model_inputs import CAMERA_MODALITIES, METRIC_MODALITIES, InputsConfig
+from crossmodal_ros.core.model_inputs import METRIC_MODALITIES, InputsConfig, view_mask
 from crossmodal_ros.core.modes import published_modes
 from crossmodal_ros.core.types import AGENT_CLASSES
 from crossmodal_ros.metrics.displacement import best_of_n, displacement_errors
@@ -137,11 +137,7 @@ def eval_mask(batch: dict[str, torch.Tensor], view: str, inputs_cfg: InputsConfi
     """(B, K) agents evaluated in ``view``: valid past, complete future; frontal: visible, in
     front of the camera and within the image margin (``FRONTAL_TARGET_MARGIN``) at every step;
     frontal_m (metres): visible (the agents the camera branch serves)."""
-    mask = batch["past_valid"].any(-1) & batch["future_valid"].all(-1)
-    if "agent_mask" in batch:
-        mask = mask & batch["agent_mask"]
-    if view in CAMERA_MODALITIES and "frontal_valid" in batch:
-        mask = mask & batch["frontal_valid"]
+    mask = view_mask(batch, view) & batch["future_valid"].all(-1)
     if view == "frontal" and "frontal_future_in_front" in batch:
         mask = mask & batch["frontal_future_in_front"].all(-1)
     if view == "frontal" and inputs_cfg is not None and "frontal_future_px" in batch:

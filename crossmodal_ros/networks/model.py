@@ -38,7 +38,8 @@ from crossmodal_ros.core.frontal import frontal_target_in_range
 from crossmodal_ros.core.handoff import Handoff, kinematic_handoff
 from crossmodal_ros.core.helper_thread import beside
 from crossmodal_ros.core.kalman_cv import kalman_cv_prior
-from crossmodal_ros.core.model_inputs import CAMERA_MODALITIES, METRIC_MODALITIES, InputsConfig, ModelInputs
+from crossmodal_ros.core.model_inputs import (METRIC_MODALITIES, InputsConfig, ModelInputs, tracked_mask,
+                                              view_mask)
 from crossmodal_ros.core.modes import centres_around, select_modes
 from crossmodal_ros.networks.cvae import ModeScorer, PosteriorEncoder, TrajectoryDecoder
 from crossmodal_ros.networks.encoders import ExternalEncoder, bev_metres_to_raster_px, frontal_px_to_raster_px
@@ -135,12 +136,6 @@ def in_inference_mode(fn, inference: bool):
     return run
 
 
-def tracked_mask(batch: dict[str, torch.Tensor]) -> torch.Tensor:
-    """(B, K) the window's tracked agents: a valid past step, and in ``agent_mask`` where the batch has one."""
-    mask = batch["past_valid"].any(-1)
-    return mask & batch["agent_mask"] if "agent_mask" in batch else mask
-
-
 class ModalityBranch(nn.Module):
     """Condition ``c_m`` and CVAE of one modality."""
 
@@ -199,11 +194,8 @@ class ModalityBranch(nn.Module):
         return frontal_px_to_raster_px(past)
 
     def agent_mask(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
-        """(B, K) agents usable as targets/nodes in this modality."""
-        mask = tracked_mask(batch)
-        if self.modality in CAMERA_MODALITIES and "frontal_valid" in batch:
-            mask = mask & batch["frontal_valid"]
-        return mask
+        """(B, K) agents usable as targets/nodes in this modality (``core.model_inputs.view_mask``)."""
+        return view_mask(batch, self.modality)
 
     def neighbour_mask(self, batch: dict[str, torch.Tensor], mask: torch.Tensor) -> torch.Tensor:
         """(B, K) agents that may be neighbours: ``mask`` (the targets, :meth:`agent_mask`), except

@@ -7,7 +7,7 @@ import pytest
 from crossmodal_ros.core.camera import PinholeCamera, camera_extrinsics
 from crossmodal_ros.core.geometry import se2_matrix, se3_from_xyz_rpy, transform_points_2d, invert_se2
 from crossmodal_ros.core.inputs import build_model_inputs, fill_targets, frontal_future_px
-from crossmodal_ros.core.model_inputs import InputsConfig
+from crossmodal_ros.core.model_inputs import InputsConfig, tracked_mask, view_mask
 from crossmodal_ros.core.stamps import NS_PER_S as NS
 from crossmodal_ros.core.types import (
     AgentHistory, CameraImage, CameraIntrinsics, EgoPose, PointCloud, TrackedObjects, Window,
@@ -124,3 +124,14 @@ def test_static_object_static_while_ego_drives_and_turns():
     r, c, inside = bev_cell_index(wall_win, CFG.bev)
     assert mi.bev_static[0][r[inside], c[inside]].all()
     assert mi.bev_static[0].sum() == len(np.unique(r[inside] * 160 + c[inside]))
+
+
+def test_view_mask_keeps_tracked_agents_and_for_camera_views_the_ones_the_camera_sees():
+    batch = {"past_valid": np.array([[[True, False], [False, False], [False, True], [True, True]]]),
+             "agent_mask": np.array([[True, True, True, False]]),
+             "frontal_valid": np.array([[False, True, True, True]])}
+    assert tracked_mask(batch).tolist() == [[True, False, True, False]]
+    assert view_mask(batch, "bev").tolist() == [[True, False, True, False]]
+    assert view_mask(batch, "frontal").tolist() == view_mask(batch, "frontal_m").tolist() == [[False, False, True, False]]
+    del batch["agent_mask"]
+    assert view_mask(batch, "bev").tolist() == [[True, False, True, True]]
