@@ -90,15 +90,20 @@ def _load_inner(model: ModelSelectionConfig) -> tuple[Predictor, str, InputsConf
         return ConstantVelocityPredictor(), CONSTANT_VELOCITY, InputsConfig()
     if not path.is_file():
         raise PredictorLoadError(f"model.checkpoint '{path}' does not exist")
-    from crossmodal_ros.inference.learned_predictor import load_learned_predictor
-
-    predictor, name, inputs = load_learned_predictor(path, num_samples=model.num_samples, num_modes=model.num_modes,
-                                                     mode_temperature=model.mode_temperature,
-                                                     latent_scale=model.latent_scale, mode_samples=model.mode_samples,
-                                                     kinematic_handoff=model.kinematic_handoff, torchscript=model.torchscript)
+    predictor, name, inputs = _load_learned(path, model)
     if not predictor.tracks_only:
         predictor.motion_only = load_motion_only(model, inputs)
     return predictor, name, inputs
+
+
+def _load_learned(path: Path, model: ModelSelectionConfig):
+    """``learned_predictor.load_learned_predictor`` of ``path`` with the ``model.*`` settings."""
+    from crossmodal_ros.inference.learned_predictor import load_learned_predictor
+
+    return load_learned_predictor(path, num_samples=model.num_samples, num_modes=model.num_modes,
+                                  mode_temperature=model.mode_temperature, latent_scale=model.latent_scale,
+                                  mode_samples=model.mode_samples, kinematic_handoff=model.kinematic_handoff,
+                                  torchscript=model.torchscript)
 
 
 def sampling_settings_text(predictor: Predictor) -> str:
@@ -131,12 +136,7 @@ def load_motion_only(model: ModelSelectionConfig, window_inputs: InputsConfig) -
     if not path.is_file():
         raise PredictorLoadError(f"model.motion_only '{spec}' is neither a baseline ({', '.join(BASELINE_PREDICTORS)}), "
                                  "a registry model nor a checkpoint file")
-    from crossmodal_ros.inference.learned_predictor import load_learned_predictor
-
-    predictor, _, inputs = load_learned_predictor(path, num_samples=model.num_samples, num_modes=model.num_modes,
-                                                  mode_temperature=model.mode_temperature,
-                                                  latent_scale=model.latent_scale, mode_samples=model.mode_samples,
-                                                  kinematic_handoff=model.kinematic_handoff, torchscript=model.torchscript)
+    predictor, _, inputs = _load_learned(path, model)
     if not predictor.tracks_only:
         raise PredictorLoadError(f"model.motion_only '{spec}' is not a tracks-only (trajectory_only) model")
     differ = [f"{k}: {getattr(inputs, k)} vs {getattr(window_inputs, k)}" for k in TRACKS_WINDOW_KEYS
