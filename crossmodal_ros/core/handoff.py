@@ -141,6 +141,14 @@ def adaptive_paths(past_xy_m: np.ndarray, past_valid: np.ndarray, class_ids: np.
     return np.nan_to_num(future)
 
 
+def moved_top_modes(top: np.ndarray, filter_paths: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """Most probable modes (n, T, 2) moved ``weight`` (n,) of the way to the filter's paths (n, T, 2),
+    step by step: ``(1 - w) top + w filter`` (w = 1: handed off). What the model publishes
+    (``SharedCrossModalModel.apply_handoff``) and what ``tools/fit_handoff`` scores."""
+    w = np.asarray(weight, np.float64)[:, None, None]
+    return (1.0 - w) * top + w * filter_paths
+
+
 def kinematic_handoff(past_xy_m: np.ndarray, past_valid: np.ndarray, class_ids: np.ndarray, dt_s: float,
                       steps: int, meas_std_by_class: np.ndarray, accel_psd_by_class: np.ndarray,
                       handoff: Handoff) -> tuple[np.ndarray, np.ndarray]:

@@ -35,7 +35,7 @@ import torch
 from torch import nn
 
 from crossmodal_ros.core.frontal import frontal_target_in_range
-from crossmodal_ros.core.handoff import Handoff, kinematic_handoff
+from crossmodal_ros.core.handoff import Handoff, kinematic_handoff, moved_top_modes
 from crossmodal_ros.core.helper_thread import beside
 from crossmodal_ros.core.kalman_cv import kalman_cv_prior
 from crossmodal_ros.core.model_inputs import (METRIC_MODALITIES, InputsConfig, ModelInputs, tracked_mask,
@@ -486,8 +486,7 @@ class SharedCrossModalModel(nn.Module):
         if not moved.any():
             return modes, none
         out = modes.reshape(b * k, *modes.shape[2:]).copy()
-        w = weight[moved][:, None, None]
-        out[moved, 0] = ((1.0 - w) * out[moved, 0] + w * future).astype(out.dtype)
+        out[moved, 0] = moved_top_modes(out[moved, 0], future, weight[moved]).astype(out.dtype)
         return out.reshape(modes.shape), weight.astype(np.float32).reshape(b, k)
 
     @torch.inference_mode()

@@ -37,6 +37,7 @@ from crossmodal_ros.core.handoff import (
     adaptive_paths,
     handed_off,
     handoff_entry,
+    moved_top_modes,
     track_noise,
 )
 from crossmodal_ros.core.kalman_noise import class_rows
@@ -183,7 +184,7 @@ def moved_fde(rows: dict, handoff: Handoff, class_id: int, toward: float) -> np.
                       handoff)
     top = rows["top_path"][sel].astype(np.float64)
     filt = rows["filter_path"][sel].astype(np.float64)
-    served = np.where(take[:, None, None], filt, (1.0 - toward) * top + toward * filt)
+    served = np.where(take[:, None, None], filt, moved_top_modes(top, filt, np.full(len(top), toward)))
     return displacement_errors(served[:, None], rows["truth"][sel].astype(np.float64), rows["dt_s"])[1][:, 0]
 
 
