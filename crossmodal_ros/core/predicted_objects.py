@@ -62,18 +62,29 @@ class PredictedPath:
 @dataclass(frozen=True)
 class PredictedObject:
     """One object. ``initial_pose`` (7,) like a path pose; ``initial_twist`` (6,) linear xyz, angular
-    xyz in the object frame; ``classification`` ((label, probability), ...); ``footprint`` (P, 3)."""
+    xyz in the object frame; ``classification`` ((label, probability), ...); ``footprint`` (F, 3).
+    Its paths, most confident first: ``path_poses`` (k, P, 7) like ``PredictedPath.poses``,
+    ``path_confidences`` (k,), pose i at i * ``time_step_s`` (arrays, not one object per path: the
+    node builds about 200 paths per cycle)."""
 
     uuid: bytes
     existence_probability: float
     classification: tuple
     initial_pose: np.ndarray
     initial_twist: np.ndarray
-    paths: tuple
+    path_poses: np.ndarray
+    path_confidences: np.ndarray
+    time_step_s: float
     shape_type: int
     footprint: np.ndarray
     dimensions: np.ndarray
     track_id: int
+
+    @property
+    def paths(self) -> tuple[PredictedPath, ...]:
+        """The paths one by one."""
+        return tuple(PredictedPath(poses=poses, time_step_s=self.time_step_s, confidence=float(c))
+                     for poses, c in zip(self.path_poses, self.path_confidences))
 
 
 @dataclass(frozen=True)
@@ -206,6 +217,11 @@ def build_predicted_objects(predictions: Predictions | None, tracks: TrackedObje
         kept_sum = np.where(keep_all, p_sorted, 0.0).sum(axis=1, keepdims=True)
         conf_all = p_sorted / np.maximum(kept_sum, 1e-300)
         all_poses[:, :, 0] = poses0[o][:, None]  # every path starts at the object's current pose
+        # the kept paths of all rows, row by row in rank order; row r's are [first[r], first[r + 1])
+        kept_row, kept_rank = np.nonzero(keep_all)
+        kept_poses = all_poses[kept_row, order_all[kept_row, kept_rank]]
+        kept_conf = conf_all[kept_row, kept_rank]
+        first = np.concatenate([[0], np.cumsum(keep_all.sum(axis=1))]).tolist()
     objects, filled, stationary = [], 0, 0
     for i in range(n_obj):
         tid, cid = track_ids[i], class_ids[i]
@@ -213,7 +229,6 @@ def build_predicted_objects(predictions: Predictions | None, tracks: TrackedObje
         yaw0 = yaw_list[i]
         pose0, twist = poses0[i], twists[i]
         row = row_of.get(tid)
-        paths = []
         if cid in stationary_classes or row is None:
             if cid in stationary_classes or not np.all(np.isfinite(twist[:2])):
                 future = np.repeat(xy_out[i][None], steps, axis=0)
@@ -223,21 +238,16 @@ def build_predicted_objects(predictions: Predictions | None, tracks: TrackedObje
                 v_out = np.array([c * twist[0] - s * twist[1], s * twist[0] + c * twist[1]])
                 future = xy_out[i][None] + v_out[None] * (np.arange(1, steps + 1) * time_step)[:, None]
             filled += row is None and cid not in stationary_classes
-            modes = [(future, 1.0)]
-        else:
-            keep = keep_all[row]
-            sel = all_poses[row, order_all[row][keep]]  # (k, P, 7) a copy
-            paths = [PredictedPath(poses=poses, time_step_s=time_step, confidence=c)
-                     for poses, c in zip(sel, conf_all[row][keep].tolist())]
-            modes = []
-        for future, p in modes:
             future = np.asarray(future, dtype=np.float64)[: MAX_PATH_POSES - 1]
-            if not np.all(np.isfinite(future)):
-                continue
             pts = np.concatenate([xy_out[i][None], future], axis=0)
-            poses = _poses(pts, z, path_yaws(pts, yaw0))
-            poses[0] = pose0
-            paths.append(PredictedPath(poses=poses, time_step_s=time_step, confidence=float(p)))
+            path_poses = _poses(pts, z, path_yaws(pts, yaw0))[None]
+            path_poses[0, 0] = pose0
+            path_conf = np.ones(1)
+            if not np.all(np.isfinite(future)):
+                path_poses, path_conf = path_poses[:0], path_conf[:0]
+        else:
+            path_poses = kept_poses[first[row]:first[row + 1]]
+            path_conf = kept_conf[first[row]:first[row + 1]]
         if det is not None:
             uuid = bytes(det.uuid[i])
             existence = float(det.existence_probability[i])
@@ -250,17 +260,55 @@ def build_predicted_objects(predictions: Predictions | None, tracks: TrackedObje
             shape_type, footprint = SHAPE_BOUNDING_BOX, np.zeros((0, 3), np.float32)
         objects.append(PredictedObject(
             uuid=uuid, existence_probability=existence, classification=classification, initial_pose=pose0,
-            initial_twist=twist, paths=tuple(paths), shape_type=shape_type, footprint=footprint,
+            initial_twist=twist, path_poses=path_poses, path_confidences=path_conf, time_step_s=time_step,
+            shape_type=shape_type, footprint=footprint,
             dimensions=dimensions[i], track_id=tid))
     return PredictedObjectsData(stamp_ns=int(tracks.stamp_ns if predictions is None else predictions.stamp_ns),
                                 frame_id=frame, objects=tuple(objects), filled=int(filled), stationary=int(stationary))
 
 
 # ------------------------------------------------------------------ CDR
-_ZERO_COV = bytes(36 * 8)
-_ZERO_ACCEL = bytes(6 * 8 + 36 * 8)
+#: An object's initial pose, twist and acceleration with their covariances: 127 float64 (pose 7,
+#: covariance 36, twist 6, covariance 36, acceleration 6, covariance 36); the covariances and the
+#: acceleration stay zero.
+_KINEMATICS_DOUBLES = 127
+_POSE_AT, _TWIST_AT = 0, 43
 _U32 = struct.Struct("<I")
-_STEP_CONF = struct.Struct("<iIf")
+_HEAD = struct.Struct("<16sfI")
+_CLASSIFICATION = struct.Struct("<B3xf")
+_SHAPE = struct.Struct("<B3xI")
+_DIMENSIONS = struct.Struct("<3d")
+_PAD4 = bytes(4)
+
+
+def _path_records(poses_per_path: int) -> np.dtype:
+    """One PredictedPath as CDR bytes: pose count, poses, time_step (sec, nanosec), confidence.
+
+    Packed, no padding: a path's pose count always lands 4 bytes past a multiple of 8 (the
+    object's kinematics end 8-aligned and the path count follows), so its poses are 8-aligned, and
+    each path is 4 + 56 P + 12 bytes, which keeps the next pose count 4 past a multiple of 8."""
+    return np.dtype([("n", "<u4"), ("poses", "<f8", (poses_per_path, 7)), ("sec", "<i4"), ("nanosec", "<u4"),
+                     ("confidence", "<f4")])
+
+
+def _paths_cdr(objects) -> tuple[memoryview, list[int]]:
+    """Every object's paths as CDR bytes, all at once, and where each object's begin and end
+    (object i's are ``bytes[at[i]:at[i + 1]]``)."""
+    lengths = {obj.path_poses.shape[1] for obj in objects if len(obj.path_confidences)}
+    if len(lengths) > 1:  # paths of different lengths (none of the builder's): object by object
+        parts = [_paths_cdr((obj,))[0].tobytes() for obj in objects]
+        return memoryview(b"".join(parts)), np.concatenate([[0], np.cumsum([len(p) for p in parts])]).tolist()
+    dtype = _path_records(lengths.pop() if lengths else 0)
+    records = np.empty(sum(len(obj.path_confidences) for obj in objects), dtype)
+    if len(records):
+        records["n"] = dtype["poses"].shape[0]
+        records["poses"] = np.concatenate([obj.path_poses for obj in objects])
+        step_ns = np.concatenate([np.full(len(obj.path_confidences), round(obj.time_step_s * NS_PER_S), np.int64)
+                                  for obj in objects])
+        records["sec"], records["nanosec"] = step_ns // NS_PER_S, step_ns % NS_PER_S
+        records["confidence"] = np.concatenate([obj.path_confidences for obj in objects])
+    counts = np.cumsum([0] + [len(obj.path_confidences) for obj in objects])
+    return memoryview(records.tobytes()), (counts * dtype.itemsize).tolist()
 
 
 def predicted_objects_cdr(data: PredictedObjectsData) -> bytes:
@@ -269,37 +317,35 @@ def predicted_objects_cdr(data: PredictedObjectsData) -> bytes:
     w = CdrWriter()
     w.pack(4, "iI", int(data.stamp_ns // NS_PER_S), int(data.stamp_ns % NS_PER_S))
     w.string(data.frame_id)
-    w.pack(4, "I", len(data.objects))
-    for obj in data.objects:
-        w.buf += bytes(obj.uuid)[:16].ljust(16, b"\x00")  # UUID uint8[16]: no alignment, no length
-        w.pack(4, "f", obj.existence_probability)
-        w.pack(4, "I", len(obj.classification))
+    objects = data.objects
+    w.pack(4, "I", len(objects))
+    if not objects:
+        return bytes(w.buf)
+    kinematics = np.zeros((len(objects), _KINEMATICS_DOUBLES), "<f8")
+    kinematics[:, _POSE_AT:_POSE_AT + 7] = [obj.initial_pose for obj in objects]
+    kinematics[:, _TWIST_AT:_TWIST_AT + 6] = [obj.initial_twist for obj in objects]
+    kinematics_bytes = memoryview(kinematics.tobytes())
+    size = 8 * _KINEMATICS_DOUBLES
+    paths_bytes, path_at = _paths_cdr(objects)
+    buf = w.buf
+    for i, obj in enumerate(objects):
+        # UUID uint8[16] (no length), existence_probability, classification: 4-aligned throughout
+        # (each ObjectClassification is a uint8 label, 3 bytes of padding and a float32)
+        buf += _HEAD.pack(bytes(obj.uuid)[:16], obj.existence_probability, len(obj.classification))
         for label, prob in obj.classification:
-            w.pack(1, "B", int(label))
-            w.pack(4, "f", float(prob))
-        w.align(8)
-        buf = w.buf
-        buf += np.ascontiguousarray(obj.initial_pose, dtype="<f8").tobytes()
-        buf += _ZERO_COV
-        buf += np.ascontiguousarray(obj.initial_twist, dtype="<f8").tobytes()
-        buf += _ZERO_COV
-        buf += _ZERO_ACCEL  # initial acceleration and its covariance
-        buf += _U32.pack(len(obj.paths))  # 8-aligned here: no padding before it
-        for path in obj.paths:
-            n = len(path.poses)
-            buf += _U32.pack(n)  # 4-aligned: the previous item ended on a multiple of 4
-            if n:
-                pad = -(len(buf) - 4) % 8
-                if pad:
-                    buf += bytes(pad)
-                buf += np.ascontiguousarray(path.poses, dtype="<f8").tobytes()
-            step_ns = round(path.time_step_s * NS_PER_S)
-            buf += _STEP_CONF.pack(step_ns // NS_PER_S, step_ns % NS_PER_S, float(path.confidence))
-        w.pack(1, "B", int(obj.shape_type))
-        w.pack(4, "I", len(obj.footprint))
+            buf += _CLASSIFICATION.pack(int(label), float(prob))
+        if (len(buf) - 4) % 8:
+            buf += _PAD4  # the kinematics are float64: 8-aligned
+        buf += kinematics_bytes[i * size:(i + 1) * size]
+        buf += _U32.pack(len(obj.path_confidences))  # 8-aligned here: no padding before it
+        buf += paths_bytes[path_at[i]:path_at[i + 1]]
+        # Shape: type (the paths end 4 past a multiple of 8), footprint Point32[], dimensions Vector3
+        buf += _SHAPE.pack(int(obj.shape_type), len(obj.footprint))
         if len(obj.footprint):
-            w.buf += np.ascontiguousarray(obj.footprint, dtype="<f4").tobytes()
-        w.pack(8, "3d", *(float(v) for v in obj.dimensions))
+            buf += np.ascontiguousarray(obj.footprint, dtype="<f4").tobytes()
+        if (len(buf) - 4) % 8:
+            buf += _PAD4
+        buf += _DIMENSIONS.pack(*map(float, obj.dimensions))
     return bytes(w.buf)
 
 
