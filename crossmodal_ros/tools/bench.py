@@ -103,6 +103,11 @@ def cpu_s() -> float:
     return r.ru_utime + r.ru_stime
 
 
+def minor_faults() -> int:
+    """Minor page faults of this process so far (memory mapped in on first touch)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+
+
 def load_messages(bag: Path, seconds: float | None = None, remaps: dict[str, str] | None = None
                   ) -> list[tuple[str, object]]:
     """[(topic, message)] in log-time order (rosbags objects), topics named as the node reads them
@@ -202,6 +207,7 @@ def run_cycles(messages, variant: str, predictor, inputs_cfg, agents: int, cycle
     done = 0
     cpu0 = None
     wall0 = None
+    faults0 = 0
     for topic, msg in messages:
         if topic == tp[TRACKS]:
             t0 = time.perf_counter()
@@ -238,7 +244,7 @@ def run_cycles(messages, variant: str, predictor, inputs_cfg, agents: int, cycle
             decode_ms = 0.0
             done += 1
             if done == warmup:
-                cpu0, wall0 = cpu_s(), time.perf_counter()
+                cpu0, wall0, faults0 = cpu_s(), time.perf_counter(), minor_faults()
             if done <= warmup or result.predictions is None:
                 continue
             totals.append(stage["decode"] + result.latency_ms + markers_ms + objects_ms)
@@ -258,6 +264,7 @@ def run_cycles(messages, variant: str, predictor, inputs_cfg, agents: int, cycle
         decode_ms += (time.perf_counter() - t0) * 1e3
     wall = (time.perf_counter() - wall0) if wall0 is not None else 0.0
     cpu = (cpu_s() - cpu0) if cpu0 is not None else 0.0
+    faults = (minor_faults() - faults0) if cpu0 is not None else 0
     out = percentiles(totals)
     out["mean_ms"] = round(float(np.mean(totals)), 3) if totals else None
     out["stages"] = {k: latency_summary_ms(v)
@@ -267,6 +274,7 @@ def run_cycles(messages, variant: str, predictor, inputs_cfg, agents: int, cycle
     out["branches"], out["backends"] = branches, backends
     out["cpu_ms_per_cycle"] = round(1e3 * cpu / max(len(totals), 1), 3)
     out["cpu_share"] = round(cpu / wall, 2) if wall > 0 else None
+    out["page_faults_per_cycle"] = round(faults / max(len(totals), 1), 1)  # minor: memory mapped in again
     out["problems"] = sorted(engine.problems)
     return out
 
@@ -303,7 +311,7 @@ def cycle_benchmark(args, checkpoints: dict[str, Path], log) -> dict:
                 r["model"] = name
                 result[variant][str(k)][f"N={n}"] = r
                 log(f"{variant:17s} K={k:3d} N={n:2d}: p50 {r['p50_ms']} p99 {r['p99_ms']} max {r['max_ms']} ms "
-                    f"(cpu {r['cpu_ms_per_cycle']} ms/cycle, agents {r['agents_mean']}, {r['backends']}, "
+                    f"(cpu {r['cpu_ms_per_cycle']} ms/cycle, {r['page_faults_per_cycle']} page faults/cycle, agents {r['agents_mean']}, {r['backends']}, "
                     f"load {r['load_avg_1min']})")
     return {"cycle": result, "cloud_bytes_mean": float(np.mean(cloud_bytes)) if cloud_bytes else 0.0}
 
@@ -477,15 +485,16 @@ def markdown(report: dict) -> str:
     cyc = report.get("cycle", {})
     if cyc:
         lines += ["## Cycle latency (ms): decode + engine cycle + markers", "",
-                  "| variant | agents | N | p50 | p99 | max | CPU ms/cycle | load | top stages (p50 ms) |",
-                  "|---|---|---|---|---|---|---|---|---|"]
+                  "| variant | agents | N | p50 | p99 | max | CPU ms/cycle | page faults/cycle | load | top stages (p50 ms) |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for variant, by_k in cyc.items():
             for k, by_n in by_k.items():
                 for n, r in by_n.items():
                     top = sorted(r["stages"].items(), key=lambda kv: -kv[1]["p50_ms"])[:4]
                     tops = ", ".join(f"{s} {v['p50_ms']:.1f}" for s, v in top)
                     lines.append(f"| {variant} | {k} | {n[2:]} | {r['p50_ms']} | {r['p99_ms']} | {r['max_ms']} | "
-                                 f"{r['cpu_ms_per_cycle']} | {r['load_avg_1min'][0]}–{r['load_avg_1min'][1]} | {tops} |")
+                                 f"{r['cpu_ms_per_cycle']} | {r.get('page_faults_per_cycle', '')} | "
+                                 f"{r['load_avg_1min'][0]}–{r['load_avg_1min'][1]} | {tops} |")
         lines.append("")
     d = report.get("dds")
     if d:
