@@ -1,6 +1,8 @@
 """PredictedObjects from predictions + the tracker's message (core/predicted_objects.py), round-tripped
 through CDR with the ``autoware_perception_msgs`` types that rosbags registers from the .msg text."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -199,3 +201,28 @@ def test_fuzz_cdr_round_trip(n, k, seed, labels):
         assert all(0.0 <= c <= 1.0 for c in conf) and conf == sorted(conf, reverse=True)
         init = o.kinematics.initial_pose_with_covariance.pose.position
         assert all(pp.path[0].position == init for pp in o.kinematics.predicted_paths)
+
+
+def test_paths_of_different_lengths_in_one_message_round_trip(two_objects):
+    # the builder gives every path the same length; a hand-made message need not
+    ts, tracks, pred = two_objects
+    data = build_predicted_objects(pred, tracks)
+    a, b = data.objects
+    short = np.zeros((1, 4, 7))
+    short[0, :, 0], short[0, :, 6] = [1.0, 2.0, 3.0, 4.0], 1.0
+    b = dataclasses.replace(b, path_poses=short, path_confidences=np.array([0.5]))
+    msg = decoded(ts, dataclasses.replace(data, objects=(a, b)))
+    paths_a, paths_b = (o.kinematics.predicted_paths for o in msg.objects)
+    assert [len(p.path) for p in paths_a] == [11, 11] and [len(p.path) for p in paths_b] == [4]
+    assert [p.position.x for p in paths_b[0].path] == [1.0, 2.0, 3.0, 4.0]
+    assert np.isclose(paths_b[0].confidence, 0.5) and np.isclose(paths_a[0].path[10].position.x, 26.0)
+
+
+def test_an_object_without_paths_round_trips(two_objects):
+    ts, tracks, pred = two_objects
+    data = build_predicted_objects(pred, tracks)
+    empty = dataclasses.replace(data.objects[1], path_poses=np.zeros((0, 11, 7)), path_confidences=np.zeros(0))
+    msg = decoded(ts, dataclasses.replace(data, objects=(data.objects[0], empty)))
+    assert len(msg.objects[1].kinematics.predicted_paths) == 0
+    assert np.isclose(msg.objects[1].shape.dimensions.x, 1.0)  # what follows the paths is still in place
+    assert len(msg.objects[0].kinematics.predicted_paths) == 2
