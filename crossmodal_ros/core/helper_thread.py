@@ -1,14 +1,16 @@
 """One helper thread for the parts of a prediction cycle that do not depend on each other.
 
-The neighbour encoder needs the tracks only, and the map CNNs (with the target encoder) need
-the rasters: ``networks.model`` runs the first on the helper thread beside the second. Both are
-torch kernels, which release the GIL, so on two cores the network stage drops by about the
-neighbour encoder's time (3 ms of 17 at 32 agents, N = 20; ``docs/performance.md``). The
-outputs do not change: each part runs the same operations on the same data.
+Two pairs, each a part that needs the tracks only beside one that needs the rasters:
+- ``core.inputs`` draws the BEV flow O (box rasters and OpenCV's DIS flow) beside the static raster
+  S (the LiDAR sweep): about 1 ms of 5 at 32 agents and a 100 000-point sweep;
+- ``networks.model`` runs the neighbour encoder beside the map CNNs and the target encoder: about
+  3 ms of 17 at 32 agents, N = 20.
+Both sides are OpenCV calls on large arrays or torch kernels, which release the GIL
+(``docs/performance.md``, sessions 22 and 23). The outputs do not change: each part runs the
+same operations on the same data.
 
-Not paired, measured: the BEV flow beside the static raster (OpenCV already uses both cores
-there, and each slowed the other), and the kinematic handoff's filter beside the network (numpy
-on small arrays holds the GIL, and the network stage got slower).
+Not paired, measured: the kinematic handoff's filter beside the network, and the Kalman prior
+beside the rasters (numpy on small arrays holds the GIL; both got slower or tied).
 
 Process-wide, like torch's intra-op thread count: the node turns it on from
 ``cycle.helper_thread`` (``crossmodal-bench`` likewise) and everything else runs its parts in order,

@@ -28,6 +28,7 @@ from crossmodal_ros.core.flow import flow_sequence
 from crossmodal_ros.core.frontal import (
     frontal_camera, frontal_num_channels, frontal_px_from_xy, render_frontal_static,
 )
+from crossmodal_ros.core.helper_thread import beside
 from crossmodal_ros.core.model_inputs import InputsConfig, ModelInputs
 from crossmodal_ros.core.types import Window
 
@@ -45,8 +46,12 @@ def agents_z_bottom_m(window: Window) -> np.ndarray:
 
 
 def _timed(timings, key, t0):
+    _add_ms(timings, key, (time.perf_counter() - t0) * 1e3)
+
+
+def _add_ms(timings, key, ms):
     if timings is not None:
-        timings[key] = timings.get(key, 0.0) + (time.perf_counter() - t0) * 1e3
+        timings[key] = timings.get(key, 0.0) + ms
 
 
 def build_bev_static(window: Window, config: InputsConfig) -> np.ndarray:
@@ -102,13 +107,21 @@ def build_model_inputs(window: Window, config: InputsConfig, modalities=MODALITI
     if "bev" in modalities and not rasters:
         out.bev_past_m = past_xy.astype(np.float32)
     elif "bev" in modalities:
-        t0 = time.perf_counter()
-        out.bev_static = build_bev_static(window, config)
-        _timed(timings, "bev_static", t0)
-        t0 = time.perf_counter()
-        boxes = render_bev_boxes(past_xy, past_yaw, past_valid, extent, out.class_ids, config.bev)
-        out.bev_flow, _ = flow_sequence(boxes, config.flow_method)
-        _timed(timings, "bev_flow", t0)
+        def static() -> tuple[np.ndarray, float]:  # (S, ms)
+            t0 = time.perf_counter()
+            raster = build_bev_static(window, config)
+            return raster, (time.perf_counter() - t0) * 1e3
+
+        def flow() -> tuple[np.ndarray, float]:  # (O, ms)
+            t0 = time.perf_counter()
+            boxes = render_bev_boxes(past_xy, past_yaw, past_valid, extent, out.class_ids, config.bev)
+            return flow_sequence(boxes, config.flow_method)[0], (time.perf_counter() - t0) * 1e3
+
+        # O needs the tracks only: it is drawn beside S (core.helper_thread), so the two stage
+        # times overlap
+        (out.bev_static, static_ms), (out.bev_flow, flow_ms) = beside(static, flow)
+        _add_ms(timings, "bev_static", static_ms)
+        _add_ms(timings, "bev_flow", flow_ms)
         out.bev_past_m = past_xy.astype(np.float32)
 
     if "frontal" in modalities:

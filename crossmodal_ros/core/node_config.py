@@ -140,8 +140,9 @@ PARAMETER_DESCRIPTIONS: dict[str, str] = {
     "cycle.trigger": "'tracks': one cycle per tracked-objects message; 'timer': a cycle every timer_period_s.",
     "cycle.timer_period_s": "Cycle period in timer mode, seconds (> 0).",
     "cycle.torch_threads": "torch intra-op threads inside the executor (>= 1).",
-    "cycle.helper_thread": "Run the model's neighbour encoder on a second thread beside its map CNNs: the same "
-                           "predictions, about 3 ms sooner at 32 agents on two cores; false: all on the cycle thread.",
+    "cycle.helper_thread": "Run the parts of a cycle that need the tracks only on a second thread: the BEV flow "
+                           "beside the static raster, the model's neighbour encoder beside its map CNNs. The same "
+                           "predictions, about 4 ms sooner at 32 agents on two cores; false: all on the cycle thread.",
     "cycle.diagnostics_period_s": "Publish /diagnostics at most this often, seconds (0 = every cycle); "
                                   "always at once on a branch change.",
     "health.lidar_timeout_s": "LiDAR is STALE (its branch is dropped) when no cloud arrived within this many seconds "

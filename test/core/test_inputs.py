@@ -135,3 +135,30 @@ def test_view_mask_keeps_tracked_agents_and_for_camera_views_the_ones_the_camera
     assert view_mask(batch, "frontal").tolist() == view_mask(batch, "frontal_m").tolist() == [[False, False, True, False]]
     del batch["agent_mask"]
     assert view_mask(batch, "bev").tolist() == [[True, False, True, True]]
+
+
+def test_the_helper_thread_draws_the_bev_flow_beside_the_static_raster_with_the_same_inputs(monkeypatch):
+    import threading
+
+    from crossmodal_ros.core import inputs as inputs_module
+    from crossmodal_ros.core.helper_thread import set_helper_thread
+
+    flow_threads = []
+    flow_sequence = inputs_module.flow_sequence
+
+    def recording_flow(*args, **kwargs):
+        flow_threads.append(threading.current_thread().name)
+        return flow_sequence(*args, **kwargs)
+
+    monkeypatch.setattr(inputs_module, "flow_sequence", recording_flow)
+    w = hand_window(3)
+    in_order = build_model_inputs(w, CFG, modalities=("bev",))
+    set_helper_thread(True)
+    try:
+        timings = {}
+        beside = build_model_inputs(w, CFG, modalities=("bev",), timings=timings)
+    finally:
+        set_helper_thread(False)
+    assert flow_threads[0] == threading.current_thread().name and flow_threads[1].startswith("crossmodal_helper")
+    assert np.array_equal(in_order.bev_static, beside.bev_static) and np.array_equal(in_order.bev_flow, beside.bev_flow)
+    assert timings["bev_static"] > 0 and timings["bev_flow"] > 0
