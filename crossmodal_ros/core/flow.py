@@ -65,7 +65,7 @@ def flow_method_label(requested: str) -> str:
 
 
 class FlowEstimator:
-    """Holds one OpenCV flow object (creation is not free); one per thread."""
+    """Holds one OpenCV flow object (creation is not free); one per thread and image size."""
 
     def __init__(self, method: str = "dis"):
         self.method = resolve_flow_method(method)
@@ -103,18 +103,24 @@ class FlowEstimator:
 _LOCAL = threading.local()
 
 
-def flow_estimator(method: str = "dis") -> FlowEstimator:
-    """A cached ``FlowEstimator`` for the calling thread."""
+def flow_estimator(method: str = "dis", image_hw: tuple[int, int] = (0, 0)) -> FlowEstimator:
+    """A cached ``FlowEstimator`` for the calling thread and images of ``image_hw`` pixels.
+
+    One per size because OpenCV's DIS is not stateless across sizes: after images smaller in
+    both sides (64 x 64, 80 x 80), one instance's flow of 160 x 160 images differs from a fresh
+    instance's (``test_flow``). Kept to one size, an instance gives the same flow whatever it
+    computed before, on whichever thread."""
     cache = getattr(_LOCAL, "cache", None)
     if cache is None:
         cache = _LOCAL.cache = {}
-    est = cache.get(method)
+    key = (method, tuple(int(v) for v in image_hw))
+    est = cache.get(key)
     if est is None:
-        est = cache[method] = FlowEstimator(method)
+        est = cache[key] = FlowEstimator(method)
     return est
 
 
 def flow_sequence(images_u8: np.ndarray, method: str = "dis") -> tuple[np.ndarray, str]:
     """(T-1, 2, H, W) float32 px flow of a (T, H, W) uint8 stack, and the method label used."""
-    est = flow_estimator(method)
+    est = flow_estimator(method, np.shape(images_u8)[1:3])
     return est.sequence(images_u8), est.label

@@ -50,3 +50,26 @@ def test_bev_box_moving_forward_flows_up():
 def test_empty_images_give_exact_zero_flow():
     flow, _ = flow_sequence(np.zeros((5, 30, 40), np.uint8), "dis")
     assert flow.shape == (4, 2, 30, 40) and not flow.any()
+
+
+def _moving_boxes(h: int, w: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    out = np.zeros((5, h, w), np.uint8)
+    for _ in range(6):
+        y, x = rng.integers(0, h - 20), rng.integers(0, w - 30)
+        dy, dx, value = rng.integers(-3, 4), rng.integers(-3, 4), rng.integers(60, 250)
+        for t in range(5):
+            yy, xx = np.clip(y + t * dy, 0, h - 12), np.clip(x + t * dx, 0, w - 20)
+            out[t, yy:yy + 10, xx:xx + 18] = value
+    return out
+
+
+def test_the_flow_of_a_stack_does_not_depend_on_what_was_computed_before():
+    # OpenCV's DIS instance keeps state across image sizes (after 64 x 64 images its 160 x 160 flow
+    # differs from a fresh instance's): each size gets its own instance
+    from crossmodal_ros.core.flow import FlowEstimator
+
+    bev = _moving_boxes(160, 160, seed=3)
+    fresh = FlowEstimator().sequence(bev)
+    flow_sequence(_moving_boxes(64, 64, seed=4), "dis")
+    assert np.array_equal(flow_sequence(bev, "dis")[0], fresh)
