@@ -74,11 +74,15 @@ def machine_state() -> dict:
 
 
 def machine_speed() -> dict:
-    """Two fixed workloads that date a figure's machine: ``python_loop_ms`` (one million integer
-    additions in the interpreter, best of 3) and ``matmul_gflops`` (256 x 256 float32 products on
-    one torch thread, best of 3). The VM's speed drifts by 2-3x between hours (docs/performance.md,
-    sessions 4-6); cycle figures are comparable only at a similar speed."""
+    """Fixed workloads that date a figure's machine: ``python_loop_ms`` (one million integer
+    additions in the interpreter, best of 3), ``matmul_gflops`` (256 x 256 float32 products on
+    one torch thread, best of 3) and ``two_thread_scaling`` (how much sooner two threads finish two
+    such runs of 20 products beside each other than one after the other, best of 3: 2.0 on two free
+    cores, 1.0 when the second core adds nothing). The VM's speed drifts by 2-3x between hours
+    (docs/performance.md, sessions 4-6); cycle figures are comparable only at a similar speed, and
+    the helper thread (``cycle.helper_thread``) pays only where the second core adds something."""
     import timeit
+    from concurrent.futures import ThreadPoolExecutor
 
     import torch
 
@@ -88,9 +92,24 @@ def machine_speed() -> dict:
     try:
         a = torch.randn(256, 256)
         mm_s = min(timeit.repeat(lambda: a @ a, number=50, repeat=3)) / 50
+
+        def products() -> None:
+            for _ in range(20):
+                a @ a
+
+        with ThreadPoolExecutor(max_workers=1) as other:
+            def beside() -> None:
+                done = other.submit(products)
+                products()
+                done.result()
+
+            beside()  # the other thread's first run starts its pool
+            in_order_s = min(timeit.repeat(lambda: (products(), products()), number=1, repeat=3))
+            beside_s = min(timeit.repeat(beside, number=1, repeat=3))
     finally:
         torch.set_num_threads(threads)
-    return {"python_loop_ms": round(loop_s * 1e3, 1), "matmul_gflops": round(2 * 256**3 / mm_s / 1e9, 1)}
+    return {"python_loop_ms": round(loop_s * 1e3, 1), "matmul_gflops": round(2 * 256**3 / mm_s / 1e9, 1),
+            "two_thread_scaling": round(in_order_s / beside_s, 2)}
 
 
 def percentiles(values) -> dict:
@@ -481,7 +500,8 @@ def markdown(report: dict) -> str:
     if speeds:
         lines += ["Machine speed at start / end (`tools.bench.machine_speed`): "
                   + " / ".join(f"{sp['python_loop_ms']} ms per million Python additions, {sp['matmul_gflops']} "
-                               "GFLOP/s matmul" for sp in speeds) + ".", ""]
+                               f"GFLOP/s matmul, {sp.get('two_thread_scaling', '?')}x from a second thread"
+                               for sp in speeds) + ".", ""]
     cyc = report.get("cycle", {})
     if cyc:
         lines += ["## Cycle latency (ms): decode + engine cycle + markers", "",
@@ -626,7 +646,8 @@ def main(argv: list[str] | None = None) -> int:
     args.json.parent.mkdir(parents=True, exist_ok=True)
     speed = machine_speed()
     log(f"machine speed: {speed['python_loop_ms']} ms per million Python additions, "
-        f"{speed['matmul_gflops']} GFLOP/s float32 matmul on one thread")
+        f"{speed['matmul_gflops']} GFLOP/s float32 matmul on one thread, "
+        f"{speed['two_thread_scaling']}x as fast on two threads")
     report: dict = {"machine": {**machine_state(), "platform": platform.platform(), "speed": speed},
                     "settings": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items() if k != "json"}}
     with tempfile.TemporaryDirectory(prefix="crossmodal_bench_") as tmp:

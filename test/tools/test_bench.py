@@ -39,6 +39,7 @@ def test_bench_quick_writes_layout(tiny_bag, tmp_path):
     assert r["machine"]["cpus"] >= 1 and len(r["machine"]["load_avg"]) == 3
     for when in ("machine", "machine_end"):  # the speed reference that dates the figures
         assert r[when]["speed"]["python_loop_ms"] > 0 and r[when]["speed"]["matmul_gflops"] > 0
+        assert 0.2 < r[when]["speed"]["two_thread_scaling"] < 3.0  # in order / beside each other: about 1-2
     assert out.with_suffix(".md").read_text().startswith("# crossmodal-bench")
     assert out.with_suffix(".png").stat().st_size > 0
 

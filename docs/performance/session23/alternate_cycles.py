@@ -49,10 +49,11 @@ def shipped_predictor(num_samples: int = 20, agents: int = AGENTS):
     return pred, dataclasses.replace(inputs, max_agents=max(inputs.max_agents, agents))
 
 
-def session22_module(path: str):
-    """The module at ``path`` (e.g. "crossmodal_ros/core/predicted_objects.py") as of session 22's end."""
-    source = subprocess.run(["git", "show", f"{SESSION_22}:{path}"], capture_output=True, text=True, check=True).stdout
-    name = Path(path).stem + "_s22"
+def session22_module(path: str, rev: str = SESSION_22):
+    """The module at ``path`` (e.g. "crossmodal_ros/core/predicted_objects.py") as of session 22's end
+    (or of git revision ``rev``)."""
+    source = subprocess.run(["git", "show", f"{rev}:{path}"], capture_output=True, text=True, check=True).stdout
+    name = Path(path).stem + "_" + ("s22" if rev == SESSION_22 else rev)
     file = Path(tempfile.mkdtemp()) / f"{name}.py"
     file.write_text(source)
     spec = importlib.util.spec_from_file_location(name, file)
