@@ -65,8 +65,6 @@ logger = logging.getLogger(__name__)
 
 __all__ = ["CAMERA", "CAMERA_INFO", "LIDAR", "MAX_HELD_MESSAGES", "ODOMETRY", "SEMANTIC", "TRACKS", "CycleResult",
            "PredictionEngine", "Problem", "StampGate"]
-#: Recent problems: the ``problems`` status lists codes seen within this many seconds of stamp time.
-PROBLEM_WINDOW_S = 10.0
 
 
 @dataclass
@@ -204,12 +202,6 @@ class PredictionEngine:
         p.text, p.count, p.last_stamp_ns = text, p.count + 1, stamp_ns
         # when it was seen in stream time: the newest accepted stamp (a far-past stamp is not "when")
         p.seen_ns = self.gate.ref_ns if self.gate.ref_ns is not None else stamp_ns
-
-    def recent_problems(self, now_ns: int, window_s: float = PROBLEM_WINDOW_S) -> dict[str, Problem]:
-        """Problems whose latest occurrence is within ``window_s`` of ``now_ns`` (stamp time);
-        a problem without any stamp counts as recent."""
-        lo = now_ns - int(window_s * NS)
-        return {c: p for c, p in self.problems.items() if p.seen_ns is None or lo <= p.seen_ns <= now_ns + NS}
 
     def _reject(self, name: str, err: Exception, stamp_ns: int | None) -> None:
         code = getattr(err, "code", f"{name}_unexpected_error")

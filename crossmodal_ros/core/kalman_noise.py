@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from crossmodal_ros.core.config_loading import config_from_dict, config_to_dict
+from crossmodal_ros.core.config_loading import config_from_dict
 from crossmodal_ros.core.types import AGENT_CLASSES
 
 LOG = logging.getLogger(__name__)
@@ -107,6 +107,3 @@ def load_kalman_noise(path: str | Path | None = None) -> KalmanNoiseConfig:
     data = yaml.safe_load(candidate.read_text()) or {}
     return config_from_dict(KalmanNoiseConfig, data, where=str(candidate))
 
-
-def kalman_noise_to_dict(config: KalmanNoiseConfig) -> dict:
-    return config_to_dict(config)

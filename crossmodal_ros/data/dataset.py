@@ -505,12 +505,6 @@ class TrajectoryDataset(_MapDataset):
                 out[field_name] = decode_field(field_name, np.lib.format.read_array(fh, allow_pickle=False))
         return out
 
-    def model_inputs(self, i: int) -> ModelInputs:
-        """Sample ``i`` as ``ModelInputs`` (extras dropped)."""
-        d = self[i]
-        names = {f.name for f in dataclasses.fields(ModelInputs)}
-        return ModelInputs(**{k: v for k, v in d.items() if k in names})
-
 
 def collate_samples(batch: list[dict[str, np.ndarray]]) -> dict:
     """Stack samples into torch tensors, padding the agent axis K to the batch maximum.

@@ -48,7 +48,7 @@ def write_previews(scenario, out_dir: Path, frames_ahead: int = 30) -> list[Path
         ax.add_patch(Polygon(fp, closed=True, fc="none", ec="k", lw=0.5))
     boxes = obs["boxes"]
     agent = boxes.source_id >= 0
-    for fp, sid in zip(boxes.footprint_corners()[agent], boxes.source_id[agent]):
+    for fp in boxes.footprint_corners()[agent]:
         ax.add_patch(Polygon(fp, closed=True, fc="red", ec="k", lw=0.5, alpha=0.8))
     pts, _, _ = obs["lidar"]
     T_ol = scenario.T_odom_from_base() @ scenario.rig.T_ego_from_lidar

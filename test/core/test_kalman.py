@@ -210,7 +210,7 @@ def test_the_specialised_cv_filter_equals_the_generic_loop():
     from crossmodal_ros.core.kalman_filter import filter_window
 
     rng = np.random.default_rng(1)
-    for trial in range(60):
+    for _ in range(60):
         a, t = int(rng.integers(1, 40)), int(rng.integers(1, 9))
         xy = np.cumsum(rng.normal(size=(a, t, 2)) * rng.uniform(0.01, 3), axis=1)
         valid = rng.random((a, t)) < rng.uniform(0.2, 1)

@@ -97,7 +97,7 @@ def test_model_checkpoint_takes_a_registry_name_as_motion_only_does():
     path = registry_model_file("crossmodal_tracks_v3")
     assert path is not None and path.is_file()
     by_name, name_a, _ = load_predictor(ModelSelectionConfig(checkpoint="crossmodal_tracks_v3"))
-    by_path, name_b, _ = load_predictor(ModelSelectionConfig(checkpoint=str(path)))
+    _, name_b, _ = load_predictor(ModelSelectionConfig(checkpoint=str(path)))
     assert name_a == name_b and name_a != "constant_velocity"
 
 
