@@ -5,6 +5,7 @@
 - ``session22_module``: a module as it was at 9a72054 (session 22's end), loaded from git.
 - ``alternate``: whole cycles (engine cycle + markers + PredictedObjects, without the intake) with the modes
   taking turns cycle by cycle, in one process, so that the machine's drift falls on every mode alike.
+- ``same_predictions``: whether the modes predict the same, one pass of each from the same latent draws.
 """
 import dataclasses
 import importlib.util
@@ -103,6 +104,25 @@ def alternate(pred, inputs, messages, modes, use_mode, passes: int = 3, publish=
             if n > WARMUP_CYCLES:
                 times[mode].append(ms)
     return times
+
+
+def same_predictions(pred, inputs, messages, modes, use_mode) -> tuple[int, bool]:
+    """(cycles, whether every mode's predictions, top paths and samples, equal the first mode's on
+    every cycle): one pass over ``messages`` per mode, each from the same latent draws, so that the
+    modes predict the same cycles."""
+    outputs = {mode: [] for mode in modes}
+
+    def keep(engine, result, mode):
+        outputs[mode].append((result.predictions.trajectories, result.predictions.samples))
+
+    start = pred.generator.get_state()
+    for mode in modes:
+        pred.generator.set_state(start)
+        alternate(pred, inputs, messages, [mode], use_mode, passes=1, publish=keep)
+    first, *others = outputs.values()
+    same = all(len(other) == len(first) and all(np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+                                                for a, b in zip(first, other)) for other in others)
+    return len(first), same
 
 
 def summary(label: str, ms: list) -> str:

@@ -15,7 +15,6 @@ import sys
 import types
 from pathlib import Path
 
-import numpy as np
 import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "session23"))
@@ -47,22 +46,12 @@ def main() -> None:
             branch.external = ext
             branch.__dict__.pop("condition", None)
 
-    outputs: dict[str, list] = {"session 23": [], "session 24": []}
-
-    def keep(engine, result, mode):
-        outputs[mode].append((result.predictions.trajectories, result.predictions.samples))
-
-    start = pred.generator.get_state()
-    for mode in outputs:  # one pass per arm from the same latent draws: the same cycles, to compare
-        pred.generator.set_state(start)
-        ac.alternate(pred, inputs, messages, [mode], use_mode, passes=1, publish=keep)
-    same = len(outputs["session 23"]) == len(outputs["session 24"]) and all(
-        np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
-        for a, b in zip(outputs["session 23"], outputs["session 24"]))
-    print(f"predictions of {len(outputs['session 24'])} cycles identical in both arms: {same}")
-    times = ac.alternate(pred, inputs, messages, list(outputs), use_mode, passes=passes)
-    for mode, ms in times.items():
+    arms = ["session 23", "session 24"]
+    cycles, same = ac.same_predictions(pred, inputs, messages, arms, use_mode)
+    print(f"predictions of {cycles} cycles identical in both arms: {same}")
+    for mode, ms in ac.alternate(pred, inputs, messages, arms, use_mode, passes=passes).items():
         print(ac.summary(mode, ms))
+
 
 if __name__ == "__main__":
     main()

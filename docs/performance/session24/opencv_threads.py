@@ -9,7 +9,6 @@ import sys
 from pathlib import Path
 
 import cv2
-import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "session23"))
 import alternate_cycles as ac
@@ -21,21 +20,12 @@ def main() -> None:
     messages = ac.bench_messages()
     default = cv2.getNumThreads()
     arms = {f"OpenCV {default} threads": default, "OpenCV 1 thread": 1}
-    outputs: dict[str, list] = {arm: [] for arm in arms}
 
     def use_mode(arm: str) -> None:
         cv2.setNumThreads(arms[arm])
 
-    def keep(engine, result, arm):
-        outputs[arm].append((result.predictions.trajectories, result.predictions.samples))
-
-    start = pred.generator.get_state()
-    for arm in arms:
-        pred.generator.set_state(start)
-        ac.alternate(pred, inputs, messages, [arm], use_mode, passes=1, publish=keep)
-    a, b = outputs.values()
-    same = len(a) == len(b) and all(np.array_equal(x[0], y[0]) and np.array_equal(x[1], y[1]) for x, y in zip(a, b))
-    print(f"predictions of {len(a)} cycles identical in both arms: {same}")
+    cycles, same = ac.same_predictions(pred, inputs, messages, list(arms), use_mode)
+    print(f"predictions of {cycles} cycles identical in both arms: {same}")
     for arm, ms in ac.alternate(pred, inputs, messages, list(arms), use_mode, passes=passes).items():
         print(ac.summary(arm, ms))
 
