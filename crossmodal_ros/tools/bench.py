@@ -43,7 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
-from crossmodal_ros.core.helper_thread import set_helper_thread
+from crossmodal_ros.core.helper_thread import beside, helper_thread_enabled, set_helper_thread
 from crossmodal_ros.core.input_kinds import CAMERA, CAMERA_INFO, DEFAULT_TOPICS, LIDAR, ODOMETRY, SEMANTIC, TRACKS
 from crossmodal_ros.core.node_config import NodeConfig
 from crossmodal_ros.core.percentiles import latency_summary_ms
@@ -77,12 +77,11 @@ def machine_speed() -> dict:
     """Fixed workloads that date a figure's machine: ``python_loop_ms`` (one million integer
     additions in the interpreter, best of 3), ``matmul_gflops`` (256 x 256 float32 products on
     one torch thread, best of 3) and ``two_thread_scaling`` (how much sooner two threads finish two
-    such runs of 20 products beside each other than one after the other, best of 3: 2.0 on two free
-    cores, 1.0 when the second core adds nothing). The VM's speed drifts by 2-3x between hours
+    such runs of 20 products beside each other, on the cycle's helper thread, than one after the other,
+    best of 3: 2.0 on two free cores, 1.0 when the second core adds nothing). The VM's speed drifts by 2-3x between hours
     (docs/performance.md, sessions 4-6); cycle figures are comparable only at a similar speed, and
     the helper thread (``cycle.helper_thread``) pays only where the second core adds something."""
     import timeit
-    from concurrent.futures import ThreadPoolExecutor
 
     import torch
 
@@ -97,15 +96,14 @@ def machine_speed() -> dict:
             for _ in range(20):
                 a @ a
 
-        with ThreadPoolExecutor(max_workers=1) as other:
-            def beside() -> None:
-                done = other.submit(products)
-                products()
-                done.result()
-
-            beside()  # the other thread's first run starts its pool
+        was_on = helper_thread_enabled()
+        set_helper_thread(True)  # the node's own helper (core.helper_thread), off again after unless it was on
+        try:
+            beside(products, products)  # the helper's first run starts it
             in_order_s = min(timeit.repeat(lambda: (products(), products()), number=1, repeat=3))
-            beside_s = min(timeit.repeat(beside, number=1, repeat=3))
+            beside_s = min(timeit.repeat(lambda: beside(products, products), number=1, repeat=3))
+        finally:
+            set_helper_thread(was_on)
     finally:
         torch.set_num_threads(threads)
     return {"python_loop_ms": round(loop_s * 1e3, 1), "matmul_gflops": round(2 * 256**3 / mm_s / 1e9, 1),
